@@ -1,0 +1,49 @@
+"""What a robot's vision extracts from one camera frame."""
+
+from __future__ import annotations
+
+from pydantic import Field
+
+from schemas.base import Message, Name, Part
+from schemas.ndarray import NDArray
+
+
+class Blob(Part):
+    """A coloured region: ball, the partner's knees, a pole, a target or an obstacle."""
+
+    label: str
+    center_px: tuple[float, float] = Field(description="(x, y) image pixels.")
+    area_px: float = Field(ge=0.0)
+    bbox_px: tuple[int, int, int, int] = Field(description="(x, y, width, height) pixels.")
+
+
+class TrackedTarget(Part):
+    """The five-window tracker's estimate (motion sketch §4.2)."""
+
+    label: str
+    lost: bool
+    center_px: tuple[float, float] = (0.0, 0.0)
+    size_px: float = Field(default=0.0, ge=0.0)
+    resolution_level: int = Field(default=0, ge=0, le=2, description="0: full, 1: 1/2, 2: 1/4.")
+
+
+class VisionCues(Message):
+    """Cues of one frame, stamped with that frame's time and command."""
+
+    robot: Name
+    frame_index: int = Field(ge=0)
+    command_seq: int = Field(ge=0)
+    last_of_command: bool = False
+    blobs: list[Blob] = Field(default_factory=list)
+    flow_centers_px: NDArray = Field(description="N×2 window centres (x, y) in pixels.")
+    flow_px: NDArray = Field(description="N×2 block-matching flow since the previous frame.")
+    compensated_flow_px: NDArray = Field(
+        description="N×2 flow minus the static-environment flow of the running primitive."
+    )
+    targets: list[TrackedTarget] = Field(default_factory=list)
+    latency_s: float = Field(ge=0.0, description="Wall-clock processing time of this frame.")
+
+    def blob(self, label: str) -> Blob | None:
+        """The largest blob with ``label``, if seen."""
+        found = [b for b in self.blobs if b.label == label]
+        return max(found, key=lambda b: b.area_px) if found else None

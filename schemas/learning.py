@@ -1,0 +1,46 @@
+"""What learners announce and what the behaviour layer asks of the selector."""
+
+from __future__ import annotations
+
+from pydantic import Field
+
+from schemas.base import Message, Name
+
+
+class ModelAnnouncement(Message):
+    """A trained model written to the model store: where it is and how good it is."""
+
+    robot: Name
+    model_name: Name
+    version: int = Field(ge=1)
+    path: str = Field(description="File in the model store, relative to the store's root.")
+    sha256: str = Field(pattern=r"^[0-9a-f]{64}$")
+    metrics: dict[str, float] = Field(default_factory=dict)
+
+
+class ModuleRequest(Message):
+    """The behaviour layer asks the selector to run a module (approach, kick, trap, search)."""
+
+    robot: Name
+    module: Name
+
+
+class SelectorDecision(Message):
+    """One primitive choice, logged with what led to it (eqs. 8–12 of the pass paper)."""
+
+    robot: Name
+    module: Name
+    candidates: list[str] = Field(default_factory=list)
+    values: dict[str, float] = Field(default_factory=dict, description="V(m_i) per candidate.")
+    chosen: str = ""
+    params: dict[str, float] = Field(default_factory=dict)
+    reason: str = ""
+
+
+class BehaviorState(Message):
+    """The module state machine's current state."""
+
+    robot: Name
+    module: str
+    state: str
+    reason: str = ""
