@@ -1,0 +1,1 @@
+"""The pybullet world, robot specs, lenses, body firmware, referee and the sim service."""
