@@ -31,9 +31,7 @@ class Message(BaseModel):
     @classmethod
     def _known_version(cls, version: int) -> int:
         if version != cls.SCHEMA_VERSION:
-            raise ValueError(
-                f"{cls.__name__} schema version {version} is not {cls.SCHEMA_VERSION}"
-            )
+            raise ValueError(f"{cls.__name__} schema version {version} is not {cls.SCHEMA_VERSION}")
         return version
 
 

@@ -45,9 +45,7 @@ def array_from_wire(value: Any) -> np.ndarray:
     dtype, shape, data = value["dtype"], value["shape"], value["data"]
     if dtype not in WIRE_DTYPES:
         raise ValueError(f"array dtype {dtype!r} is not one of {WIRE_DTYPES}")
-    if not isinstance(shape, list | tuple) or not all(
-        isinstance(n, int) and n >= 0 for n in shape
-    ):
+    if not isinstance(shape, list | tuple) or not all(isinstance(n, int) and n >= 0 for n in shape):
         raise ValueError(f"array shape {shape!r} must be a list of non-negative integers")
     if not isinstance(data, bytes | bytearray | memoryview):
         raise ValueError("array data must be raw bytes")

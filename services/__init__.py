@@ -1,0 +1,1 @@
+"""Brain services (one package each) and the runtime they share."""

@@ -1,0 +1,77 @@
+"""The Bus interface over one zenoh session."""
+
+from __future__ import annotations
+
+import logging
+
+import zenoh
+
+from services.runtime.bus import AliveCallback, Answer, SampleCallback
+
+log = logging.getLogger(__name__)
+
+
+class ZenohBus:
+    """A zenoh session; every entity it declared is undeclared by ``close``."""
+
+    def __init__(self, config: zenoh.Config) -> None:
+        self.session = zenoh.open(config)
+        self._publishers: dict[str, zenoh.Publisher] = {}
+        self._declared: list[object] = []
+
+    def _keep(self, entity: object) -> object:
+        self._declared.append(entity)
+        return entity
+
+    def put(self, key: str, payload: bytes) -> None:
+        publisher = self._publishers.get(key)
+        if publisher is None:
+            publisher = self.session.declare_publisher(key)
+            self._publishers[key] = publisher
+        publisher.put(payload)
+
+    def subscribe(self, key: str, callback: SampleCallback) -> zenoh.Subscriber:
+        def on_sample(sample: zenoh.Sample) -> None:
+            callback(str(sample.key_expr), sample.payload.to_bytes())
+
+        return self._keep(self.session.declare_subscriber(key, on_sample))  # type: ignore[return-value]
+
+    def queryable(self, key: str, answer: Answer) -> zenoh.Queryable:
+        def on_query(query: zenoh.Query) -> None:
+            try:
+                payload = answer(str(query.key_expr))
+            except Exception:  # an answer must never kill zenoh's thread
+                log.exception("queryable %s failed", key)
+                return
+            if payload is not None:
+                query.reply(key, payload)
+
+        return self._keep(self.session.declare_queryable(key, on_query))  # type: ignore[return-value]
+
+    def get(self, key: str, timeout_s: float) -> list[tuple[str, bytes]]:
+        replies = self.session.get(key, timeout=timeout_s)
+        return [(str(r.ok.key_expr), r.ok.payload.to_bytes()) for r in replies if r.ok]
+
+    def token(self, key: str) -> zenoh.LivelinessToken:
+        return self._keep(self.session.liveliness().declare_token(key))  # type: ignore[return-value]
+
+    def alive(self, pattern: str, timeout_s: float) -> list[str]:
+        replies = self.session.liveliness().get(pattern, timeout=timeout_s)
+        return sorted(str(r.ok.key_expr) for r in replies if r.ok)
+
+    def watch_alive(self, pattern: str, callback: AliveCallback) -> zenoh.Subscriber:
+        def on_change(sample: zenoh.Sample) -> None:
+            callback(str(sample.key_expr), sample.kind == zenoh.SampleKind.PUT)
+
+        sub = self.session.liveliness().declare_subscriber(pattern, on_change, history=True)
+        return self._keep(sub)  # type: ignore[return-value]
+
+    def close(self) -> None:
+        for entity in reversed([*self._declared, *self._publishers.values()]):
+            try:
+                entity.undeclare()  # type: ignore[attr-defined]
+            except zenoh.ZError:
+                log.debug("already undeclared: %r", entity)
+        self._declared.clear()
+        self._publishers.clear()
+        self.session.close()

@@ -1,0 +1,66 @@
+"""Zenoh configurations: loopback with no setup by default, a file for anything else.
+
+By default one router process (``visuomotor router``) listens on loopback and every service is
+its client, with multicast scouting off, so nothing leaves the machine and nothing needs
+setting up. ``--zenoh-config FILE`` or ``VM_ZENOH_CONFIG`` selects a zenoh JSON5 file instead
+(``compose/zenoh/`` has ones for splitting the graph across machines, with TLS).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import zenoh
+
+DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
+ENDPOINT_ENV = "VM_ZENOH_ENDPOINT"
+CONFIG_ENV = "VM_ZENOH_CONFIG"
+
+
+def endpoint() -> str:
+    """The loopback router endpoint (``VM_ZENOH_ENDPOINT`` moves it, e.g. for tests)."""
+    return os.environ.get(ENDPOINT_ENV, DEFAULT_ENDPOINT)
+
+
+def _no_scouting() -> dict[str, object]:
+    return {"multicast": {"enabled": False}, "gossip": {"enabled": False}}
+
+
+def client_config(connect_timeout_ms: int = -1) -> zenoh.Config:
+    """A client of the loopback router; by default it waits for the router to appear."""
+    conf = {
+        "mode": "client",
+        "connect": {"endpoints": [endpoint()], "timeout_ms": connect_timeout_ms},
+        "scouting": _no_scouting(),
+    }
+    return zenoh.Config.from_json5(json.dumps(conf))
+
+
+def router_config() -> zenoh.Config:
+    """The loopback router at the head of the compose graph."""
+    conf = {"mode": "router", "listen": {"endpoints": [endpoint()]}, "scouting": _no_scouting()}
+    return zenoh.Config.from_json5(json.dumps(conf))
+
+
+def peer_config(listen: list[str], connect: list[str]) -> zenoh.Config:
+    """A peer with explicit endpoints and no scouting (tests: two sessions, no router)."""
+    conf = {
+        "mode": "peer",
+        "listen": {"endpoints": listen},
+        "connect": {"endpoints": connect},
+        "scouting": _no_scouting(),
+    }
+    return zenoh.Config.from_json5(json.dumps(conf))
+
+
+def load(path: str | Path | None = None) -> zenoh.Config:
+    """The config a service opens: ``path``, else ``$VM_ZENOH_CONFIG``, else the loopback client."""
+    chosen = path or os.environ.get(CONFIG_ENV)
+    if not chosen:
+        return client_config()
+    file = Path(chosen)
+    if not file.is_file():
+        raise FileNotFoundError(f"zenoh config {file} does not exist")
+    return zenoh.Config.from_file(str(file))
