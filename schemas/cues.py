@@ -15,6 +15,12 @@ class Blob(Part):
     center_px: tuple[float, float] = Field(description="(x, y) image pixels.")
     area_px: float = Field(ge=0.0)
     bbox_px: tuple[int, int, int, int] = Field(description="(x, y, width, height) pixels.")
+    flow_px: tuple[float, float] | None = Field(
+        default=None, description="Centre's motion (dx, dy) since the previous frame, if seen."
+    )
+    compensated_flow_px: tuple[float, float] | None = Field(
+        default=None, description="flow_px minus the static-environment flow at the centre."
+    )
 
 
 class TrackedTarget(Part):
