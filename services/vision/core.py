@@ -200,12 +200,18 @@ class VisionCore:
     def _track(self, label: str, gray: np.ndarray, blobs: list[Blob]) -> TrackedTarget | None:
         """Follow ``label``; (re)start from its colour blob when not yet started or lost."""
         tracker = self._trackers[label]
+        if tracker.started and not tracker.lost:
+            found = tracker.update(gray)
+            if not found.lost:
+                return found
         seen = [b for b in blobs if b.label == label]
-        if seen and (not tracker.started or tracker.lost):
+        if seen:
             blob = max(seen, key=lambda b: b.area_px)
             try:
                 tracker.start(gray, blob.center_px, float(max(blob.bbox_px[2:])))
                 return tracker.report()
             except ValueError:  # a target cut by the frame's edge: wait until it is inside
                 pass
-        return tracker.update(gray) if tracker.started else None
+        if tracker.started and tracker.lost:
+            return tracker.update(gray)  # whole-image search for the template
+        return tracker.report() if tracker.started else None

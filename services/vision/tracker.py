@@ -45,6 +45,9 @@ class TrackerConfig:
     refind_score: float = 0.75
     """Normalised correlation the template needs to re-find a lost target."""
     min_size_px: float = 8.0
+    min_template_std: float = 4.0
+    """A template flatter than this (grey levels) cannot be correlated: size and re-finding
+    then come from whoever started the tracker (the colour blob)."""
 
 
 def _pyramid(gray: np.ndarray) -> list[np.ndarray]:
@@ -65,6 +68,7 @@ class FiveWindowTracker:
         self.level = 0
         self.lost = True
         self._template: np.ndarray | None = None
+        self._textured = False
         self._prev: list[np.ndarray] | None = None
 
     @property
@@ -82,6 +86,7 @@ class FiveWindowTracker:
         if x0 < 0 or y0 < 0 or x1 > width or y1 > height:
             raise ValueError(f"target square ({x0}, {y0})–({x1}, {y1}) leaves the frame")
         self._template = gray[y0:y1, x0:x1].copy()
+        self._textured = float(self._template.std()) >= self.config.min_template_std
         self.center_px = np.array(center_px, dtype=np.float64)
         self.size_px = size
         self.level = self._level_for(size, None)
@@ -166,6 +171,8 @@ class FiveWindowTracker:
 
     def _measure_size(self, curr: list[np.ndarray]) -> None:
         """Match the template at five scales near the centre; keep the best if it is good."""
+        if not self._textured:
+            return
         cfg = self.config
         scale = 2.0**self.level
         image = curr[self.level]
@@ -195,6 +202,9 @@ class FiveWindowTracker:
     def _search_whole(self, curr: list[np.ndarray]) -> None:
         """Look for the template over the whole image at every size it may have."""
         cfg = self.config
+        if not self._textured:
+            self.lost = True
+            return
         height, width = curr[0].shape
         best: tuple[float, np.ndarray, float] | None = None
         size = cfg.min_size_px
