@@ -55,7 +55,9 @@ DEFAULT_COLOURS: tuple[ColourClass, ...] = (
 _CLOSE = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3))
 
 
-def detect_blobs(hsv: np.ndarray, colours: tuple[ColourClass, ...] | list[ColourClass]) -> list[Blob]:
+def detect_blobs(
+    hsv: np.ndarray, colours: tuple[ColourClass, ...] | list[ColourClass]
+) -> list[Blob]:
     """Blobs of every colour class in an H×W×3 uint8 HSV image, largest first per label.
 
     A 3×3 closing joins a blob split by a thin occluder or noise; components smaller than a

@@ -112,7 +112,9 @@ class VisionCore:
         """The static environment's flow under ``primitive`` at the window centres (N×2)."""
         flow = np.asarray(flow_px, dtype=np.float64)
         if flow.shape != self.centers_px.shape:
-            raise ValueError(f"static flow of {primitive} is {flow.shape}, needs {self.centers_px.shape}")
+            raise ValueError(
+                f"static flow of {primitive} is {flow.shape}, needs {self.centers_px.shape}"
+            )
         self._static_flow[primitive] = flow.copy()
 
     def _refuse(self, reason: str, detail: str) -> FrameError:

@@ -93,6 +93,7 @@ class _Matcher:
         near = (np.abs(i[:, None] - i[None, :]) <= 1) & (np.abs(j[:, None] - j[None, :]) <= 1)
         self.near_best = np.where(near, _INVALID_SAD, 0).astype(np.int32)
         self.row_starts = np.arange(n) * search * search
+        self.steps = np.array([-1, -search, 1, search])
         self.window, self.search, self.n = window, search, n
         self.regions = np.empty((region, region, n), dtype=np.uint8)
         self.refs = np.empty((window * window, n), dtype=np.uint8)
@@ -107,6 +108,7 @@ class _Matcher:
         self.diffs = np.empty((window * window, search * search * n), dtype=np.uint8)
         self.sums = np.empty((1, search * search * n), dtype=np.int32)
         self.sad = np.empty((n, search * search), dtype=np.int32)
+        self.work = np.empty_like(self.sad)
 
     def sad_table(self, prev: np.ndarray, curr: np.ndarray) -> np.ndarray:
         """D[n, i·S + j] for every window n and candidate (i, j), invalid positions penalised."""
@@ -140,7 +142,7 @@ def _check_frames(prev: np.ndarray, curr: np.ndarray) -> None:
 
 def _equiangular(left: np.ndarray, centre: np.ndarray, right: np.ndarray) -> np.ndarray:
     """Sub-pixel offset of a V-shaped SAD minimum (better than a parabola for SAD)."""
-    rise = np.maximum(left, right) - centre
+    rise = (np.maximum(left, right) - centre).astype(np.float64)
     with np.errstate(divide="ignore", invalid="ignore"):
         offset = 0.5 * (left - right) / rise
     return np.where(rise > 0, np.clip(offset, -0.5, 0.5), 0.0)
@@ -177,19 +179,25 @@ def match_blocks(
     best = sad.argmin(axis=1)
     flat = matcher.row_starts + best
     best_sad = sad.take(flat)
-    second = np.add(sad, matcher.near_best[best]).min(axis=1)
+    second = np.add(sad, matcher.near_best[best], out=matcher.work).min(axis=1)
     pixels = float(window * window)
     contrast = (second - best_sad) / pixels
     bi, bj = np.divmod(best, search)
     flow = np.stack([bj, bi], axis=1).astype(np.float64) - search // 2
     if subpixel:
-        centre = best_sad.astype(np.float64)
-        for axis, step, index in ((0, 1, bj), (1, search, bi)):
-            inside = (index > 0) & (index < search - 1)
-            before = sad.take(np.where(inside, flat - step, flat)).astype(np.float64)
-            after = sad.take(np.where(inside, flat + step, flat)).astype(np.float64)
-            inside &= (before < _INVALID_SAD) & (after < _INVALID_SAD)
-            flow[:, axis] += np.where(inside, _equiangular(before, centre, after), 0.0)
+        # Neighbours left, up, right, down of each minimum; the frame's or the table's edge
+        # (index clipped to the minimum itself, or a penalised SAD) means no refinement.
+        near = sad.take(
+            np.clip(
+                flat[:, None] + matcher.steps,
+                matcher.row_starts[:, None],
+                matcher.row_starts[:, None] + search * search - 1,
+            )
+        )
+        inside = np.stack([bj, bi], axis=1) % (search - 1) != 0
+        inside &= (near[:, :2] < _INVALID_SAD) & (near[:, 2:] < _INVALID_SAD)
+        offset = _equiangular(near[:, :2], best_sad[:, None], near[:, 2:])
+        flow += np.where(inside, offset, 0.0)
     ambiguous = ~(contrast >= min_contrast_per_px) | (best_sad >= _INVALID_SAD)
     flow[ambiguous] = np.nan
     return BlockMatch(flow, best_sad / pixels, contrast)

@@ -80,8 +80,8 @@ class FiveWindowTracker:
         """Take the target's appearance: the square of side ``size_px`` around ``center_px``."""
         size = max(float(size_px), self.config.min_size_px)
         half = size / 2.0
-        x0, y0 = int(round(center_px[0] - half)), int(round(center_px[1] - half))
-        x1, y1 = int(round(center_px[0] + half)), int(round(center_px[1] + half))
+        x0, y0 = round(center_px[0] - half), round(center_px[1] - half)
+        x1, y1 = round(center_px[0] + half), round(center_px[1] + half)
         height, width = gray.shape
         if x0 < 0 or y0 < 0 or x1 > width or y1 > height:
             raise ValueError(f"target square ({x0}, {y0})–({x1}, {y1}) leaves the frame")
@@ -166,7 +166,7 @@ class FiveWindowTracker:
 
     def _scaled_template(self, size_px: float, level: int) -> np.ndarray:
         assert self._template is not None
-        side = max(4, int(round(size_px / 2.0**level)))
+        side = max(4, round(size_px / 2.0**level))
         return cv2.resize(self._template, (side, side), interpolation=cv2.INTER_AREA)
 
     def _measure_size(self, curr: list[np.ndarray]) -> None:
@@ -183,7 +183,7 @@ class FiveWindowTracker:
             side = tpl.shape[0]
             reach = side // 2 + 3
             cx, cy = self.center_px / scale
-            x0, y0 = int(round(cx - side / 2)) - reach, int(round(cy - side / 2)) - reach
+            x0, y0 = round(cx - side / 2) - reach, round(cy - side / 2) - reach
             x0c, y0c = max(x0, 0), max(y0, 0)
             x1 = min(x0 + side + 2 * reach, image.shape[1])
             y1 = min(y0 + side + 2 * reach, image.shape[0])

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+from vision_scenes import paste, texture
 
 from services.vision.tracker import FiveWindowTracker
-from vision_scenes import paste, texture
 
 
 def _scene(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -37,7 +37,7 @@ def test_scale_doubling_switches_resolution(rng: np.random.Generator) -> None:
     tracker.start(paste(background, target, center, 22), center, 22)
     assert tracker.report().resolution_level == 0
     for size in np.geomspace(22, 48, 16)[1:]:
-        found = tracker.update(paste(background, target, center, int(round(size))))
+        found = tracker.update(paste(background, target, center, round(size)))
     assert not found.lost
     assert found.resolution_level == 1
     assert abs(found.size_px - 48) < 0.15 * 48

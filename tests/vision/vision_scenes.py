@@ -20,8 +20,8 @@ def paste(
     """Background with ``patch`` resized to ``size_px`` square around ``center_px`` (clipped)."""
     out = background.copy()
     tile = cv2.resize(patch, (size_px, size_px), interpolation=cv2.INTER_AREA)
-    x0 = int(round(center_px[0] - size_px / 2))
-    y0 = int(round(center_px[1] - size_px / 2))
+    x0 = round(center_px[0] - size_px / 2)
+    y0 = round(center_px[1] - size_px / 2)
     xs, ys = max(x0, 0), max(y0, 0)
     xe, ye = min(x0 + size_px, out.shape[1]), min(y0 + size_px, out.shape[0])
     if xe > xs and ye > ys:

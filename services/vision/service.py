@@ -1,0 +1,58 @@
+"""The vision service: a thin bus adapter around VisionCore, one process per robot.
+
+It reads only its robot's camera and primitive status, and its description once at start
+(DESIGN.md contracts 1 and 8); it publishes one VisionCues per frame. A bad frame raises in the
+core, and the node counts it as a handler error and goes on (contract 3).
+Run: ``python -m services.vision.service`` with ``VM_VISION_WORLD`` and ``VM_VISION_ROBOT``.
+"""
+
+from __future__ import annotations
+
+from pydantic import Field
+from pydantic_settings import SettingsConfigDict
+
+from schemas import keys
+from schemas.commands import PrimitiveStatus, RobotDescription
+from schemas.cues import VisionCues
+from schemas.sensors import CameraImage
+from services.runtime import Node, ServiceSettings, open_node
+from services.vision.core import VisionConfig, VisionCore
+
+
+class VisionSettings(ServiceSettings, VisionConfig):
+    """The shared service fields plus the vision core's tuning, from ``VM_VISION_*``."""
+
+    model_config = SettingsConfigDict(env_prefix="VM_VISION_", extra="forbid")
+
+    description_timeout_s: float = Field(
+        default=30.0, gt=0.0, description="How long to wait for the sim's robot description."
+    )
+
+
+def attach(node: Node, settings: VisionSettings, description: RobotDescription) -> VisionCore:
+    """Wire a core for ``description`` to the node: camera and status in, cues out."""
+    world, robot = settings.world, settings.robot
+    core = VisionCore(description, VisionConfig.model_validate(settings, from_attributes=True))
+    cues = node.publisher(keys.cues(world, robot), VisionCues)
+    node.subscribe(
+        keys.camera(world, robot), CameraImage, lambda image: cues.put(core.on_image(image))
+    )
+    node.subscribe(keys.primitive_status(world, robot), PrimitiveStatus, core.on_status)
+    return core
+
+
+def main(settings: VisionSettings | None = None) -> None:
+    """Wait for the robot's description, then process its frames until SIGINT/SIGTERM."""
+    settings = settings or VisionSettings()
+    with open_node("vision", settings) as node:
+        description = node.wait_for(
+            keys.description(settings.world, settings.robot),
+            RobotDescription,
+            settings.description_timeout_s,
+        )
+        attach(node, settings, description)
+        node.spin()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,115 @@
+"""VisionCore: cues per frame, self-motion compensation, bad frames refused and counted."""
+
+from __future__ import annotations
+
+import itertools
+
+import cv2
+import numpy as np
+import pytest
+from vision_scenes import texture
+
+from schemas.commands import CameraInfo, PrimitiveStatus, RobotDescription
+from schemas.sensors import CameraImage
+from services.vision.core import FrameError, VisionCore
+
+
+def _description(body_kind: str = "mobile", width_px: int = 160, height_px: int = 120):  # type: ignore[no-untyped-def]
+    return RobotDescription(
+        robot="r1",
+        spec_name="test",
+        body_kind=body_kind,
+        joint_count=0,
+        height_m=0.3,
+        camera=CameraInfo(
+            width_px=width_px, height_px=height_px, lens_id="pinhole", fov_deg=60, period_s=0.1
+        ),
+        primitives=[],
+    )
+
+
+def _frame(rgb: np.ndarray, index: int, command_seq: int = 0) -> CameraImage:
+    return CameraImage(
+        robot="r1",
+        frame_index=index,
+        command_seq=command_seq,
+        lens_id="pinhole",
+        image=rgb,
+        stamp_s=0.1 * index,
+    )
+
+
+def _scene(rng: np.random.Generator, dx: int, dy: int, ball_px: tuple[int, int]) -> np.ndarray:
+    gray = texture(rng, 160, 200)
+    rgb = np.ascontiguousarray(np.repeat(gray[20 - dy : 140 - dy, 20 - dx : 180 - dx, None], 3, 2))
+    cv2.circle(rgb, ball_px, 6, (255, 120, 0), -1)
+    return rgb
+
+
+def test_cues_flow_and_compensation(rng: np.random.Generator) -> None:
+    ticks = itertools.count()
+    core = VisionCore(_description(), clock=lambda: 0.25 * next(ticks))
+    state = rng.bit_generator.state
+    first = core.on_image(_frame(_scene(rng, 0, 0, (60, 50)), 0))
+    assert first.flow_px.shape == (49, 2) and np.isnan(first.flow_px).all()
+    assert first.latency_s == pytest.approx(0.25)
+    rng.bit_generator.state = state  # same texture, moved by (3, -2); the ball by (10, 0)
+    core.on_status(PrimitiveStatus(robot="r1", command_seq=4, primitive="turn", state="running"))
+    core.set_static_flow("turn", np.tile([3.0, -2.0], (49, 1)))
+    cues = core.on_image(_frame(_scene(rng, 3, -2, (70, 50)), 1, command_seq=4))
+    assert cues.stamp_s == pytest.approx(0.1) and cues.frame_index == 1 and cues.command_seq == 4
+    finite = np.isfinite(cues.flow_px[:, 0])
+    assert finite.sum() > 40
+    assert np.abs(np.nanmedian(cues.flow_px, axis=0) - [3, -2]).max() < 0.3
+    assert np.abs(np.nanmedian(cues.compensated_flow_px, axis=0)).max() < 0.3
+    ball = cues.blob("ball")
+    assert ball is not None
+    assert ball.flow_px == pytest.approx((10.0, 0.0), abs=0.5)
+    assert ball.compensated_flow_px == pytest.approx((7.0, 2.0), abs=0.5)
+
+
+def test_humanoid_has_24_windows_and_raw_flow_without_static(rng: np.random.Generator) -> None:
+    core = VisionCore(_description("humanoid"))
+    state = rng.bit_generator.state
+    core.on_image(_frame(_scene(rng, 0, 0, (60, 50)), 0))
+    rng.bit_generator.state = state
+    cues = core.on_image(_frame(_scene(rng, -4, 1, (60, 50)), 1))
+    assert cues.flow_centers_px.shape == (24, 2)
+    np.testing.assert_array_equal(cues.compensated_flow_px, cues.flow_px)
+
+
+def test_windows_scale_with_resolution() -> None:
+    core = VisionCore(_description(width_px=320, height_px=240))
+    assert (core.window_px, core.search_px) == (16, 32)
+
+
+def test_target_is_tracked_from_its_blob(rng: np.random.Generator) -> None:
+    core = VisionCore(_description())
+    for index, x in enumerate((50, 54, 58)):
+        rgb = np.repeat(texture(rng, 120, 160)[:, :, None], 3, 2)
+        rgb[40:60, x - 10 : x + 10] = (0, 60, 220)
+        cues = core.on_image(_frame(np.ascontiguousarray(rgb), index))
+    (target,) = cues.targets
+    assert not target.lost
+    assert target.center_px == pytest.approx((58 - 0.5, 49.5), abs=1.5)
+
+
+def test_bad_frames_are_refused_and_counted(rng: np.random.Generator) -> None:
+    core = VisionCore(_description())
+    good = _scene(rng, 0, 0, (60, 50))
+    bad = {
+        "wrong_size": np.zeros((100, 160, 3), np.uint8),
+        "wrong_dtype": np.zeros((120, 160, 3), np.uint16),
+        "empty": np.zeros((0, 0, 3), np.uint8),
+    }
+    for reason, pixels in bad.items():
+        frame = _frame(good, 0).model_copy(update={"image": pixels})
+        with pytest.raises(FrameError, match=reason):
+            core.on_image(frame)
+    other = _frame(good, 0).model_copy(update={"robot": "r2"})
+    with pytest.raises(FrameError):
+        core.on_image(other)
+    assert core.refused == {"wrong_size": 1, "wrong_dtype": 1, "empty": 1, "wrong_robot": 1}
+    assert core.on_image(_frame(good, 1)).frame_index == 1
+    with pytest.raises(ValueError):
+        core.set_static_flow("walk", np.zeros((24, 2)))
