@@ -44,3 +44,4 @@ def make(body: Body, spec: RobotSpec) -> Firmware:
 
 
 register("wheels", "sim.firmware.wheels:Wheels")
+register("humanoid", "sim.firmware.humanoid.firmware:Humanoid")
