@@ -1,0 +1,142 @@
+"""The sim on the bus: a thin adapter that maps keys to :class:`sim.core.SimCore` calls.
+
+Commands and fixtures are handled between control ticks in the sim's own thread, so the core
+needs no locks; while a robot waits for its brain the loop blocks on the bus instead of
+spinning. ``--realtime`` sleeps so that sim time never runs ahead of the wall clock.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+
+from pydantic import Field
+from pydantic_settings import SettingsConfigDict
+
+from schemas import keys
+from schemas.base import Message
+from schemas.commands import PrimitiveCommand, SimFixture
+from services.runtime import Node, Publisher, ServiceSettings, open_node
+from sim.core import Outgoing, SimCore, robot_placements
+from sim.world import load_world
+
+log = logging.getLogger("visuomotor.sim")
+
+
+class SimSettings(ServiceSettings):
+    """Settings of the sim service (env prefix ``VM_SIM_``)."""
+
+    model_config = SettingsConfigDict(env_prefix="VM_SIM_", extra="forbid")
+
+    robot: str = Field(default="all", description="The sim serves every robot of its world.")
+    layout: str = Field(
+        default="pass", description="World layout: a name in sim/worlds/ or a TOML path."
+    )
+    robots: list[str] = Field(
+        default_factory=list,
+        description="Robots as 'name=spec' or a spec name/path (--robot-spec); empty: the "
+        "layout's robots.",
+    )
+    seed: int = Field(default=0, ge=0, description="One seed gives one run (texture, layout).")
+    realtime: bool = Field(default=False, description="Pace sim time to the wall clock.")
+    gui: bool = Field(default=False, description="Open a pybullet window.")
+    silent_timeout_s: float = Field(
+        default=10.0, gt=0.0, description="Wall seconds a waiting brain may stay silent."
+    )
+    startup_timeout_s: float = Field(
+        default=60.0, gt=0.0, description="Wall seconds to wait for a brain's first command."
+    )
+    max_primitive_s: float = Field(
+        default=20.0, gt=0.0, description="Sim seconds after which a primitive is stopped."
+    )
+    hold_s: float = Field(
+        default=0.5, gt=0.0, description="Sim seconds of safe stop given to a silent brain."
+    )
+
+
+def build_core(
+    settings: SimSettings, wall_clock_s: Callable[[], float] = time.monotonic
+) -> SimCore:
+    """The core the settings describe."""
+    world = robot_placements(load_world(settings.layout), settings.robots)
+    return SimCore(
+        world,
+        seed=settings.seed,
+        world_name=settings.world,
+        wall_clock_s=wall_clock_s,
+        silent_timeout_s=settings.silent_timeout_s,
+        startup_timeout_s=settings.startup_timeout_s,
+        max_primitive_s=settings.max_primitive_s,
+        hold_s=settings.hold_s,
+        gui=settings.gui,
+    )
+
+
+class SimService:
+    """Binds a core to a node: subscriptions, the description queryables, publishing."""
+
+    def __init__(self, node: Node, core: SimCore, realtime: bool = False) -> None:
+        self.node = node
+        self.core = core
+        self.realtime = realtime
+        self._publishers: dict[str, Publisher[Message]] = {}
+        world = core.world_name
+        for robot in core.robots:
+            node.subscribe(
+                keys.cmd(world, robot),
+                PrimitiveCommand,
+                lambda cmd, robot=robot: self.publish(core.command(cmd, robot)),
+            )
+            node.serve(keys.description(world, robot), lambda robot=robot: core.description(robot))
+        node.subscribe(keys.fixture(world), SimFixture, lambda f: self.publish(core.fixture(f)))
+        self._wall_start_s = time.monotonic()
+        self._sim_start_s = core.sim_time_s
+        self.publish([core.referee_state()])
+
+    def publish(self, out: Outgoing) -> None:
+        """Put every message on its key."""
+        for key, message in out:
+            publisher = self._publishers.get(key)
+            if publisher is None:
+                publisher = self.node.publisher(key, type(message))
+                self._publishers[key] = publisher
+            publisher.put(message)
+
+    def run_once(self, wait_s: float = 0.01) -> bool:
+        """Handle what arrived, advance one tick if allowed; True when the sim advanced."""
+        self.node.drain()
+        before = self.core.sim_time_s
+        self.publish(self.core.step())
+        advanced = self.core.sim_time_s > before
+        if not advanced:
+            self.node.spin_once(timeout_s=wait_s)
+        elif self.realtime:
+            ahead_s = (self.core.sim_time_s - self._sim_start_s) - (
+                time.monotonic() - self._wall_start_s
+            )
+            if ahead_s > 0:
+                time.sleep(ahead_s)
+        return advanced
+
+    def run(self) -> None:
+        """Until the node is stopped (SIGINT/SIGTERM)."""
+        while not self.node.stop_event.is_set():
+            self.run_once()
+
+
+def main(settings: SimSettings) -> None:
+    """Run the sim service until SIGINT/SIGTERM."""
+    core = build_core(settings)
+    try:
+        with open_node("sim", settings) as node:
+            log.info(
+                "sim: world %s, layout %s, robots %s, seed %d",
+                settings.world,
+                settings.layout,
+                sorted(core.robots),
+                settings.seed,
+            )
+            SimService(node, core, settings.realtime).run()
+    finally:
+        core.close()
