@@ -1,0 +1,1 @@
+"""CLI, the built-in compose launcher, experiment phases, recorder and reports."""

@@ -1,0 +1,222 @@
+"""The `visuomotor` command: launch the graph, inspect the bus, run services and scenarios."""
+
+from __future__ import annotations
+
+import importlib
+import json
+import signal
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.live import Live
+from rich.table import Table
+
+from orchestrator import compose, inspect
+from orchestrator.launcher import Launcher
+from schemas import keys
+from services.runtime import ZenohBus, zenoh_config
+from services.runtime import router as zrouter
+
+REPO = Path(__file__).resolve().parents[1]
+DEFAULT_COMPOSE = REPO / "compose" / "process-compose.yaml"
+
+app = typer.Typer(help=__doc__, no_args_is_help=True, add_completion=False)
+schemas_app = typer.Typer(help="Message schemas.", no_args_is_help=True)
+probe_app = typer.Typer(help="Readiness probes for the compose file.", no_args_is_help=True)
+app.add_typer(schemas_app, name="schemas")
+app.add_typer(probe_app, name="probe")
+console = Console()
+
+ZenohOpt = Annotated[
+    Path | None, typer.Option("--zenoh-config", help="Zenoh JSON5 config (else $VM_ZENOH_CONFIG).")
+]
+WorldOpt = Annotated[str, typer.Option(help="World name (second key chunk).")]
+
+
+def _bus(config: Path | None) -> ZenohBus:
+    return ZenohBus(zenoh_config.load(config))
+
+
+@app.command()
+def up(
+    file: Annotated[Path, typer.Option("--file", "-f", help="Compose file.")] = DEFAULT_COMPOSE,
+    only: Annotated[list[str] | None, typer.Option(help="Run only these (and their deps).")] = None,
+    exclude: Annotated[
+        list[str] | None, typer.Option("--except", help="Leave these out (run elsewhere).")
+    ] = None,
+    swap: Annotated[
+        list[str] | None, typer.Option(help="NAME=COMMAND: run another command for NAME.")
+    ] = None,
+) -> None:
+    """Run the compose graph with the built-in launcher (like `process-compose up`)."""
+    swaps = dict(s.split("=", 1) for s in swap or [])
+    launcher = Launcher(compose.load(file), only=only, exclude=exclude, swaps=swaps)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: launcher.stop())
+    raise typer.Exit(launcher.run())
+
+
+#: Service commands: name → (module with ``main(settings)``, its settings class).
+SERVICES: dict[str, tuple[str, str]] = {
+    "sim": ("sim.service", "SimSettings"),
+    "vision": ("services.vision.service", "VisionSettings"),
+}
+
+
+def _service_command(name: str, module: str, settings_name: str) -> None:
+    @app.command(
+        name,
+        help=f"Run the {name} service; options are its settings (`visuomotor {name} --help`).",
+        context_settings={"allow_extra_args": True, "ignore_unknown_options": True},
+        add_help_option=False,
+    )
+    def run_service(ctx: typer.Context) -> None:
+        mod = importlib.import_module(module)
+        settings_cls = getattr(mod, settings_name)
+        settings = settings_cls(
+            _cli_parse_args=list(ctx.args),
+            _cli_prog_name=f"visuomotor {name}",
+            _cli_kebab_case=True,
+            _cli_implicit_flags=True,
+        )
+        mod.main(settings)
+
+
+for _name, (_module, _settings) in SERVICES.items():
+    _service_command(_name, _module, _settings)
+
+
+@app.command()
+def router() -> None:
+    """Run the loopback zenoh router ($VM_ZENOH_ENDPOINT, default tcp/127.0.0.1:7447)."""
+    zrouter.serve()
+
+
+@probe_app.command("router")
+def probe_router() -> None:
+    """Exit 0 when the loopback router accepts a client."""
+    raise typer.Exit(0 if zrouter.reachable() else 1)
+
+
+@probe_app.command("alive")
+def probe_alive(
+    service: str, robot: str, world: WorldOpt = "default", zenoh: ZenohOpt = None
+) -> None:
+    """Exit 0 when SERVICE for ROBOT holds its liveliness token."""
+    bus = ZenohBus(zenoh_config.load(zenoh) if zenoh else zenoh_config.client_config(1000))
+    try:
+        found = bus.alive(keys.alive(world, service, robot), timeout_s=1.0)
+    finally:
+        bus.close()
+    raise typer.Exit(0 if found else 1)
+
+
+@schemas_app.command("export")
+def schemas_export(folder: Path) -> None:
+    """Write a JSON Schema per message and WIRE.md (the wire format) into FOLDER."""
+    from schemas.export import export
+
+    for path in export(folder):
+        console.print(f"wrote {path}")
+
+
+def _rate_table(rows: list[inspect.KeyRate]) -> Table:
+    table = Table("key", "model", "msgs", "Hz", "KiB/s")
+    for r in rows:
+        table.add_row(
+            r.key,
+            r.model,
+            str(r.messages),
+            f"{r.hz:.1f}",
+            f"{r.bytes / 1024 * r.hz / max(r.messages, 1):.1f}",
+        )
+    return table
+
+
+@app.command()
+def topics(
+    world: WorldOpt = "*",
+    seconds: Annotated[float, typer.Option(help="How long to listen (0: until Ctrl-C).")] = 3.0,
+    zenoh: ZenohOpt = None,
+) -> None:
+    """List live keys with their rates, like `ros2 topic hz`."""
+    bus = _bus(zenoh)
+    try:
+        meter = inspect.RateMeter(bus, keys.everything(world))
+        end = time.monotonic() + seconds if seconds > 0 else float("inf")
+        with Live(_rate_table([]), console=console, refresh_per_second=2) as live:
+            while time.monotonic() < end:
+                time.sleep(0.5)
+                live.update(_rate_table(meter.rates()))
+    except KeyboardInterrupt:
+        pass
+    finally:
+        bus.close()
+
+
+@app.command()
+def echo(
+    key: Annotated[str, typer.Argument(help="Key expression, wildcards allowed.")],
+    count: Annotated[int, typer.Option(help="Stop after this many (0: never).")] = 0,
+    zenoh: ZenohOpt = None,
+) -> None:
+    """Decode and print messages on KEY."""
+    bus, seen, done = _bus(zenoh), [0], threading.Event()
+
+    def show(sample_key: str, payload: bytes) -> None:
+        message = inspect.decode_any(sample_key, payload)
+        console.print(
+            f"[bold]{sample_key}[/bold]", json.dumps(inspect.summarize(message), default=str)
+        )
+        seen[0] += 1
+        if count and seen[0] >= count:
+            done.set()
+
+    try:
+        bus.subscribe(key, show)
+        done.wait()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        bus.close()
+
+
+@app.command()
+def health(world: WorldOpt = "*", zenoh: ZenohOpt = None) -> None:
+    """Show the counters of every live service."""
+    bus = _bus(zenoh)
+    try:
+        table = Table(
+            "service", "robot", "pid", "up s", "recv", "pub", "dropped", "errors", "last error"
+        )
+        for h in inspect.healths(bus, world):
+            if isinstance(h, str):
+                table.add_row(h)
+                continue
+            table.add_row(
+                h.service,
+                h.robot,
+                str(h.pid),
+                f"{h.uptime_s:.0f}",
+                str(h.received),
+                str(h.published),
+                str(h.dropped_invalid),
+                str(h.handler_errors),
+                h.last_error[:60],
+            )
+        console.print(table)
+    finally:
+        bus.close()
+
+
+def main() -> None:
+    app(prog_name="visuomotor")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
