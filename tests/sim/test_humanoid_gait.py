@@ -12,7 +12,7 @@ from sim.firmware.humanoid.ik import LegGeometry, leg_fk, leg_ik
 from sim.firmware.humanoid.motions import Gait, kick_phases, primitives, step_phases, trap_phases
 
 LEG = LegGeometry(thigh_m=0.1, shank_m=0.1)
-GAIT = Gait.from_body(LEG, hip_half_width_m=0.039, com_height_m=0.25, foot_centre_x_m=0.01)
+GAIT = Gait.from_body(LEG, 0.039, com_height_m=0.25, foot_centre_x_m=0.01, foot_length_m=0.08)
 DT_S = 1.0 / 120.0
 
 
@@ -45,7 +45,7 @@ def test_leg_ik_out_of_reach_keeps_the_knee_bent() -> None:
 
 
 def test_gait_timing_scales_with_the_pendulum() -> None:
-    taller = Gait.from_body(LEG, 0.039, com_height_m=0.36, foot_centre_x_m=0.0)
+    taller = Gait.from_body(LEG, 0.039, 0.36, foot_centre_x_m=0.0, foot_length_m=0.08)
     assert taller.step_s / GAIT.step_s == pytest.approx(math.sqrt(0.36 / 0.25))
     assert 0.25 < GAIT.step_s < 0.35
 

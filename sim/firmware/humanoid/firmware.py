@@ -17,13 +17,17 @@ from schemas.commands import PrimitiveSpec
 from sim.body import Body
 from sim.firmware.humanoid.gait import BOTH, LEFT, RIGHT, Plan, plan_motion, smooth_step
 from sim.firmware.humanoid.ik import LEG_JOINTS, LegGeometry, leg_ik
-from sim.firmware.humanoid.motions import Gait, Primitive, primitives
+from sim.firmware.humanoid.motions import Gait, Primitive, hold_phases, primitives
 from sim.spec import RobotSpec, SpecError
 
 TILT_GAIN = 1.0
 """Ankle angle per radian of torso tilt."""
 TILT_RATE_GAIN_S = 0.05
 """Ankle angle per rad/s of torso tilt rate."""
+STANCE_TOLERANCE_RAD = 0.05
+"""A primitive started further than this from the stance (after a reset, at power-on) first
+blends the joints into it for STAND_BLEND_S and settles, so any primitive is safe to start."""
+STAND_BLEND_S = 0.8
 
 
 class Humanoid:
@@ -51,7 +55,6 @@ class Humanoid:
         foot = spec.feet[LEFT]
         self.ankle_height_m = -foot.sole_z_m
         self._hip_half_width_m = abs(hip[1])
-        self._cop_centre_y_m = [float(np.mean([p[1] for p in f.sensors_xy_m])) for f in spec.feet]
         com_in_root = com_in_root_m(body)
         self._com_from_hips_xy_m = np.array([com_in_root[0] - hip[0], com_in_root[1]])
         self.gait = Gait.from_body(
@@ -61,6 +64,7 @@ class Humanoid:
                 self.ankle_height_m + 0.85 * self.leg.length_m + com_in_root[2] - hip[2]
             ),
             foot_centre_x_m=spec.link(foot.link).xyz_m[0],
+            foot_length_m=float(np.ptp([p[0] for p in foot.sensors_xy_m])),
         )
         self._table = primitives(self.gait)
         self._targets = np.zeros(len(order))
@@ -70,8 +74,11 @@ class Humanoid:
         self._tick = 0
         self._start_angles = np.zeros(len(order))
         self._tilt_prev = np.zeros(2)
+        self._cop_centre_y_m = [float(np.mean([p[1] for p in f.sensors_xy_m])) for f in spec.feet]
         self._cop_roll_rad = np.zeros(2)
-        body.initial_joint_angles_rad = self.stance_angles_rad()
+        self._blend_s = 0.0
+        self._stance_rad = self.stance_angles_rad()
+        body.initial_joint_angles_rad = self._stance_rad
 
     # --- the Firmware protocol ---------------------------------------------------------
     def primitives(self) -> list[PrimitiveSpec]:
@@ -87,6 +94,8 @@ class Humanoid:
         self._plan = None
         self._tick = 0
         self._start_angles = self.body.joint_state()[0]
+        off_stance = np.abs(self._start_angles - self._stance_rad).max() > STANCE_TOLERANCE_RAD
+        self._blend_s = STAND_BLEND_S if off_stance else 0.0
         self._tilt_prev = np.array(self.body.roll_pitch_rad())
         self._cop_roll_rad[:] = 0.0
 
@@ -100,8 +109,8 @@ class Humanoid:
         self._set_legs(plan, k)
         self._balance(plan, k, dt_s)
         elapsed_s = self._tick * dt_s
-        if elapsed_s < self._running.blend_s:
-            a = float(smooth_step(np.array(elapsed_s / self._running.blend_s)))
+        if elapsed_s < self._blend_s:
+            a = float(smooth_step(np.array(elapsed_s / self._blend_s)))
             self._targets = (1.0 - a) * self._start_angles + a * self._targets
         self.body.command_positions(self._targets)
         self._tick += 1
@@ -113,8 +122,9 @@ class Humanoid:
     def stop(self) -> None:
         """Abandon the primitive and hold the stance."""
         self._running = None
+        self._blend_s = 0.0
         self._plan = None
-        self.body.command_positions(self.stance_angles_rad())
+        self.body.command_positions(self._stance_rad)
 
     def fallen(self) -> bool:
         """True when the torso tilts past the spec's limit."""
@@ -132,6 +142,8 @@ class Humanoid:
     ) -> Plan:
         gait = self.gait
         phases = primitive.phases(self._params if params is None else params)
+        if self._blend_s > 0.0:
+            phases = hold_phases(gait, STAND_BLEND_S + 0.4) + phases
         start = gait.stance()
         return plan_motion(
             (start[LEFT], start[RIGHT]), gait.mid(*start), phases, dt_s, gait.com_height_m
@@ -161,8 +173,8 @@ class Humanoid:
         support = int(plan.support[k])
         feet = (LEFT, RIGHT) if support == BOTH else (support,)
         if self._running is not None and self._running.cop_feedback and support != BOTH:
-            _, cops = self.body.foot_sensors()
-            error_m = cops[support, 1] - self._cop_centre_y_m[support]
+            # y0_CoP is the middle of the sensors, where the plan puts the ZMP.
+            error_m = self.body.foot_sensors()[1][support, 1] - self._cop_centre_y_m[support]
             self._cop_roll_rad[support] -= self.cop_gain_rad_per_m_s * error_m * dt_s
         for foot in feet:
             slots = self._leg_slots[foot]

@@ -34,6 +34,7 @@ class Gait:
     hip_below_m: float
     """Walking height: vertical hip-to-ankle distance."""
     foot_centre_x_m: float
+    foot_length_m: float
     max_stride_m: float
     max_side_m: float
     max_turn_rad: float
@@ -43,7 +44,12 @@ class Gait:
 
     @classmethod
     def from_body(
-        cls, leg: LegGeometry, hip_half_width_m: float, com_height_m: float, foot_centre_x_m: float
+        cls,
+        leg: LegGeometry,
+        hip_half_width_m: float,
+        com_height_m: float,
+        foot_centre_x_m: float,
+        foot_length_m: float,
     ) -> Gait:
         """A gait scaled to the body: lengths by leg length, times by the pendulum constant."""
         length = leg.length_m
@@ -56,6 +62,7 @@ class Gait:
             stance_half_width_m=1.15 * hip_half_width_m,
             hip_below_m=0.85 * length,
             foot_centre_x_m=foot_centre_x_m,
+            foot_length_m=foot_length_m,
             max_stride_m=0.25 * length,
             max_side_m=0.15 * length,
             max_turn_rad=0.3,
@@ -130,12 +137,17 @@ def kick_phases(gait: Gait, kicker: int, hip_yaw_rad: float) -> list[Phase]:
 
 
 def trap_phases(gait: Gait, trapper: int, reach_m: float) -> list[Phase]:
-    """Put one foot out sideways by ``reach_m`` and crouch over it, hold, then come back."""
+    """Put one foot out sideways by ``reach_m`` (and half a foot forward) and crouch over it,
+    hold, then come back."""
     support = RIGHT - trapper
     stance = gait.stance()
     side = 1.0 if trapper == LEFT else -1.0
     home = stance[trapper]
-    out = FootPose(home.x_m, home.y_m + side * reach_m, 0.0)
+    # Forward as well as out. The stopped ball rests against the shank, over the toe, so the
+    # foot first slides back from under it, barely lifted, then steps home: lifting it at once
+    # would flick the ball on.
+    out = FootPose(home.x_m + gait.foot_length_m / 2, home.y_m + side * reach_m, 0.0)
+    withdrawn = FootPose(home.x_m, out.y_m, 0.0)
     spread = [out, stance[support]] if trapper == LEFT else [stance[support], out]
     on_support = gait.centre(stance[support])
     crouch = 0.1 * gait.leg.length_m
@@ -145,6 +157,7 @@ def trap_phases(gait: Gait, trapper: int, reach_m: float) -> list[Phase]:
         Phase(0.5 * gait.step_s, gait.mid(*spread), pelvis_drop_m=crouch),
         Phase(gait.trap_hold_s, gait.mid(*spread), pelvis_drop_m=crouch),
         Phase(gait.shift_s, on_support),
+        Phase(gait.swing_s, on_support, trapper, withdrawn, 0.2 * gait.lift_m),
         Phase(gait.swing_s, on_support, trapper, home, gait.lift_m),
         Phase(gait.shift_s, gait.mid(*stance)),
     ]
@@ -161,8 +174,6 @@ class Primitive:
 
     spec: PrimitiveSpec
     phases: Callable[[dict[str, float]], list[Phase]]
-    blend_s: float = 0.0
-    """Time to blend from the measured joint angles into the plan (for getting up from anywhere)."""
     cop_feedback: bool = False
 
 
@@ -241,8 +252,7 @@ def primitives(gait: Gait) -> dict[str, Primitive]:
         )
     table["stand"] = Primitive(
         PrimitiveSpec(name="stand", module="idle", meaning="from any posture to the stance"),
-        lambda p: hold_phases(gait, 1.2),
-        blend_s=0.8,
+        lambda p: hold_phases(gait, 0.5),
     )
     table["idle"] = Primitive(
         PrimitiveSpec(
