@@ -244,8 +244,8 @@ class SimCore:
         if target not in self.robots:
             return [self._event("refused", target, f"no robot {target!r} in this world")]
         if cmd.robot != target:
-            reason = f"command names robot {cmd.robot!r} but came on {target!r}'s key"
-            return [self._status(target, cmd.seq, cmd.primitive, "refused", reason)]
+            wrong = f"command names robot {cmd.robot!r} but came on {target!r}'s key"
+            return [self._status(target, cmd.seq, cmd.primitive, "refused", wrong)]
         r = self.robots[target]
         reason = self.lockstep.busy_reason(target) or r.description.refuse(cmd)
         if reason:

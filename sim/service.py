@@ -10,6 +10,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Callable
+from functools import partial
 
 from pydantic import Field
 from pydantic_settings import SettingsConfigDict
@@ -83,16 +84,21 @@ class SimService:
         self._publishers: dict[str, Publisher[Message]] = {}
         world = core.world_name
         for robot in core.robots:
-            node.subscribe(
-                keys.cmd(world, robot),
-                PrimitiveCommand,
-                lambda cmd, robot=robot: self.publish(core.command(cmd, robot)),
-            )
-            node.serve(keys.description(world, robot), lambda robot=robot: core.description(robot))
-        node.subscribe(keys.fixture(world), SimFixture, lambda f: self.publish(core.fixture(f)))
+            node.subscribe(keys.cmd(world, robot), PrimitiveCommand, self._on_command(robot))
+            node.serve(keys.description(world, robot), partial(core.description, robot))
+        node.subscribe(keys.fixture(world), SimFixture, self._on_fixture)
         self._wall_start_s = time.monotonic()
         self._sim_start_s = core.sim_time_s
         self.publish([core.referee_state()])
+
+    def _on_command(self, robot: str) -> Callable[[PrimitiveCommand], None]:
+        def handle(cmd: PrimitiveCommand) -> None:
+            self.publish(self.core.command(cmd, robot))
+
+        return handle
+
+    def _on_fixture(self, fixture: SimFixture) -> None:
+        self.publish(self.core.fixture(fixture))
 
     def publish(self, out: Outgoing) -> None:
         """Put every message on its key."""

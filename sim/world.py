@@ -131,8 +131,8 @@ def noise_texture(seed: int, size_px: int, blob_px: float) -> np.ndarray:
     rng = np.random.default_rng(seed)
     grey = np.zeros((size_px, size_px), dtype=np.float32)
     for octave in range(4):
-        layer = rng.random((size_px, size_px)).astype(np.float32)
-        layer = cv2.GaussianBlur(layer, (0, 0), blob_px * 2**octave)
+        noise = rng.random((size_px, size_px)).astype(np.float32)
+        layer = cv2.GaussianBlur(noise, (0, 0), blob_px * 2**octave)
         grey += (layer - layer.mean()) / max(float(layer.std()), 1e-6)
     grey = np.clip(0.5 + grey / (2.0 * float(np.abs(grey).max())) * 1.6, 0.0, 1.0)
     tint = np.array([1.0, 0.97, 0.92], dtype=np.float32)
