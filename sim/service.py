@@ -39,6 +39,11 @@ class SimSettings(ServiceSettings):
         description="Robots as 'name=spec' or a spec name/path (--robot-spec); empty: the "
         "layout's robots.",
     )
+    robot_spec: list[str] = Field(
+        default_factory=list,
+        description="More robots from spec files (--robot-spec PATH, repeatable); added to "
+        "robots, and like them they replace the layout's robots.",
+    )
     seed: int = Field(default=0, ge=0, description="One seed gives one run (texture, layout).")
     realtime: bool = Field(default=False, description="Pace sim time to the wall clock.")
     gui: bool = Field(default=False, description="Open a pybullet window.")
@@ -60,7 +65,8 @@ def build_core(
     settings: SimSettings, wall_clock_s: Callable[[], float] = time.monotonic
 ) -> SimCore:
     """The core the settings describe."""
-    world = robot_placements(load_world(settings.layout), settings.robots)
+    robots = [*settings.robots, *settings.robot_spec]
+    world = robot_placements(load_world(settings.layout), robots)
     return SimCore(
         world,
         seed=settings.seed,

@@ -35,7 +35,11 @@ def _nodes(core: SimCore) -> tuple[SimService, Node]:
 
 
 def test_settings_build_a_core_with_a_spec_path(tmp_path: Path) -> None:
-    settings = SimSettings(layout="sketch", robots=[f"rover={REPO}/sim/robots/mobile.toml"])
+    spec = tmp_path / "rover.toml"
+    spec.write_text((REPO / "sim/robots/mobile.toml").read_text())
+    settings = SimSettings(
+        _cli_parse_args=["--layout", "sketch", "--robot-spec", str(spec)], _cli_kebab_case=True
+    )
     core = build_core(settings, FakeClock())
     try:
         assert list(core.robots) == ["rover"]
