@@ -7,7 +7,7 @@ import itertools
 import cv2
 import numpy as np
 import pytest
-from vision_scenes import texture
+from tests.vision.vision_scenes import texture
 
 from schemas.commands import CameraInfo, PrimitiveStatus, RobotDescription
 from schemas.sensors import CameraImage

@@ -5,7 +5,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import pytest
-from vision_scenes import texture
+from tests.vision.vision_scenes import texture
 
 from services.vision.flow import block_matching_flow, grid_centers, match_blocks
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from test_core import _description, _frame, _scene
+from tests.vision.test_core import _description, _frame, _scene
 
 from schemas import keys
 from schemas.codec import decode, encode

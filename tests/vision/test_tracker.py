@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from vision_scenes import paste, texture
+from tests.vision.vision_scenes import paste, texture
 
 from services.vision.tracker import FiveWindowTracker
 
