@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Annotated, ClassVar
+from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field
 
 #: A robot, world or service name: one key-expression chunk, no wildcards or separators.
 Name = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_\-.]+$")]
@@ -21,18 +21,14 @@ class Message(BaseModel):
     model_config = ConfigDict(
         extra="forbid", frozen=True, allow_inf_nan=False, arbitrary_types_allowed=True
     )
-    SCHEMA_VERSION: ClassVar[int] = 1
 
-    schema_version: int = Field(default=1, description="Version of this message's schema.")
+    schema_version: Literal[1] = Field(
+        default=1,
+        description="Version of this message's schema; a subclass that changes "
+        "its fields narrows this to its new version.",
+    )
     seq: int = Field(default=0, ge=0, description="Per-publisher sequence number.")
     stamp_s: float = Field(default=0.0, ge=0.0, description="Sim time in seconds.")
-
-    @field_validator("schema_version")
-    @classmethod
-    def _known_version(cls, version: int) -> int:
-        if version != cls.SCHEMA_VERSION:
-            raise ValueError(f"{cls.__name__} schema version {version} is not {cls.SCHEMA_VERSION}")
-        return version
 
 
 class Part(BaseModel):

@@ -75,6 +75,16 @@ def behavior_state(world: str, robot: str) -> str:
     return _robot(world, robot, "behavior", "state")
 
 
+def task(world: str, robot: str) -> str:
+    """Task requests (orchestrator → learner, qlearner): which behaviour to run or learn."""
+    return _robot(world, robot, "task", "request")
+
+
+def task_report(world: str, robot: str) -> str:
+    """Episode and progress reports (learner, qlearner → orchestrator)."""
+    return _robot(world, robot, "task", "report")
+
+
 def clock(world: str) -> str:
     """The sim clock."""
     return _join(world, "sim", "clock")
@@ -113,6 +123,16 @@ def alive(world: str, service: str, robot: str) -> str:
 def health(world: str, service: str, robot: str) -> str:
     """Queryable: counters of a service instance."""
     return _join(world, "health", service, robot)
+
+
+def bench_small(world: str, leg: str) -> str:
+    """Benchmark traffic with a small message (``leg``: ping or pong)."""
+    return _join(world, "bench", "small", leg)
+
+
+def bench_image(world: str, leg: str) -> str:
+    """Benchmark traffic with a camera image (``leg``: ping or pong)."""
+    return _join(world, "bench", "image", leg)
 
 
 def everything(world: str = "*") -> str:

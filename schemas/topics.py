@@ -20,6 +20,7 @@ from schemas.health import ServiceHealth
 from schemas.learning import BehaviorState, ModelAnnouncement, ModuleRequest, SelectorDecision
 from schemas.referee import RefereeEvent, RefereeState
 from schemas.sensors import CameraImage, Proprioception
+from schemas.tasks import TaskReport, TaskRequest
 
 #: Services that form a robot's brain; contract 1 limits what they may read.
 BRAIN_SERVICES = frozenset({"vision", "learner", "selector", "behavior", "qlearner"})
@@ -95,12 +96,22 @@ TOPICS: tuple[Topic, ...] = (
     ),
     _t("decision", keys.decision, SelectorDecision, {"selector"}, {"recorder"}),
     _t("behavior_state", keys.behavior_state, BehaviorState, {"behavior"}, {"recorder"}),
+    _t("task", keys.task, TaskRequest, {"orchestrator"}, {"learner", "qlearner"}),
+    _t(
+        "task_report",
+        keys.task_report,
+        TaskReport,
+        {"learner", "qlearner"},
+        {"orchestrator", "recorder"},
+    ),
     _t("clock", keys.clock, SimClock, {"sim"}, {"recorder"}),
     _t("fixture", keys.fixture, SimFixture, {"orchestrator"}, {"sim"}),
     _t("fixture_ack", keys.fixture_ack, FixtureAck, {"sim"}, {"orchestrator"}),
     _t("referee_state", keys.referee_state, RefereeState, {"sim"}, {"orchestrator", "recorder"}),
     _t("referee_event", keys.referee_event, RefereeEvent, {"sim"}, {"orchestrator", "recorder"}),
     _t("health", keys.health, ServiceHealth, {"*"}, {"orchestrator"}, queryable=True),
+    _t("bench_small", keys.bench_small, ModuleRequest, {"benchmark"}, {"benchmark"}),
+    _t("bench_image", keys.bench_image, CameraImage, {"benchmark"}, {"benchmark"}),
 )
 
 

@@ -1,0 +1,101 @@
+"""One valid instance of every bus model, so round-trip and bad-input tests cover them all."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from schemas.base import Message
+from schemas.commands import (
+    CameraInfo,
+    FixtureAck,
+    ParamSpec,
+    PrimitiveCommand,
+    PrimitiveSpec,
+    PrimitiveStatus,
+    RobotDescription,
+    SimClock,
+    SimFixture,
+)
+from schemas.cues import Blob, TrackedTarget, VisionCues
+from schemas.health import ServiceHealth
+from schemas.learning import BehaviorState, ModelAnnouncement, ModuleRequest, SelectorDecision
+from schemas.referee import BodyPose, RefereeEvent, RefereeState
+from schemas.sensors import CameraImage, Proprioception
+
+
+def example(model: type[Message], rng: np.random.Generator) -> Message:
+    """A valid ``model`` with random contents."""
+    flow = rng.normal(size=(24, 2)).astype(np.float32)
+    flow[3] = np.nan
+    makers = {
+        CameraImage: lambda: CameraImage(
+            robot="hoap1",
+            frame_index=3,
+            command_seq=2,
+            lens_id="fisheye",
+            image=rng.integers(0, 255, (120, 160, 3), dtype=np.uint8),
+        ),
+        Proprioception: lambda: Proprioception(
+            robot="hoap2",
+            command_seq=1,
+            joint_angles_rad=rng.normal(size=23),
+            joint_velocities_rad_s=rng.normal(size=23),
+            foot_forces_n=rng.random((2, 4)).astype(np.float32),
+            cop_in_foot_m=rng.normal(size=(2, 2)),
+            torso_roll_rad=0.01,
+        ),
+        PrimitiveCommand: lambda: PrimitiveCommand(
+            robot="hoap1", primitive="forward_walk_left", params={"stride_m": 0.03}
+        ),
+        PrimitiveStatus: lambda: PrimitiveStatus(
+            robot="hoap1", command_seq=4, primitive="kick_right", state="done", duration_s=0.6
+        ),
+        RobotDescription: lambda: RobotDescription(
+            robot="mobile",
+            spec_name="mobile",
+            body_kind="mobile",
+            joint_count=2,
+            height_m=0.2,
+            camera=CameraInfo(
+                width_px=160, height_px=120, lens_id="pinhole", fov_deg=60.0, period_s=0.1
+            ),
+            primitives=[
+                PrimitiveSpec(
+                    name="drive",
+                    module="drive",
+                    params=[ParamSpec(name="left", min=-2, max=2, unit="level", meaning="")],
+                )
+            ],
+        ),
+        SimClock: lambda: SimClock(step=10, running_robots=["hoap1"], waiting_robots=[]),
+        SimFixture: lambda: SimFixture(action="roll_ball", speed_m_s=0.5, heading_rad=3.1),
+        FixtureAck: lambda: FixtureAck(fixture_seq=3, ok=True),
+        VisionCues: lambda: VisionCues(
+            robot="hoap1",
+            frame_index=9,
+            command_seq=4,
+            blobs=[Blob(label="ball", center_px=(80.5, 60.0), area_px=30, bbox_px=(1, 2, 3, 4))],
+            flow_centers_px=rng.integers(0, 160, (24, 2)).astype(np.float32),
+            flow_px=flow,
+            compensated_flow_px=flow,
+            targets=[TrackedTarget(label="target", lost=False, center_px=(3, 4), size_px=9)],
+            latency_s=0.001,
+        ),
+        ModelAnnouncement: lambda: ModelAnnouncement(
+            robot="hoap1", model_name="som", version=2, path="som/v2.pt", sha256="a" * 64
+        ),
+        ModuleRequest: lambda: ModuleRequest(robot="hoap1", module="approach"),
+        SelectorDecision: lambda: SelectorDecision(
+            robot="hoap1", module="approach", candidates=["a", "b"], values={"a": 1.0}
+        ),
+        BehaviorState: lambda: BehaviorState(robot="hoap2", module="trap", state="waiting"),
+        RefereeState: lambda: RefereeState(
+            bodies=[BodyPose(name="ball", x_m=1, y_m=2, z_m=0.04, yaw_rad=0)]
+        ),
+        RefereeEvent: lambda: RefereeEvent(kind="fall", robot="hoap1"),
+        ServiceHealth: lambda: ServiceHealth(
+            service="vision", robot="hoap1", pid=1, uptime_s=3, received=5, published=4,
+            dropped_invalid=1,
+        ),
+    }
+    return makers[model]()

@@ -1,0 +1,124 @@
+"""The codec round-trips every model and every wire dtype, and refuses broken payloads."""
+
+from __future__ import annotations
+
+import msgpack
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
+from pydantic import BaseModel
+
+from schemas.codec import DecodeError, decode, encode
+from schemas.cues import VisionCues
+from schemas.ndarray import WIRE_DTYPES
+from schemas.sensors import CameraImage
+from schemas.topics import all_models
+from tests.schemas.examples import example
+
+
+def assert_same(a: object, b: object) -> None:
+    """Deep equality that treats arrays by value (NaN equal to NaN)."""
+    if isinstance(a, BaseModel):
+        assert type(a) is type(b)
+        for name in type(a).model_fields:
+            assert_same(getattr(a, name), getattr(b, name))
+    elif isinstance(a, np.ndarray):
+        assert isinstance(b, np.ndarray) and a.dtype == b.dtype and a.shape == b.shape
+        assert np.array_equal(a, b, equal_nan=a.dtype.kind == "f")
+    elif isinstance(a, list | tuple):
+        assert len(a) == len(b)  # type: ignore[arg-type]
+        for x, y in zip(a, b, strict=True):  # type: ignore[call-overload]
+            assert_same(x, y)
+    elif isinstance(a, dict):
+        assert a.keys() == b.keys()  # type: ignore[attr-defined]
+        for k in a:
+            assert_same(a[k], b[k])  # type: ignore[index]
+    else:
+        assert a == b
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    model=st.sampled_from(all_models()),
+    seed=st.integers(0, 2**32 - 1),
+    seq=st.integers(0, 2**62),
+    stamp_s=st.floats(0, 1e9, allow_nan=False),
+)
+def test_every_model_round_trips(model, seed, seq, stamp_s) -> None:
+    message = example(model, np.random.default_rng(seed)).model_copy(
+        update={"seq": seq, "stamp_s": stamp_s}
+    )
+    assert_same(decode(encode(message), model), message)
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    array=hnp.arrays(
+        dtype=st.sampled_from([np.dtype(d) for d in WIRE_DTYPES]),
+        shape=hnp.array_shapes(min_dims=1, max_dims=3, min_side=0, max_side=6),
+    )
+)
+def test_arrays_of_every_wire_dtype_round_trip(array: np.ndarray) -> None:
+    rng = np.random.default_rng(0)
+    cues = example(VisionCues, rng).model_copy(update={"flow_px": array})
+    back = decode(encode(cues), VisionCues)
+    assert_same(back.flow_px, array)
+
+
+def test_decode_is_zero_copy_and_read_only() -> None:
+    image = example(CameraImage, np.random.default_rng(1))
+    back = decode(encode(image), CameraImage)
+    assert not back.image.flags.writeable
+    assert not back.image.flags.owndata
+
+
+def _wire(message: BaseModel) -> dict:
+    return msgpack.unpackb(encode(message), raw=False)
+
+
+def _broken_image_payloads() -> dict[str, bytes]:
+    good = _wire(example(CameraImage, np.random.default_rng(2)))
+    short_data = dict(good, image=dict(good["image"], data=good["image"]["data"][:-1]))
+    wrong_shape = dict(good, image=dict(good["image"], shape=[120, 160, 4]))
+    bad_dtype = dict(good, image=dict(good["image"], dtype="<c16"))
+    missing = {k: v for k, v in good.items() if k != "robot"}
+    wrong_type = dict(good, frame_index="three")
+    extra = dict(good, secret=1)
+    grey = dict(good, image=dict(good["image"], shape=[120, 480]))
+    pack = msgpack.packb
+    return {
+        "truncated": encode(example(CameraImage, np.random.default_rng(3)))[:100],
+        "not msgpack": b"\xc1\xc1\xc1",
+        "not a map": pack([1, 2, 3]),
+        "bytes do not match shape": pack(short_data),
+        "shape does not match bytes": pack(wrong_shape),
+        "dtype off the wire list": pack(bad_dtype),
+        "missing field": pack(missing),
+        "wrong field type": pack(wrong_type),
+        "unknown field": pack(extra),
+        "not RGB": pack(grey),
+        "50 MB": b"\x00" * (50 * 1024 * 1024),
+    }
+
+
+@pytest.mark.parametrize("case", list(_broken_image_payloads()))
+def test_broken_payloads_raise_decode_error(case: str) -> None:
+    with pytest.raises(DecodeError):
+        decode(_broken_image_payloads()[case], CameraImage)
+
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf"), -float("inf")])
+def test_non_finite_scalars_are_refused(value: float) -> None:
+    wire = _wire(example(VisionCues, np.random.default_rng(4)))
+    wire["latency_s"] = value
+    with pytest.raises(DecodeError, match="latency_s"):
+        decode(msgpack.packb(wire), VisionCues)
+
+
+def test_wrong_schema_version_is_refused() -> None:
+    wire = _wire(example(CameraImage, np.random.default_rng(5)))
+    wire["schema_version"] = 99
+    with pytest.raises(DecodeError, match="schema_version"):
+        decode(msgpack.packb(wire), CameraImage)
