@@ -43,7 +43,7 @@ def serve(endpoint: str) -> None:
     bus = ZenohBus(zenoh_config.peer_config([endpoint], []))
     count = {"n": 0}
 
-    for size, (key_fn, model) in SIZES.items():
+    for key_fn, model in SIZES.values():
 
         def typed(key: str, payload: bytes, key_fn=key_fn, model=model) -> None:
             bus.put(key_fn(WORLD, "pong"), encode(decode(payload, model)))

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import signal
 import subprocess
 import sys
@@ -133,11 +132,12 @@ def test_cycles_and_unknown_dependencies_are_refused(tmp_path: Path) -> None:
 
 
 def _alive(pid: int) -> bool:
+    """True for a running process; a killed zombie waiting for init to reap it is not."""
     try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except FileNotFoundError:
         return False
-    return True
+    return "\nState:\tZ" not in status
 
 
 def test_ctrl_c_stops_every_process_group_with_no_orphan(tmp_path: Path) -> None:

@@ -20,7 +20,8 @@ KEY = keys.camera("w", "hoap1")
 @pytest.fixture
 def pair() -> tuple[Node, Node]:
     broker = MemoryBroker()
-    return Node(MemoryBus(broker), "sim", "all", "w"), Node(MemoryBus(broker), "vision", "hoap1", "w")
+    sim = Node(MemoryBus(broker), "sim", "all", "w")
+    return sim, Node(MemoryBus(broker), "vision", "hoap1", "w")
 
 
 def test_each_bad_payload_is_dropped_and_the_next_valid_one_handled(pair, caplog) -> None:

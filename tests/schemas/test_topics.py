@@ -37,9 +37,9 @@ def test_no_key_string_is_formatted_outside_schemas_keys() -> None:
         if path == ROOT / "schemas" / "keys.py":
             continue
         for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.Constant) and isinstance(node.value, str):
-                if node.value.startswith(f"{keys.ROOT}/"):
-                    offenders.append(f"{path.relative_to(ROOT)}:{node.lineno}")
+            is_text = isinstance(node, ast.Constant) and isinstance(node.value, str)
+            if is_text and node.value.startswith(f"{keys.ROOT}/"):
+                offenders.append(f"{path.relative_to(ROOT)}:{node.lineno}")
     assert not offenders, f"key strings outside schemas/keys.py: {offenders}"
 
 
