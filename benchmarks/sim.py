@@ -1,9 +1,13 @@
-"""Sim throughput: the mobile robot taking random actions, camera at 10 Hz, in lockstep over zenoh.
+"""Sim throughput in lockstep over zenoh, cameras at 10 Hz.
 
-Two zenoh peer sessions on loopback (no router): the sim service in a thread, and a stand-in
-brain that answers every ``done`` with a random action. Prints one JSON object last::
+``sketch``: the mobile robot taking random actions. ``pass``: both humanoids walking random
+primitives at once (random parameters in range; a stand-in brain that drifts more than 0.3 m
+from its start walks back, steering by the referee's ground truth, which no real brain reads).
+Zenoh peer sessions on loopback (no router): the sim service in a thread, and stand-in brains
+that answer every ``done`` with the next command. Prints one JSON object last::
 
     .venv/bin/python benchmarks/sim.py --scenario sketch --actions 300
+    .venv/bin/python benchmarks/sim.py --scenario pass --actions 200
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ import socket
 import sys
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 # This script is called sim.py like the package it measures: keep its own folder off the path.
@@ -27,7 +32,10 @@ from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription
 from schemas.sensors import CameraImage  # noqa: E402
 from services.runtime import Node, ZenohBus  # noqa: E402
 from services.runtime.zenoh_config import peer_config  # noqa: E402
+from sim.core import SimCore  # noqa: E402
 from sim.service import SimService, SimSettings, build_core  # noqa: E402
+
+HOME_RADIUS_M = 0.3
 
 
 def _free_port() -> int:
@@ -106,13 +114,132 @@ def run(scenario: str, actions: int, seed: int) -> dict[str, object]:
         core.close()
 
 
+class _Walker:
+    """A stand-in humanoid brain: random approach primitives, back home when it strays."""
+
+    def __init__(self, core: SimCore, brain: Node, world: str, robot: str, seed: int) -> None:
+        self.core, self.robot = core, robot
+        self.body = core.robots[robot].body
+        self.home_xy_m = self.body.base_pose()[0][:2].copy()
+        description = brain.wait_for(keys.description(world, robot), RobotDescription)
+        self.approach = [p for p in description.primitives if p.module == "approach"]
+        self.rng = np.random.default_rng(seed)
+        self.cmd = brain.publisher(keys.cmd(world, robot), PrimitiveCommand)
+        self.sent = 0
+        self.falls = 0
+
+    def send(self) -> None:
+        """The next command: ``stand`` first, then random steps that stay near home."""
+        self.sent += 1
+        if self.sent == 1:
+            self.cmd.put(PrimitiveCommand(seq=self.sent, robot=self.robot, primitive="stand"))
+            return
+        position, _ = self.body.base_pose()
+        away = self.home_xy_m - position[:2]
+        bearing = float(np.angle(complex(*away))) - self.body.yaw_rad()
+        bearing = float(np.angle(np.exp(1j * bearing)))
+        if np.hypot(*away) > HOME_RADIUS_M and abs(bearing) > 0.3:
+            name, params = f"curve_walk_{'left' if bearing > 0 else 'right'}", (0.2, 1.0)
+        elif np.hypot(*away) > HOME_RADIUS_M:
+            name, params = "forward_walk_left", (1.0, 0.0)
+        else:
+            primitive = self.approach[int(self.rng.integers(len(self.approach)))]
+            name = primitive.name
+            params = tuple(self.rng.uniform(p.min, p.max) for p in primitive.params)
+        spec = next(p for p in self.approach if p.name == name)
+        values = {p.name: float(v) for p, v in zip(spec.params, params, strict=True)}
+        self.cmd.put(
+            PrimitiveCommand(seq=self.sent, robot=self.robot, primitive=name, params=values)
+        )
+
+
+def run_pass(actions: int, seed: int) -> dict[str, object]:
+    """Both humanoids walk ``actions`` random primitives each, in lockstep through the bus."""
+    settings = SimSettings(world="bench", layout="pass", seed=seed)
+    core = build_core(settings)
+    robots = [name for name, r in core.robots.items() if r.spec.kind == "humanoid"]
+    render_s: dict[str, list[float]] = {name: [] for name in robots}
+    for name in robots:
+        body = core.robots[name].body
+        body.camera_image = _timed(body.camera_image, render_s[name])  # type: ignore[method-assign]
+    endpoint = f"tcp/127.0.0.1:{_free_port()}"
+    sim_node = Node(ZenohBus(peer_config([endpoint], [])), "sim", "all", settings.world)
+    brains = {
+        r: Node(ZenohBus(peer_config([], [endpoint])), "behavior", r, settings.world)
+        for r in robots
+    }
+    service = SimService(sim_node, core)
+    thread = threading.Thread(target=service.run, daemon=True)
+    finished: set[str] = set()
+    try:
+        walkers = {
+            r: _Walker(core, brains[r], settings.world, r, seed + i) for i, r in enumerate(robots)
+        }
+
+        def on_status(status: PrimitiveStatus) -> None:
+            walker = walkers[status.robot]
+            if status.state == "fallen":
+                walker.falls += 1
+            if status.state in ("done", "timeout", "fallen", "refused"):
+                if walker.sent > actions:
+                    finished.add(status.robot)
+                # Keep every robot busy until all are done: the lockstep waits for an idle one.
+                if len(finished) < len(walkers):
+                    walker.send()
+
+        for r, brain in brains.items():
+            brain.subscribe(keys.primitive_status(settings.world, r), PrimitiveStatus, on_status)
+        time.sleep(0.5)  # let the subscriptions meet
+        thread.start()
+        wall_start = time.perf_counter()
+        sim_start, steps_start = core.sim_time_s, core.physics_steps
+        for walker in walkers.values():
+            walker.send()
+        while len(finished) < len(robots):
+            for brain in brains.values():
+                brain.spin_once(timeout_s=0.01)
+        wall_s = time.perf_counter() - wall_start
+        sim_s = core.sim_time_s - sim_start
+        return {
+            "scenario": "pass",
+            "sim_s_per_wall_s": round(sim_s / wall_s, 2),
+            "render_ms": {r: round(1000.0 * float(np.mean(render_s[r])), 2) for r in robots},
+            "physics_steps_per_s": round((core.physics_steps - steps_start) / wall_s),
+            "falls": sum(w.falls for w in walkers.values()),
+            "primitives": sum(w.sent - 1 for w in walkers.values()),  # stand excluded
+            "frames": {r: len(render_s[r]) for r in robots},
+            "sim_s": round(sim_s, 3),
+            "wall_s": round(wall_s, 3),
+        }
+    finally:
+        sim_node.stop()
+        thread.join(timeout=5.0)
+        for brain in brains.values():
+            brain.close()
+        sim_node.close()
+        core.close()
+
+
+def _timed(render: Callable[[], np.ndarray], into: list[float]) -> Callable[[], np.ndarray]:
+    def timed() -> np.ndarray:
+        started = time.perf_counter()
+        image = render()
+        into.append(time.perf_counter() - started)
+        return image
+
+    return timed
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--scenario", default="sketch", help="world layout in sim/worlds/")
     parser.add_argument("--actions", type=int, default=300)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
-    print(json.dumps(run(args.scenario, args.actions, args.seed)))
+    if args.scenario == "pass":
+        print(json.dumps(run_pass(args.actions, args.seed)))
+    else:
+        print(json.dumps(run(args.scenario, args.actions, args.seed)))
 
 
 if __name__ == "__main__":

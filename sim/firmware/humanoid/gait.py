@@ -164,7 +164,9 @@ def _lipm_solver(samples: int, dt_s: float, com_height_m: float) -> np.ndarray:
     padded[_REST_PAD + samples :, -1] = 1.0
     ends = np.vstack([padded[:_REST_PAD], padded[-_REST_PAD:]])
     rhs = np.vstack([padded[1:-1], np.zeros((len(jerk), samples)), _PIN_WEIGHT * ends])
-    solution = np.linalg.lstsq(system, rhs, rcond=None)[0]
+    # Normal equations: the system is well conditioned (pins and jerk rows regularise it) and
+    # this is ~100× faster than lstsq, which matters for plans of a new length (idle, kick).
+    solution = np.linalg.solve(system.T @ system, system.T @ rhs)
     return solution[_REST_PAD : _REST_PAD + samples]
 
 
