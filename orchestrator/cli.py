@@ -65,6 +65,8 @@ def up(
 SERVICES: dict[str, tuple[str, str]] = {
     "sim": ("sim.service", "SimSettings"),
     "vision": ("services.vision.service", "VisionSettings"),
+    "learner": ("services.learner.service", "LearnerSettings"),
+    "qlearner": ("services.qlearner.service", "QLearnerSettings"),
 }
 
 
@@ -89,6 +91,19 @@ def _service_command(name: str, module: str, settings_name: str) -> None:
 
 for _name, (_module, _settings) in SERVICES.items():
     _service_command(_name, _module, _settings)
+
+
+@app.command()
+def snap(
+    out: Annotated[Path, typer.Argument(help="PNG file to write.")],
+    robot: Annotated[str, typer.Option(help="Robot spec name (sim/robots/) or TOML path.")],
+    seed: Annotated[int, typer.Option(help="World seed (texture, layout).")] = 0,
+    layout: Annotated[str | None, typer.Option(help="World layout (default: the body's).")] = None,
+) -> None:
+    """Save one camera frame of ROBOT at its start pose."""
+    from sim.snap import snap as take
+
+    console.print(f"wrote {take(robot, out, seed=seed, layout=layout)}")
 
 
 @app.command()
@@ -136,6 +151,25 @@ def _rate_table(rows: list[inspect.KeyRate]) -> Table:
             f"{r.bytes / 1024 * r.hz / max(r.messages, 1):.1f}",
         )
     return table
+
+
+@app.command()
+def demo(
+    seconds: Annotated[float, typer.Option(help="How long to show the live graph.")] = 20.0,
+) -> None:
+    """Start the compose graph and show its live topics (until a scenario command exists)."""
+    launcher = Launcher(
+        compose.load(DEFAULT_COMPOSE), out=lambda line: console.print(line, markup=False)
+    )
+    runner = threading.Thread(target=launcher.run, daemon=True)
+    runner.start()
+    try:
+        while not any(r.state == "ready" for r in launcher.runs.values()):
+            time.sleep(0.2)
+        topics(world="*", seconds=seconds, zenoh=None)
+    finally:
+        launcher.stop()
+        runner.join(timeout=30)
 
 
 @app.command()
