@@ -57,7 +57,7 @@ class ZenohBus:
 
     def alive(self, pattern: str, timeout_s: float) -> list[str]:
         replies = self.session.liveliness().get(pattern, timeout=timeout_s)
-        return sorted(str(r.ok.key_expr) for r in replies if r.ok)
+        return sorted({str(r.ok.key_expr) for r in replies if r.ok})  # a router may echo ours
 
     def watch_alive(self, pattern: str, callback: AliveCallback) -> zenoh.Subscriber:
         def on_change(sample: zenoh.Sample) -> None:
