@@ -7,6 +7,7 @@ array is read-only). The byte count must match the shape, or validation fails.
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Any
 
 import numpy as np
@@ -22,34 +23,35 @@ MAX_ARRAY_BYTES = 32 * 1024 * 1024
 
 
 def array_to_wire(array: np.ndarray) -> dict[str, Any]:
-    """Return the wire map of ``array`` (a contiguous copy only when the array is not one)."""
-    contiguous = np.ascontiguousarray(array)
-    dtype = contiguous.dtype.newbyteorder("<") if contiguous.dtype.byteorder == ">" else None
-    if dtype is not None:
-        contiguous = contiguous.astype(dtype)
-    return {
-        "dtype": contiguous.dtype.str,
-        "shape": list(contiguous.shape),
-        "data": contiguous.data.cast("B") if contiguous.size else b"",
-    }
+    """Return the wire map of ``array`` (a copy only when it is not C-contiguous little-endian)."""
+    if not array.flags.c_contiguous or array.dtype.byteorder == ">":
+        array = np.ascontiguousarray(array, dtype=array.dtype.newbyteorder("<"))
+    return {"dtype": array.dtype.str, "shape": list(array.shape), "data": array.data}
+
+
+_ITEMSIZE = {d: np.dtype(d).itemsize for d in WIRE_DTYPES}
 
 
 def array_from_wire(value: Any) -> np.ndarray:
-    """Build an array from its wire map, checking dtype, shape and byte count."""
+    """Build an array from its wire map, checking dtype, shape and byte count (no copy)."""
     if isinstance(value, np.ndarray):
-        if value.dtype.str not in WIRE_DTYPES:
+        if value.dtype.str not in _ITEMSIZE:
             raise ValueError(f"array dtype {value.dtype.str} is not one of {WIRE_DTYPES}")
         return value
-    if not isinstance(value, dict) or set(value) != {"dtype", "shape", "data"}:
+    if not isinstance(value, dict) or len(value) != 3:
         raise ValueError("an array must be a map with exactly dtype, shape and data")
-    dtype, shape, data = value["dtype"], value["shape"], value["data"]
-    if dtype not in WIRE_DTYPES:
+    try:
+        dtype, shape, data = value["dtype"], value["shape"], value["data"]
+    except KeyError as exc:
+        raise ValueError(f"an array map lacks {exc}") from None
+    itemsize = _ITEMSIZE.get(dtype) if isinstance(dtype, str) else None
+    if itemsize is None:
         raise ValueError(f"array dtype {dtype!r} is not one of {WIRE_DTYPES}")
-    if not isinstance(shape, list | tuple) or not all(isinstance(n, int) and n >= 0 for n in shape):
+    if not isinstance(shape, list | tuple) or not all(type(n) is int and n >= 0 for n in shape):
         raise ValueError(f"array shape {shape!r} must be a list of non-negative integers")
     if not isinstance(data, bytes | bytearray | memoryview):
         raise ValueError("array data must be raw bytes")
-    expected = int(np.prod(shape, dtype=np.int64)) * np.dtype(dtype).itemsize
+    expected = math.prod(shape) * itemsize
     if expected > MAX_ARRAY_BYTES:
         raise ValueError(f"array of {expected} bytes exceeds the {MAX_ARRAY_BYTES} byte limit")
     if len(data) != expected:

@@ -21,6 +21,7 @@ from schemas.health import ServiceHealth
 from schemas.learning import BehaviorState, ModelAnnouncement, ModuleRequest, SelectorDecision
 from schemas.referee import BodyPose, RefereeEvent, RefereeState
 from schemas.sensors import CameraImage, Proprioception
+from schemas.tasks import TaskReport, TaskRequest
 
 
 def example(model: type[Message], rng: np.random.Generator) -> Message:
@@ -97,5 +98,7 @@ def example(model: type[Message], rng: np.random.Generator) -> Message:
             service="vision", robot="hoap1", pid=1, uptime_s=3, received=5, published=4,
             dropped_invalid=1,
         ),
+        TaskRequest: lambda: TaskRequest(robot="mobile", task="pursue", episode=2, epsilon=0.1),
+        TaskReport: lambda: TaskReport(robot="mobile", task="pursue", episode=2, actions=40),
     }
     return makers[model]()
