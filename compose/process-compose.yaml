@@ -19,3 +19,48 @@ processes:
       restart: on_failure
       backoff_seconds: 1
       max_restarts: 3
+  # --- the motion sketch (seed 001): the mobile robot on world "sketch" ---------------------
+  sim-sketch:
+    description: pybullet sim of the sketch layout (mobile robot, target, static and moving obstacle)
+    command: visuomotor sim --world sketch --layout sketch --seed "${VM_SIM_SEED:-0}"
+    depends_on:
+      router:
+        condition: process_healthy
+    readiness_probe:
+      exec:
+        command: visuomotor probe alive sim all --world sketch
+      period_seconds: 1
+      timeout_seconds: 5
+  vision-mobile:
+    description: block-matching flow, colour blobs and the five-window tracker of the mobile robot
+    command: visuomotor vision --world sketch --robot mobile --search-px 48
+    depends_on:
+      sim-sketch:
+        condition: process_healthy
+    readiness_probe:
+      exec:
+        command: visuomotor probe alive vision mobile --world sketch
+      period_seconds: 1
+      timeout_seconds: 5
+  learner-mobile:
+    description: stage 1 of the motion sketch (flow basis by LMedS and SVD) for the mobile robot
+    command: visuomotor learner --world sketch --robot mobile
+    depends_on:
+      sim-sketch:
+        condition: process_healthy
+    readiness_probe:
+      exec:
+        command: visuomotor probe alive learner mobile --world sketch
+      period_seconds: 1
+      timeout_seconds: 5
+  qlearner-mobile:
+    description: stages 2-4 of the motion sketch (Q-learning pursuit, avoidance, coordination)
+    command: visuomotor qlearner --world sketch --robot mobile
+    depends_on:
+      sim-sketch:
+        condition: process_healthy
+    readiness_probe:
+      exec:
+        command: visuomotor probe alive qlearner mobile --world sketch
+      period_seconds: 1
+      timeout_seconds: 5

@@ -13,7 +13,16 @@ from pydantic import Field
 from schemas.base import Message, Name
 
 Task = Literal[
-    "idle", "wander", "pursue", "track_obstacle", "avoid", "coordinate", "random", "save"
+    "idle",
+    "wander",
+    "pursue",
+    "track_obstacle",
+    "avoid",
+    "coordinate",
+    "random",
+    "save",
+    "babble",
+    "calibrate",
 ]
 
 

@@ -79,6 +79,22 @@ class ModelStore:
             raise ValueError(f"{announcement.path}: checksum differs from the announcement")
         return payload
 
+    def latest_announcement(self, robot: str, model_name: str) -> ModelAnnouncement | None:
+        """The newest stored version's announcement (metrics are not stored), to announce again
+        after a restart; None when nothing is stored."""
+        known = self.versions(robot, model_name)
+        if not known:
+            return None
+        version, path = known[-1]
+        return ModelAnnouncement(
+            seq=version,
+            robot=robot,
+            model_name=model_name,
+            version=version,
+            path=str(path.relative_to(self.root)),
+            sha256=hashlib.sha256(path.read_bytes()).hexdigest(),
+        )
+
     def latest(self, robot: str, model_name: str) -> bytes | None:
         """The newest version's bytes, or None when nothing is stored (reload on restart)."""
         known = self.versions(robot, model_name)

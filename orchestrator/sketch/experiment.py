@@ -1,0 +1,224 @@
+"""The experimenter's side of the motion sketch: fixtures, task requests, referee metrics.
+
+Only this side reads ground truth (referee poses and events, contract 1): it places the robot
+and obstacles between episodes, decides success and collisions, and measures each action's
+true yaw rate and forward speed to check stage 1's components. The brains only get task
+requests, and the episode ends when the referee says so (or the robot reports its own end).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import defaultdict
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from schemas import keys
+from schemas.commands import FixtureAck, PrimitiveStatus, SimFixture
+from schemas.referee import BodyPose, RefereeEvent, RefereeState
+from schemas.tasks import Task, TaskReport, TaskRequest
+from services.runtime import Node
+
+#: Where obstacles wait when a phase does not use them (corners of the 5 m field).
+PARKED = {"box": (-2.25, -2.25), "shuttle": (-2.25, 2.25)}
+
+
+@dataclass(frozen=True)
+class Start:
+    """An episode's initial layout."""
+
+    robot_xy_m: tuple[float, float]
+    robot_yaw_rad: float
+    obstacles: dict[str, tuple[float, float, float, float]] = field(default_factory=dict)
+    """name → (x, y, speed, heading); others are parked."""
+
+
+@dataclass
+class Episode:
+    """What the referee saw in one episode."""
+
+    task: str
+    outcome: str  # touch, collision, timeout, robot_end
+    sim_s: float
+    actions: int
+    collided: bool
+    touched: bool
+    trajectory_xy_m: list[tuple[float, float]]
+    modes: dict[str, float] = field(default_factory=dict)
+
+
+class Experimenter:
+    """Drives one robot's experiment over the bus; handlers run in this thread via spin."""
+
+    def __init__(self, node: Node, world: str, robot: str) -> None:
+        self.node, self.world, self.robot = node, world, robot
+        self.poses: dict[str, BodyPose] = {}
+        self.sim_s = 0.0
+        self.events: list[RefereeEvent] = []
+        self.reports: list[TaskReport] = []
+        self.acks: dict[int, FixtureAck] = {}
+        self.statuses: list[tuple[PrimitiveStatus, BodyPose | None]] = []
+        self._fixtures = node.publisher(keys.fixture(world), SimFixture)
+        self._tasks = node.publisher(keys.task(world, robot), TaskRequest)
+        node.subscribe(keys.referee_state(world), RefereeState, self._on_state)
+        node.subscribe(keys.referee_event(world), RefereeEvent, self.events.append)
+        node.subscribe(keys.task_report(world, robot), TaskReport, self.reports.append)
+        node.subscribe(keys.fixture_ack(world), FixtureAck, self._on_ack)
+        node.subscribe(keys.primitive_status(world, robot), PrimitiveStatus, self._on_status)
+        self.episode_index = 0
+
+    # -- handlers ------------------------------------------------------------------------------
+    def _on_state(self, state: RefereeState) -> None:
+        self.poses = {b.name: b for b in state.bodies}
+        self.sim_s = max(self.sim_s, state.stamp_s)
+
+    def _on_ack(self, ack: FixtureAck) -> None:
+        self.acks[ack.fixture_seq] = ack
+
+    def _on_status(self, status: PrimitiveStatus) -> None:
+        self.sim_s = max(self.sim_s, status.stamp_s)
+        self.statuses.append((status, self.poses.get(self.robot)))
+
+    def spin_until(self, done: Callable[[], bool], wall_timeout_s: float) -> bool:
+        """Run handlers until ``done()``; False on the wall-clock timeout (a stuck service)."""
+        end = time.monotonic() + wall_timeout_s
+        while not done():
+            if time.monotonic() > end:
+                return False
+            self.node.spin_once(0.02)
+        return True
+
+    # -- fixtures and tasks --------------------------------------------------------------------
+    def fixture(self, action: str, target: str = "", **values: float) -> None:
+        """Apply a fixture and wait for the sim's ack."""
+        seq = self._fixtures.next_seq()
+        self._fixtures.put(SimFixture(seq=seq, action=action, target=target, **values))  # type: ignore[arg-type]
+        if not self.spin_until(lambda: seq in self.acks, 30.0):
+            raise TimeoutError(f"the sim did not acknowledge fixture {action}")
+        if not self.acks[seq].ok:
+            raise RuntimeError(f"fixture {action} refused: {self.acks[seq].reason}")
+
+    def request(self, task: Task, **fields: object) -> None:
+        self.episode_index += 1
+        self._tasks.put(
+            TaskRequest(
+                seq=self._tasks.next_seq(),
+                robot=self.robot,
+                task=task,
+                episode=self.episode_index,
+                **fields,  # type: ignore[arg-type]
+            )
+        )
+
+    def place(self, start: Start) -> None:
+        for name, xy in PARKED.items():
+            x, y, speed, heading = start.obstacles.get(name, (*xy, 0.0, 0.0))
+            self.fixture("place_obstacle", name, x_m=x, y_m=y, speed_m_s=speed, heading_rad=heading)
+        x, y = start.robot_xy_m
+        self.fixture("place_robot", self.robot, x_m=x, y_m=y, yaw_rad=start.robot_yaw_rad)
+
+    # -- stage 1 -------------------------------------------------------------------------------
+    def wander(self, actions: int, seed: int, tick: Callable[[int], None]) -> TaskReport:
+        """Stage 1 in the learner; returns its report once the basis is announced."""
+        self.statuses.clear()
+        self.reports.clear()
+        self.request("wander", max_actions=actions, seed=seed)
+        done = lambda: any(r.task == "wander" and r.finished for r in self.reports)  # noqa: E731
+        last = [0]
+
+        def progress() -> bool:
+            count = sum(1 for s, _ in self.statuses if s.state == "done")
+            if count != last[0]:
+                tick(count - last[0])
+                last[0] = count
+            return done()
+
+        if not self.spin_until(progress, 600.0):
+            raise TimeoutError("stage 1 did not finish")
+        return next(r for r in self.reports if r.task == "wander")
+
+    def true_motion(self) -> dict[str, tuple[float, float]]:
+        """Per primitive, the mean true (yaw rate rad/s, forward speed m/s) while it ran."""
+        sums: dict[str, list[tuple[float, float]]] = defaultdict(list)
+        started: dict[int, BodyPose] = {}
+        for status, pose in self.statuses:
+            if pose is None:
+                continue
+            if status.state == "running":
+                started[status.command_seq] = pose
+            elif status.state == "done" and status.command_seq in started:
+                before = started.pop(status.command_seq)
+                duration = max(status.duration_s, 1e-6)
+                dyaw = math.remainder(pose.yaw_rad - before.yaw_rad, math.tau)
+                heading = before.yaw_rad + dyaw / 2.0
+                forward = (pose.x_m - before.x_m) * math.cos(heading) + (
+                    pose.y_m - before.y_m
+                ) * math.sin(heading)
+                sums[status.primitive].append((dyaw / duration, forward / duration))
+        return {name: tuple(np.mean(v, axis=0)) for name, v in sums.items()}  # type: ignore[misc]
+
+    # -- episodes ------------------------------------------------------------------------------
+    def episode(
+        self,
+        task: Task,
+        start: Start,
+        max_sim_s: float,
+        learn: bool = False,
+        epsilon: float = 0.0,
+        seed: int = 0,
+        stop_on_collision: bool = True,
+    ) -> Episode:
+        """One episode from ``start``; ends at touch, collision, robot's own end or timeout."""
+        self.place(start)
+        self.events.clear()
+        self.reports.clear()
+        self.statuses.clear()
+        t0 = self.sim_s
+        trajectory: list[tuple[float, float]] = []
+        self.request(task, learn=learn, epsilon=epsilon, seed=seed)
+        wanted = "collision" if task == "track_obstacle" else "target_touch"
+        outcome = ["timeout"]
+
+        def over() -> bool:
+            pose = self.poses.get(self.robot)
+            if pose is not None and (not trajectory or trajectory[-1] != (pose.x_m, pose.y_m)):
+                trajectory.append((pose.x_m, pose.y_m))
+            mine = [e for e in self.events if e.robot == self.robot]
+            if any(e.kind == wanted for e in mine):
+                outcome[0] = "touch"
+            elif stop_on_collision and any(e.kind == "collision" for e in mine):
+                outcome[0] = "collision"
+            elif any(r.finished for r in self.reports):
+                outcome[0] = "robot_end"
+            elif self.sim_s - t0 >= max_sim_s:
+                outcome[0] = "timeout"
+            else:
+                return False
+            return True
+
+        if not self.spin_until(over, 300.0):
+            raise TimeoutError(f"episode of {task} got stuck at sim {self.sim_s:.1f} s")
+        self.request("idle")
+        kinds = {e.kind for e in self.events if e.robot == self.robot}
+        self.spin_until(lambda: bool(self.reports) or True, 0.0)
+        report = next((r for r in self.reports if r.finished), None)
+        return Episode(
+            task=task,
+            outcome=outcome[0],
+            sim_s=self.sim_s - t0,
+            actions=sum(1 for s, _ in self.statuses if s.state == "done"),
+            collided="collision" in kinds,
+            touched="target_touch" in kinds,
+            trajectory_xy_m=trajectory,
+            modes=dict(report.metrics) if report else {},
+        )
+
+    def save_models(self) -> None:
+        """Ask the qlearner to store its Q-tables; wait for its report."""
+        self.reports.clear()
+        self.request("save")
+        if not self.spin_until(lambda: any(r.task == "save" for r in self.reports), 30.0):
+            raise TimeoutError("the qlearner did not save")

@@ -1,0 +1,314 @@
+"""Stages 1–4 of the motion sketch as experiment phases, and their evaluation.
+
+Learning starts are drawn from ``seed``; evaluation starts from a different stream
+(``seed + 10_007``), so no evaluated start was seen while learning. Pursuit is learned from
+easy missions first (Asada et al.'s "learning from easy missions"): the start distance and
+heading error grow with the episode index until they span the evaluation's range.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from orchestrator.sketch.experiment import Episode, Experimenter, Start
+from services.learner.motion_basis import MotionBasis
+from services.learner.service import BASIS_MODEL
+from services.runtime.model_store import ModelStore
+
+TARGET_XY_M = (1.6, 0.4)
+#: Robot centre to target axis at contact (chassis half-length + target radius).
+CONTACT_M = 0.21
+FIELD_HALF_M = 2.5
+MARGIN_M = 0.35
+EVAL_SALT = 10_007
+
+
+@dataclass(frozen=True)
+class Budget:
+    """How much experience each stage gets; the defaults fit the 10-minute goal."""
+
+    wander_actions: int = 500
+    pursuit_episodes: int = 120
+    pursuit_max_s: float = 30.0
+    tracking_episodes: int = 40
+    tracking_max_s: float = 15.0
+    eval_episodes: int = 20
+    pursuit_eval_s: float = 60.0
+    avoid_eval_s: float = 15.0
+    coordinate_eval_s: float = 60.0
+
+
+Progress = Callable[[str, int], Callable[[int], None]]
+"""progress(stage name, total) → advance(n): rich bars in the CLI, nothing in tests."""
+
+
+def _inside(xy: tuple[float, float]) -> bool:
+    return max(abs(xy[0]), abs(xy[1])) <= FIELD_HALF_M - MARGIN_M
+
+
+def _bearing(from_xy: tuple[float, float], to_xy: tuple[float, float]) -> float:
+    return math.atan2(to_xy[1] - from_xy[1], to_xy[0] - from_xy[0])
+
+
+def pursuit_start(rng: np.random.Generator, difficulty: float) -> Start:
+    """Robot at 0.45…(0.45 + 2.1·d) m from the target, heading error up to (0.4 + 2.74·d) rad."""
+    while True:
+        distance = rng.uniform(0.45, 0.45 + 2.1 * difficulty)
+        around = rng.uniform(-math.pi, math.pi)
+        xy = (
+            TARGET_XY_M[0] + distance * math.cos(around),
+            TARGET_XY_M[1] + distance * math.sin(around),
+        )
+        if _inside(xy):
+            break
+    error = rng.uniform(-1.0, 1.0) * (0.4 + (math.pi - 0.4) * difficulty)
+    return Start(xy, _bearing(xy, TARGET_XY_M) + error)
+
+
+def _ahead(xy: tuple[float, float], yaw: float, along: float, side: float) -> tuple[float, float]:
+    return (
+        xy[0] + along * math.cos(yaw) - side * math.sin(yaw),
+        xy[1] + along * math.sin(yaw) + side * math.cos(yaw),
+    )
+
+
+def _clear_of_target(xy: tuple[float, float], gap_m: float) -> bool:
+    return math.dist(xy, TARGET_XY_M) > gap_m
+
+
+def obstacle_start(rng: np.random.Generator, moving: bool, distance: tuple[float, float]) -> Start:
+    """Robot with a box (or the crossing shuttle) ahead at ``distance`` metres."""
+    while True:
+        xy = (rng.uniform(-2.0, 1.0), rng.uniform(-2.0, 2.0))
+        yaw = rng.uniform(-math.pi, math.pi)
+        along = rng.uniform(*distance)
+        if moving:
+            origin = _ahead(xy, yaw, along, -0.6)
+            obstacle = ("shuttle", (*origin, 0.15, yaw + math.pi / 2))
+            end = _ahead(xy, yaw, along, 0.6)
+            spots = [origin, end]
+        else:
+            spot = _ahead(xy, yaw, along, rng.uniform(-0.12, 0.12))
+            obstacle = ("box", (*spot, 0.0, 0.0))
+            spots = [spot]
+        clear = all(_inside(p) and _clear_of_target(p, 0.5) for p in [xy, *spots])
+        if clear and _clear_of_target(xy, 0.6):
+            return Start(xy, yaw, {obstacle[0]: obstacle[1]})
+
+
+def coordination_start(rng: np.random.Generator) -> Start:
+    """A far start with the box on the way to the target and the shuttle crossing that way."""
+    while True:
+        base = pursuit_start(rng, 1.0)
+        distance = math.dist(base.robot_xy_m, TARGET_XY_M)
+        if distance < 1.4:
+            continue
+        yaw = _bearing(base.robot_xy_m, TARGET_XY_M)
+        box = _ahead(base.robot_xy_m, yaw, distance * rng.uniform(0.4, 0.6), rng.uniform(-0.1, 0.1))
+        cross = _ahead(base.robot_xy_m, yaw, distance * 0.8, -0.6)
+        if all(_inside(p) for p in (box, cross, _ahead(base.robot_xy_m, yaw, distance * 0.8, 0.6))):
+            heading = yaw + rng.uniform(-0.8, 0.8)
+            obstacles = {"box": (*box, 0.0, 0.0), "shuttle": (*cross, 0.15, yaw + math.pi / 2)}
+            return Start(base.robot_xy_m, heading, obstacles)
+
+
+@dataclass
+class StageOne:
+    """Stage 1's basis and its check against the referee."""
+
+    basis: MotionBasis
+    true_yaw_rate_rad_s: np.ndarray
+    true_forward_m_s: np.ndarray
+    corr_rotation: float
+    corr_translation: float
+    rotation_component: int
+
+
+def check_basis(basis: MotionBasis, truth: dict[str, tuple[float, float]]) -> StageOne:
+    """|corr| of a1, a2 with the true yaw rate and forward speed, for the better pairing."""
+    yaw = np.array([truth.get(a, (np.nan, np.nan))[0] for a in basis.actions])
+    forward = np.array([truth.get(a, (np.nan, np.nan))[1] for a in basis.actions])
+    a = basis.coefficients[:, :2]
+    ok = np.isfinite(yaw)
+
+    def corr(x: np.ndarray, y: np.ndarray) -> float:
+        return float(abs(np.corrcoef(x[ok], y[ok])[0, 1]))
+
+    pairings = [(corr(a[:, k], yaw), corr(a[:, 1 - k], forward), k) for k in (0, 1)]
+    rot, trans, k = max(pairings, key=lambda p: p[0] + p[1])
+    return StageOne(basis, yaw, forward, rot, trans, k)
+
+
+@dataclass
+class SketchResults:
+    """Everything the report shows."""
+
+    stage_one: StageOne
+    pursuit_learning: list[Episode] = field(default_factory=list)
+    tracking_learning: list[Episode] = field(default_factory=list)
+    evaluation: dict[str, list[Episode]] = field(default_factory=dict)
+    learn_wall_s: float = 0.0
+    wall_s: dict[str, float] = field(default_factory=dict)
+
+    def summary(self) -> dict[str, object]:
+        """The eval JSON."""
+        s1 = self.stage_one
+
+        def rates(episodes: list[Episode], success: Callable[[Episode], bool]) -> dict[str, float]:
+            n = max(len(episodes), 1)
+            return {
+                "success_rate": round(sum(map(success, episodes)) / n, 3),
+                "collision_rate": round(sum(e.collided for e in episodes) / n, 3),
+                "episodes": len(episodes),
+            }
+
+        def pursuit(episodes: list[Episode]) -> dict[str, float]:
+            touched = [e for e in episodes if e.touched]
+            steps = [e.actions for e in touched]
+            return {
+                "success_rate": round(len(touched) / max(len(episodes), 1), 3),
+                "steps_median": float(np.median(steps)) if steps else float("nan"),
+                "sim_s_median": round(float(np.median([e.sim_s for e in touched])), 2)
+                if touched
+                else float("nan"),
+                "episodes": len(episodes),
+            }
+
+        ev = self.evaluation
+        no_collision = lambda e: not e.collided  # noqa: E731
+        reached_safely = lambda e: e.touched and not e.collided  # noqa: E731
+        return {
+            "svd": {
+                "K": s1.basis.k,
+                "corr_rotation": round(s1.corr_rotation, 4),
+                "corr_translation": round(s1.corr_translation, 4),
+                "rotation_component": s1.rotation_component + 1,
+            },
+            "pursuit": pursuit(ev.get("pursuit", [])),
+            "avoidance": rates(ev.get("avoidance", []), no_collision),
+            "coordination": rates(ev.get("coordination", []), reached_safely),
+            "learn_wall_s": round(self.learn_wall_s, 1),
+            "wall_s": {k: round(v, 1) for k, v in self.wall_s.items()},
+            "baselines": {
+                "random": {
+                    "pursuit": pursuit(ev.get("random_pursuit", [])),
+                    "coordination": rates(ev.get("random_coordination", []), reached_safely),
+                },
+                "pursue_only": rates(ev.get("pursue_only_coordination", []), reached_safely),
+            },
+        }
+
+
+@contextmanager
+def _timed(results: SketchResults, name: str) -> Iterator[None]:
+    started = time.monotonic()
+    try:
+        yield
+    finally:
+        results.wall_s[name] = time.monotonic() - started
+
+
+def run_sketch(
+    ex: Experimenter, store: ModelStore, seed: int, budget: Budget, progress: Progress
+) -> SketchResults:
+    """Learn stages 1–3 from scratch, then evaluate pursuit, avoidance and coordination."""
+    rng = np.random.default_rng(seed)
+    learn_started = time.monotonic()
+    ex.place(Start((-1.0, 0.0), 0.0))
+    ex.wander(budget.wander_actions, seed, progress("stage 1: wander", budget.wander_actions))
+    payload = store.latest(ex.robot, BASIS_MODEL)
+    if payload is None:
+        raise RuntimeError("the learner announced no basis")
+    results = SketchResults(check_basis(MotionBasis.from_bytes(payload), ex.true_motion()))
+    results.wall_s["stage1"] = time.monotonic() - learn_started
+
+    with _timed(results, "stage2"):
+        advance = progress("stage 2: learn pursuit", budget.pursuit_episodes)
+        for i in range(budget.pursuit_episodes):
+            difficulty = min(1.0, (i + 1) / (0.7 * budget.pursuit_episodes))
+            epsilon = max(0.05, 0.3 * (1.0 - i / budget.pursuit_episodes))
+            start = pursuit_start(rng, difficulty)
+            results.pursuit_learning.append(
+                ex.episode("pursue", start, budget.pursuit_max_s, True, epsilon, seed + i)
+            )
+            advance(1)
+    with _timed(results, "stage3"):
+        advance = progress("stage 3: learn obstacle tracking", budget.tracking_episodes)
+        for i in range(budget.tracking_episodes):
+            start = obstacle_start(rng, moving=i % 4 == 3, distance=(0.5, 1.4))
+            epsilon = max(0.05, 0.3 * (1.0 - i / budget.tracking_episodes))
+            results.tracking_learning.append(
+                ex.episode("track_obstacle", start, budget.tracking_max_s, True, epsilon, seed + i)
+            )
+            advance(1)
+    ex.save_models()
+    results.learn_wall_s = time.monotonic() - learn_started
+
+    eval_rng = np.random.default_rng(seed + EVAL_SALT)
+    n = budget.eval_episodes
+    plans: list[tuple[str, str, Callable[[int], Start], float]] = [
+        ("pursuit", "pursue", lambda i: pursuit_start(eval_rng, 1.0), budget.pursuit_eval_s),
+        (
+            "avoidance",
+            "avoid",
+            lambda i: obstacle_start(eval_rng, moving=i % 2 == 1, distance=(0.7, 1.1)),
+            budget.avoid_eval_s,
+        ),
+        (
+            "coordination",
+            "coordinate",
+            lambda i: coordination_start(eval_rng),
+            budget.coordinate_eval_s,
+        ),
+        ("random_pursuit", "random", lambda i: pursuit_start(eval_rng, 1.0), budget.pursuit_eval_s),
+        (
+            "random_coordination",
+            "random",
+            lambda i: coordination_start(eval_rng),
+            budget.coordinate_eval_s,
+        ),
+        (
+            "pursue_only_coordination",
+            "pursue",
+            lambda i: coordination_start(eval_rng),
+            budget.coordinate_eval_s,
+        ),
+    ]
+    for name, task, make_start, max_s in plans:
+        with _timed(results, f"eval_{name}"):
+            advance = progress(f"eval: {name}", n)
+            episodes = results.evaluation.setdefault(name, [])
+            for i in range(n):
+                episodes.append(
+                    ex.episode(
+                        task,
+                        make_start(i),
+                        max_s,
+                        seed=seed + EVAL_SALT + i,  # type: ignore[arg-type]
+                        stop_on_collision=False,
+                    )
+                )
+                advance(1)
+    return results
+
+
+def save_json(results: SketchResults, path: Path) -> None:
+    """report.json: the summary and every episode."""
+    import json
+
+    data = {
+        "summary": results.summary(),
+        "episodes": {
+            "pursuit_learning": [asdict(e) for e in results.pursuit_learning],
+            "tracking_learning": [asdict(e) for e in results.tracking_learning],
+            **{k: [asdict(e) for e in v] for k, v in results.evaluation.items()},
+        },
+    }
+    path.write_text(json.dumps(data, indent=1, default=float))

@@ -1,0 +1,94 @@
+"""`visuomotor run sketch` / `eval sketch`: start the graph, drive the phases, write the run.
+
+The compose graph's mobile-robot processes are started by the launcher (in a thread of this
+process, each service its own process) on a zenoh router at a free loopback port, so a run
+never meets another run's bus; the model store is the run's own ``models/`` folder.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import threading
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+from orchestrator import compose
+from orchestrator.launcher import Launcher
+from orchestrator.sketch.experiment import Experimenter
+from orchestrator.sketch.phases import Budget, SketchResults, run_sketch
+from schemas import keys
+from services.runtime import Node, ZenohBus, zenoh_config
+from services.runtime.model_store import ModelStore
+
+WORLD, ROBOT = "sketch", "mobile"
+PROCESSES = ["sim-sketch", "vision-mobile", "learner-mobile", "qlearner-mobile"]
+SERVICES = [("sim", "all"), ("vision", ROBOT), ("learner", ROBOT), ("qlearner", ROBOT)]
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@contextmanager
+def graph(compose_file: Path, run_dir: Path, seed: int) -> Iterator[Node]:
+    """The mobile robot's processes on a private router; yields the orchestrator's node."""
+    models = run_dir / "models"
+    os.environ.update(
+        VM_ZENOH_ENDPOINT=f"tcp/127.0.0.1:{_free_port()}",
+        VM_SIM_SEED=str(seed),
+        VM_LEARNER_STORE_DIR=str(models),
+        VM_QLEARNER_STORE_DIR=str(models),
+    )
+    log = (run_dir / "services.log").open("w")
+    lock = threading.Lock()
+
+    def write(line: str) -> None:
+        with lock:
+            log.write(line + "\n")
+            log.flush()
+
+    launcher = Launcher(compose.load(compose_file), only=PROCESSES, out=write)
+    thread = threading.Thread(target=launcher.run, daemon=True)
+    thread.start()
+    node = Node(ZenohBus(zenoh_config.client_config()), "orchestrator", ROBOT, WORLD)
+    try:
+        end = time.monotonic() + 120.0
+        for service, robot in SERVICES:
+            while not node.bus.alive(keys.alive(WORLD, service, robot), timeout_s=1.0):
+                if time.monotonic() > end or not thread.is_alive():
+                    raise RuntimeError(f"{service} did not come up (see {run_dir}/services.log)")
+        yield node
+    finally:
+        node.close()
+        launcher.stop()
+        thread.join(timeout=30.0)
+        log.close()
+
+
+def execute(
+    compose_file: Path, run_dir: Path, seed: int, budget: Budget, console: Console
+) -> SketchResults:
+    """The whole experiment with progress bars."""
+    run_dir.mkdir(parents=True, exist_ok=True)
+    columns = (
+        TextColumn("{task.description:<34}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+    )
+    with Progress(*columns, console=console) as bars, graph(compose_file, run_dir, seed) as node:
+
+        def progress(name: str, total: int) -> Callable[[int], None]:
+            task = bars.add_task(name, total=total)
+            return lambda n: bars.advance(task, n)
+
+        experimenter = Experimenter(node, WORLD, ROBOT)
+        return run_sketch(experimenter, ModelStore(run_dir / "models"), seed, budget, progress)

@@ -1,0 +1,280 @@
+"""A humanoid's approach maps (seed 000 §2.3, §3.1): what its walking primitives do in its view.
+
+Pure core, no I/O. From babbling samples (r, a^i, Δr) — an object's image position before a
+primitive, the primitive's parameters and the object's image motion over it — it trains, per
+primitive i, a forward net f^i(r, a^i) → Δr (eq. 4/7) and an inverse net g_p^i(r, Δr) → a^i
+(eq. 3/6), a 15×15 SOM over every (r, Δr) with the motion-primitive vector m_ij of each node
+(g_m, eqs. 5 and 10), and Δr_max, the longest experienced flow (eq. 8). The ball's and the
+receiver's samples train the same maps: the seed's point is that one model of the
+environment's flow serves every object in view.
+
+The SOM is MiniSom: a small, well-known implementation, fast enough here (FACTS.md: 10 k
+iterations of a 15×15 map in 0.25 s); only its codebook is kept, so serving it needs numpy alone.
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+from minisom import MiniSom
+from torch import nn
+
+from schemas.commands import PrimitiveSpec
+from schemas.cues import VisionCues
+
+SOM_SIDE = 15
+#: Quantile of the experienced ball flow lengths taken as Δr_max: the plain maximum would be one
+#: vision glitch (a blob swapped for another), so the top 2 % are left out.
+DR_MAX_QUANTILE = 0.98
+HIDDEN = 32
+
+
+def ball_px(cues: VisionCues) -> np.ndarray | None:
+    """The ball's centre in the image, if seen."""
+    blob = cues.blob("ball")
+    return None if blob is None else np.array(blob.center_px, dtype=np.float64)
+
+
+def receiver_px(cues: VisionCues, labels: Sequence[str], height_px: float) -> np.ndarray | None:
+    """The receiver's centre: the mean of the first label's blobs that is seen (both knees).
+
+    Blobs that touch the image's top or bottom edge are not the receiver: white above the walls
+    and the robot's own legs at the bottom of its view have the pole's colour.
+    """
+    for label in labels:
+        found = [
+            b.center_px
+            for b in cues.blobs
+            if b.label == label and b.bbox_px[1] > 0 and b.bbox_px[1] + b.bbox_px[3] < height_px
+        ]
+        if found:
+            return np.mean(np.array(found, dtype=np.float64), axis=0)
+    return None
+
+
+def scaled(spec: PrimitiveSpec, a: np.ndarray) -> dict[str, float]:
+    """Parameters in [0, 1] (clamped) to their ranges: the maps work in [0, 1] for every body."""
+    a = np.clip(np.asarray(a, dtype=np.float64).ravel(), 0.0, 1.0)
+    return {p.name: float(p.min + u * (p.max - p.min)) for p, u in zip(spec.params, a, strict=True)}
+
+
+@dataclass
+class Samples:
+    """Babbling samples as arrays: one row per (object, primitive run)."""
+
+    primitive: np.ndarray  # (N,) str
+    params: np.ndarray  # (N, 2) parameters scaled to [0, 1] by their ranges
+    r_px: np.ndarray  # (N, 2) object centre before the primitive
+    dr_px: np.ndarray  # (N, 2) object motion over the primitive
+    is_ball: np.ndarray  # (N,) bool
+
+    def __len__(self) -> int:
+        return len(self.primitive)
+
+    def of(self, primitive: str) -> Samples:
+        """Only the rows of one primitive."""
+        keep = self.primitive == primitive
+        return Samples(
+            self.primitive[keep],
+            self.params[keep],
+            self.r_px[keep],
+            self.dr_px[keep],
+            self.is_ball[keep],
+        )
+
+
+def _mlp() -> nn.Sequential:
+    return nn.Sequential(
+        nn.Linear(4, HIDDEN), nn.Tanh(), nn.Linear(HIDDEN, HIDDEN), nn.Tanh(), nn.Linear(HIDDEN, 2)
+    )
+
+
+def _fit(net: nn.Module, x: np.ndarray, y: np.ndarray, steps: int) -> None:
+    """Full-batch backprop (Adam on the squared error): the data sets are a few hundred rows."""
+    xt, yt = torch.as_tensor(x, dtype=torch.float32), torch.as_tensor(y, dtype=torch.float32)
+    optimiser = torch.optim.Adam(net.parameters(), lr=1e-2)
+    schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, steps)
+    for _ in range(steps):
+        optimiser.zero_grad()
+        loss = ((net(xt) - yt) ** 2).mean()
+        loss.backward()
+        optimiser.step()
+        schedule.step()
+
+
+def _run(net: nn.Module, x: np.ndarray) -> np.ndarray:
+    with torch.no_grad():
+        return net(torch.as_tensor(x, dtype=torch.float32)).numpy().astype(np.float64)
+
+
+@dataclass
+class ApproachMaps:
+    """Everything the selector needs for eqs. 8–12, plus where the robot kicks from."""
+
+    primitives: list[str]
+    image_size_px: tuple[float, float]
+    dr_scale_px: float
+    dr_max_px: float
+    forward: dict[str, nn.Module]
+    inverse: dict[str, nn.Module]
+    som_codebook: np.ndarray  # (15, 15, 4) in the nets' normalised (r, Δr) space
+    m: np.ndarray  # (15, 15, P) motion-primitive vectors m_ij (eq. 10)
+    kick_targets_px: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    metrics: dict[str, float] = field(default_factory=dict)
+
+    # --- normalisation: r to [-1, 1] of the image, Δr by the flow scale --------------------
+    def _r(self, r_px: np.ndarray) -> np.ndarray:
+        size = np.asarray(self.image_size_px)
+        return 2.0 * np.atleast_2d(r_px) / size - 1.0
+
+    def _dr(self, dr_px: np.ndarray) -> np.ndarray:
+        return np.atleast_2d(dr_px) / self.dr_scale_px
+
+    def predict_flow_px(self, primitive: str, r_px: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """f^i(r, a^i): the image motion of an object at ``r_px`` (rows) under parameters ``a``
+        (scaled to [0, 1])."""
+        x = np.hstack([self._r(r_px), np.atleast_2d(a)])
+        return _run(self.forward[primitive], x) * self.dr_scale_px
+
+    def params_for(self, primitive: str, r_px: np.ndarray, dr_px: np.ndarray) -> np.ndarray:
+        """g_p^i(r, Δr): parameters (scaled to [0, 1], not yet clamped) that give the flow."""
+        return _run(self.inverse[primitive], np.hstack([self._r(r_px), self._dr(dr_px)]))
+
+    def node(self, r_px: np.ndarray, dr_px: np.ndarray) -> tuple[int, int]:
+        """The SOM node whose representational vector is nearest to (r, Δr)."""
+        x = np.hstack([self._r(r_px), self._dr(dr_px)])[0]
+        distance = ((self.som_codebook - x) ** 2).sum(axis=2)
+        i, j = np.unravel_index(int(np.argmin(distance)), distance.shape)
+        return int(i), int(j)
+
+    def candidates(self, r_px: np.ndarray, dr_px: np.ndarray) -> list[str]:
+        """g_m: the primitives whose m_ij is 1 at the nearest node that any primitive reached."""
+        x = np.hstack([self._r(r_px), self._dr(dr_px)])[0]
+        distance = ((self.som_codebook - x) ** 2).sum(axis=2)
+        distance[~self.m.any(axis=2)] = np.inf  # a node no sample mapped to proposes nothing
+        i, j = np.unravel_index(int(np.argmin(distance)), distance.shape)
+        return [p for p, on in zip(self.primitives, self.m[i, j], strict=True) if on]
+
+    # --- serialisation ------------------------------------------------------------------
+    def to_bytes(self) -> bytes:
+        """torch.save of tensors, lists and numbers only, so loading needs no pickled code."""
+        state = {
+            "primitives": list(self.primitives),
+            "image_size_px": list(self.image_size_px),
+            "dr_scale_px": self.dr_scale_px,
+            "dr_max_px": self.dr_max_px,
+            "forward": {p: net.state_dict() for p, net in self.forward.items()},
+            "inverse": {p: net.state_dict() for p, net in self.inverse.items()},
+            "som_codebook": torch.as_tensor(self.som_codebook),
+            "m": torch.as_tensor(self.m),
+            "kick_targets_px": torch.as_tensor(self.kick_targets_px),
+            "metrics": dict(self.metrics),
+        }
+        buffer = io.BytesIO()
+        torch.save(state, buffer)
+        return buffer.getvalue()
+
+    @classmethod
+    def from_bytes(cls, payload: bytes) -> ApproachMaps:
+        state = torch.load(io.BytesIO(payload), weights_only=True)
+
+        def nets(states: dict[str, dict[str, torch.Tensor]]) -> dict[str, nn.Module]:
+            loaded = {}
+            for name, weights in states.items():
+                net = _mlp()
+                net.load_state_dict(weights)
+                loaded[name] = net.eval()
+            return loaded
+
+        return cls(
+            primitives=list(state["primitives"]),
+            image_size_px=(float(state["image_size_px"][0]), float(state["image_size_px"][1])),
+            dr_scale_px=float(state["dr_scale_px"]),
+            dr_max_px=float(state["dr_max_px"]),
+            forward=nets(state["forward"]),
+            inverse=nets(state["inverse"]),
+            som_codebook=state["som_codebook"].numpy(),
+            m=state["m"].numpy().astype(bool),
+            kick_targets_px=state["kick_targets_px"].numpy().reshape(-1, 2),
+            metrics={k: float(v) for k, v in state["metrics"].items()},
+        )
+
+
+def label_som(
+    codebook: np.ndarray, x: np.ndarray, primitive_index: np.ndarray, count: int
+) -> np.ndarray:
+    """m_ij (eq. 10): element k of node (i, j) is 1 when a sample of primitive k maps there."""
+    distance = ((x[:, None, None, :] - codebook[None]) ** 2).sum(axis=3)
+    flat = distance.reshape(len(x), -1).argmin(axis=1)
+    m = np.zeros((*codebook.shape[:2], count), dtype=bool)
+    rows, cols = np.unravel_index(flat, codebook.shape[:2])
+    m[rows, cols, primitive_index] = True
+    return m
+
+
+def train_maps(
+    samples: Samples,
+    primitives: list[str],
+    image_size_px: tuple[float, float],
+    kick_targets_px: np.ndarray,
+    seed: int = 0,
+    steps: int = 1500,
+    som_iterations: int = 10_000,
+    held_out: float = 0.2,
+) -> ApproachMaps:
+    """Train every map from the samples; held-out errors go into ``metrics``.
+
+    A primitive with fewer than 8 samples gets no nets and never becomes a candidate.
+    """
+    torch.manual_seed(seed)
+    rng = np.random.default_rng(seed)
+    ball_lengths = np.linalg.norm(samples.dr_px[samples.is_ball], axis=1)
+    lengths = ball_lengths if len(ball_lengths) else np.linalg.norm(samples.dr_px, axis=1)
+    dr_max_px = float(np.quantile(lengths, DR_MAX_QUANTILE)) if len(lengths) else 1.0
+    maps = ApproachMaps(
+        primitives=list(primitives),
+        image_size_px=image_size_px,
+        dr_scale_px=max(float(np.std(samples.dr_px)), 1e-3) if len(samples) else 1.0,
+        dr_max_px=dr_max_px,
+        forward={},
+        inverse={},
+        som_codebook=np.zeros((SOM_SIDE, SOM_SIDE, 4)),
+        m=np.zeros((SOM_SIDE, SOM_SIDE, len(primitives)), dtype=bool),
+        kick_targets_px=np.asarray(kick_targets_px, dtype=np.float64).reshape(-1, 2),
+        metrics={"samples": float(len(samples)), "dr_max_px": dr_max_px},
+    )
+    trained = []
+    for primitive in primitives:
+        mine = samples.of(primitive)
+        if len(mine) < 8:
+            continue
+        trained.append(primitive)
+        r, dr, a = maps._r(mine.r_px), maps._dr(mine.dr_px), mine.params
+        order = rng.permutation(len(mine))
+        cut = max(1, round(held_out * len(mine)))
+        test, train = order[:cut], order[cut:]
+        forward, inverse = _mlp(), _mlp()
+        _fit(forward, np.hstack([r, a])[train], dr[train], steps)
+        _fit(inverse, np.hstack([r, dr])[train], a[train], steps)
+        maps.forward[primitive], maps.inverse[primitive] = forward.eval(), inverse.eval()
+        predicted = _run(forward, np.hstack([r, a])[test]) * maps.dr_scale_px
+        error = np.linalg.norm(predicted - mine.dr_px[test], axis=1)
+        maps.metrics[f"forward_err_px/{primitive}"] = float(error.mean())
+        baseline = np.linalg.norm(mine.dr_px[test] - mine.dr_px[train].mean(axis=0), axis=1)
+        maps.metrics[f"forward_mean_err_px/{primitive}"] = float(baseline.mean())
+        maps.metrics[f"samples/{primitive}"] = float(len(mine))
+    known = np.isin(samples.primitive, trained)
+    if known.any():
+        x = np.hstack([maps._r(samples.r_px[known]), maps._dr(samples.dr_px[known])])
+        som = MiniSom(SOM_SIDE, SOM_SIDE, 4, sigma=1.5, learning_rate=0.5, random_seed=seed)
+        som.pca_weights_init(x)
+        som.train_random(x, som_iterations)
+        maps.som_codebook = som.get_weights().copy()
+        index = np.array([primitives.index(p) for p in samples.primitive[known]])
+        maps.m = label_som(maps.som_codebook, x, index, len(primitives))
+        maps.metrics["som_nodes_used"] = float(maps.m.any(axis=2).sum())
+    return maps

@@ -1,0 +1,72 @@
+"""The mobile robot's stage 1 (seed 001 §3.1): wander at random, keep each action's floor flow.
+
+Pure core: task requests, statuses and cues in; commands and, at the end, the fitted
+:class:`MotionBasis` out. Each sample is the flow of the action's last frame pair (both frames
+taken while the action runs at speed), so it matches what a brain later sees when it decides.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+
+import numpy as np
+
+from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription
+from schemas.cues import VisionCues
+from schemas.tasks import TaskRequest
+from services.learner.motion_basis import MotionBasis, fit_basis, lmeds_mean
+from services.runtime.action_driver import ActionDriver, Finished
+
+
+class WanderLearner:
+    """Random actions until every action has ``max_actions / 25`` samples, then SVD."""
+
+    def __init__(self, description: RobotDescription) -> None:
+        self.actions = [p.name for p in description.primitives if p.module == "drive"]
+        if not self.actions:
+            raise ValueError(f"{description.robot} has no drive primitives")
+        self.driver = ActionDriver(description.robot)
+        self.samples: dict[str, list[np.ndarray]] = defaultdict(list)
+        self.request: TaskRequest | None = None
+        self.rng = np.random.default_rng(0)
+        self.done = 0
+
+    def on_task(self, request: TaskRequest) -> PrimitiveCommand | None:
+        """A wander request starts stage 1 from scratch; anything else stops it."""
+        self.driver.cancel()
+        if request.task != "wander":
+            self.request = None
+            return None
+        self.request, self.done = request, 0
+        self.samples.clear()
+        self.rng = np.random.default_rng(request.seed)
+        return self._next()
+
+    def _next(self) -> PrimitiveCommand:
+        return self.driver.command(self.actions[int(self.rng.integers(len(self.actions)))])
+
+    def on_status(self, status: PrimitiveStatus) -> PrimitiveCommand | MotionBasis | None:
+        return self._step(self.driver.on_status(status))
+
+    def on_cues(self, cues: VisionCues) -> PrimitiveCommand | MotionBasis | None:
+        return self._step(self.driver.on_cues(cues))
+
+    def _step(self, finished: Finished | None) -> PrimitiveCommand | MotionBasis | None:
+        if finished is None or self.request is None:
+            return None
+        if finished.cues is not None and finished.status.state == "done":
+            self.samples[finished.primitive].append(np.asarray(finished.cues.flow_px))
+        self.done += 1
+        if self.request.max_actions and self.done >= self.request.max_actions:
+            self.request = None
+            return self.basis()
+        return self._next()
+
+    def basis(self) -> MotionBasis:
+        """LMedS mean per action, then the SVD; an action never tried has zero flow."""
+        shape = next(iter(self.samples.values()))[0].shape
+        means = [
+            lmeds_mean(np.array(self.samples[a])) if self.samples[a] else np.zeros(shape)
+            for a in self.actions
+        ]
+        return fit_basis(self.actions, np.array(means))

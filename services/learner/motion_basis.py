@@ -1,0 +1,149 @@
+"""Stage 1 of the motion sketch (seed 001 §3): the robot's own basis of floor-flow patterns.
+
+Pure numpy, no bus. The robot wanders in a nearly empty arena; for each of its actions it keeps
+the floor flow of the 49 windows (7×7). :func:`lmeds_mean` averages the flows of one action with
+least-median-of-squares outlier rejection (Rousseeuw 1984, the seed's "LMeS" after Meer et al.
+1990); :func:`fit_basis` stacks the averages as the rows of P (actions × 98), decomposes
+P = U S Eᵀ, computes E(K) and ΔE(K) exactly as the seed defines them, keeps the smallest K after
+which one more component lowers the mean error by less than one pixel per window, and gives every
+action its coefficients a^i_k = u_ik s_k.
+"""
+
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass
+
+import numpy as np
+
+#: ΔE(K) below this (pixels per window) means component K adds nothing worth keeping (seed §3.2).
+ONE_PIXEL = 1.0
+
+#: Rousseeuw's consistency factor for the LMedS scale under Gaussian noise, and the cut-off.
+_LMEDS_SCALE = 1.4826
+_INLIER_SIGMAS = 2.5
+
+
+def lmeds_mean(samples: np.ndarray, min_scale_px: float = 0.25) -> np.ndarray:
+    """The robust mean flow of one action: samples (M×N×2, NaN where a window failed) → N×2.
+
+    The location estimate is the least-median-of-squares one: of the samples, take as candidate
+    centres the sample whose squared distance to the others has the smallest median (per
+    window); its median residual gives the robust scale σ = 1.4826·sqrt(med r²); samples within
+    2.5σ are averaged. Up to half the samples of a window may be outliers (breakdown point 50 %).
+    A window with no finite sample is NaN.
+    """
+    flows = np.asarray(samples, dtype=np.float64)
+    if flows.ndim != 3 or flows.shape[2] != 2:
+        raise ValueError(f"samples must be M×N×2, got {flows.shape}")
+    out = np.full(flows.shape[1:], np.nan)
+    for window in range(flows.shape[1]):
+        points = flows[:, window]
+        points = points[np.isfinite(points).all(axis=1)]
+        if len(points) == 0:
+            continue
+        d2 = ((points[:, None, :] - points[None, :, :]) ** 2).sum(axis=2)
+        centre = points[int(np.argmin(np.median(d2, axis=1)))]
+        r2 = ((points - centre) ** 2).sum(axis=1)
+        scale = max(_LMEDS_SCALE * float(np.sqrt(np.median(r2))), min_scale_px)
+        out[window] = points[r2 <= (_INLIER_SIGMAS * scale) ** 2].mean(axis=0)
+    return out
+
+
+def mean_error_px(flows: np.ndarray, approx: np.ndarray) -> float:
+    """The seed's E(K): mean Euclidean error per window, (2 / mn) Σ_i Σ_j |v_ij − v_ij(K)|."""
+    m, n = flows.shape
+    diff = (flows - approx).reshape(m, n // 2, 2)
+    return float(2.0 / (m * n) * np.linalg.norm(diff, axis=2).sum())
+
+
+@dataclass(frozen=True)
+class MotionBasis:
+    """The learned sensorimotor apparatus of the mobile robot."""
+
+    actions: tuple[str, ...]
+    """Primitive names, one per row of P."""
+    flows_px: np.ndarray
+    """P: actions × 2N averaged flows (x0, y0, x1, y1, …) in pixels per camera period."""
+    singular_values: np.ndarray
+    components: np.ndarray
+    """Rows of Eᵀ: orthonormal flow patterns, each 2N."""
+    coefficients: np.ndarray
+    """actions × rank: a^i_k = u_ik s_k."""
+    error_px: np.ndarray
+    """E(K) for K = 1 … rank."""
+    k: int
+
+    @property
+    def delta_error_px(self) -> np.ndarray:
+        """ΔE(K): E(1) for K = 1, else E(K − 1) − E(K)."""
+        return delta_error(self.error_px)
+
+    def expected_flow_px(self, action: str) -> np.ndarray:
+        """The floor flow of ``action`` rebuilt from the first K components (N×2)."""
+        i = self.actions.index(action)
+        flat = self.coefficients[i, : self.k] @ self.components[: self.k]
+        return flat.reshape(-1, 2)
+
+    def action_coefficients(self) -> np.ndarray:
+        """(a1, a2, …, aK) per action (actions × K)."""
+        return self.coefficients[:, : self.k]
+
+    def to_bytes(self) -> bytes:
+        """An .npz image of the basis for the model store."""
+        buffer = io.BytesIO()
+        np.savez(
+            buffer,
+            actions=np.array(self.actions),
+            flows_px=self.flows_px,
+            singular_values=self.singular_values,
+            components=self.components,
+            coefficients=self.coefficients,
+            error_px=self.error_px,
+            k=np.array(self.k),
+        )
+        return buffer.getvalue()
+
+    @classmethod
+    def from_bytes(cls, payload: bytes) -> MotionBasis:
+        """The basis :meth:`to_bytes` wrote."""
+        with np.load(io.BytesIO(payload), allow_pickle=False) as data:
+            return cls(
+                actions=tuple(str(a) for a in data["actions"]),
+                flows_px=data["flows_px"],
+                singular_values=data["singular_values"],
+                components=data["components"],
+                coefficients=data["coefficients"],
+                error_px=data["error_px"],
+                k=int(data["k"]),
+            )
+
+
+def delta_error(error_px: np.ndarray) -> np.ndarray:
+    """ΔE(K) from E(K), K = 1 …"""
+    return np.concatenate(([error_px[0]], -np.diff(error_px)))
+
+
+def choose_k(delta_error_px: np.ndarray, threshold_px: float = ONE_PIXEL) -> int:
+    """The number of components to keep: up to the last K whose ΔE(K) is at least 1 pixel."""
+    kept = np.flatnonzero(np.asarray(delta_error_px) >= threshold_px)
+    return int(kept[-1]) + 1 if len(kept) else 1
+
+
+def fit_basis(actions: list[str], mean_flows_px: np.ndarray) -> MotionBasis:
+    """SVD of P (actions × N × 2 averaged flows); windows NaN in any action are set to 0.
+
+    A window that never matched carries no information on any action, so zeroing it changes
+    no component's shape elsewhere.
+    """
+    flows = np.asarray(mean_flows_px, dtype=np.float64)
+    if flows.ndim != 3 or flows.shape[0] != len(actions) or flows.shape[2] != 2:
+        raise ValueError(f"need one N×2 flow per action, got {flows.shape} for {len(actions)}")
+    p = np.nan_to_num(flows.reshape(len(actions), -1), nan=0.0)
+    u, s, et = np.linalg.svd(p, full_matrices=False)
+    coefficients = u * s
+    errors = np.array(
+        [mean_error_px(p, coefficients[:, :k] @ et[:k]) for k in range(1, len(s) + 1)]
+    )
+    k = choose_k(delta_error(errors))
+    return MotionBasis(tuple(actions), p, s, et, coefficients, errors, k)

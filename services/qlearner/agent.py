@@ -1,0 +1,188 @@
+"""The qlearner's decision loop as a pure core: one decision per finished action.
+
+Task requests pick the behaviour: ``pursue`` (stage 2) and ``track_obstacle`` (stage 3, the
+obstacle as the thing to reach) learn or run their own Q-table; ``avoid`` is §4.3's avoidance
+from the obstacle-tracking table; ``coordinate`` is stage 4; ``random`` is the baseline. The
+reward is what the robot perceives: 1 when the thing pursued fills its view (a touch).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription
+from schemas.cues import VisionCues
+from schemas.tasks import TaskReport, TaskRequest
+from services.learner.motion_basis import MotionBasis
+from services.qlearner.core import (
+    Arbitration,
+    Percept,
+    PerceptConfig,
+    QTable,
+    Quantiser,
+    action_categories,
+    avoidance_action,
+    coordinate,
+    obstacle_percept,
+    target_percept,
+)
+from services.runtime.action_driver import ActionDriver, Finished
+
+#: Q-tables by behaviour, as stored and announced.
+TABLES = ("pursue", "track_obstacle")
+
+
+@dataclass(frozen=True)
+class Output:
+    """What one event makes the agent publish."""
+
+    command: PrimitiveCommand | None = None
+    report: TaskReport | None = None
+
+
+class SketchAgent:
+    """Stages 2–4 for one mobile robot."""
+
+    def __init__(
+        self,
+        description: RobotDescription,
+        config: PerceptConfig | None = None,
+        arbitration: Arbitration | None = None,
+        replay_sweeps: int = 5,
+    ) -> None:
+        self.robot = description.robot
+        self.width_px = description.camera.width_px
+        self.height_px = description.camera.height_px
+        self.actions = [p.name for p in description.primitives if p.module == "drive"]
+        self.config = config or PerceptConfig()
+        self.arbitration = arbitration or Arbitration()
+        self.replay_sweeps = replay_sweeps
+        self.tables = {name: QTable(len(self.actions)) for name in TABLES}
+        self.basis: MotionBasis | None = None
+        self.categories: np.ndarray | None = None
+        self.driver = ActionDriver(self.robot)
+        self.request: TaskRequest | None = None
+        self.target_q = Quantiser.for_target(self.config)
+        self.obstacle_q = Quantiser.for_obstacle(self.config)
+        self.obstacle: Percept | None = None
+        self.rng = np.random.default_rng(0)
+        self.previous: tuple[int, int] | None = None
+        self.taken = 0
+        self.reward = 0.0
+        self.modes = {"pursue": 0, "avoid": 0}
+
+    # -- models --------------------------------------------------------------------------------
+    def set_basis(self, basis: MotionBasis) -> None:
+        """Stage 1's result: expected flows per action and the action categories (Fig. 7b)."""
+        order = [basis.actions.index(a) for a in self.actions]
+        self.basis = basis
+        self.categories = action_categories(basis.coefficients[order, :2])
+
+    def expected_flow_px(self, action: str) -> np.ndarray | None:
+        return None if self.basis is None else self.basis.expected_flow_px(action)
+
+    # -- events --------------------------------------------------------------------------------
+    def on_task(self, request: TaskRequest) -> Output:
+        """Start a behaviour; the previous episode ends (its transitions are replayed)."""
+        self._end_learning()
+        self.driver.cancel()
+        self.request = request if request.task not in ("idle", "save", "wander") else None
+        self.rng = np.random.default_rng(request.seed)
+        self.target_q.reset()
+        self.obstacle_q.reset()
+        self.obstacle, self.previous = None, None
+        self.taken, self.reward = 0, 0.0
+        self.modes = {"pursue": 0, "avoid": 0}
+        if self.request is None:
+            return Output()
+        return Output(command=self.driver.command(self.actions[int(self.rng.integers(25))]))
+
+    def on_status(self, status: PrimitiveStatus) -> Output:
+        return self._decide(self.driver.on_status(status))
+
+    def on_cues(self, cues: VisionCues) -> Output:
+        return self._decide(self.driver.on_cues(cues))
+
+    # -- deciding ------------------------------------------------------------------------------
+    def _perceive(self, finished: Finished) -> tuple[Percept | None, Percept | None]:
+        cues = finished.cues
+        if cues is None:
+            return None, None
+        target = target_percept(cues, self.width_px, self.height_px, self.config)
+        expected = self.expected_flow_px(finished.primitive)
+        if expected is not None:
+            self.obstacle = obstacle_percept(
+                cues, expected, self.width_px, self.config, self.obstacle
+            )
+        return target, self.obstacle
+
+    def _decide(self, finished: Finished | None) -> Output:
+        request = self.request
+        if finished is None or request is None:
+            return Output()
+        target, obstacle = self._perceive(finished)
+        last = self.actions.index(finished.primitive)
+        states = {
+            "pursue": self.tables["pursue"].state(self.target_q.visual_state(target), last),
+            "track_obstacle": self.tables["track_obstacle"].state(
+                self.obstacle_q.visual_state(obstacle), last
+            ),
+        }
+        self.taken += 1
+        if request.task in TABLES:
+            percept = target if request.task == "pursue" else obstacle
+            touched = percept is not None and percept.touching
+            if request.learn:
+                table, s = self.tables[request.task], states[request.task]
+                if self.previous is not None:
+                    table.learn(*self.previous, float(touched), s, touched)
+                if touched:
+                    self.reward += 1.0
+                    return Output(report=self._finish("touch"))
+            action = self.tables[request.task].choose(
+                states[request.task], request.epsilon, self.rng
+            )
+            self.previous = (states[request.task], action)
+        elif request.task == "random":
+            action = int(self.rng.integers(len(self.actions)))
+        else:
+            mode = (
+                "avoid"
+                if request.task == "avoid"
+                else coordinate(target, obstacle, self.arbitration)
+            )
+            if mode == "avoid" and obstacle is not None and self.categories is not None:
+                values = self.tables["track_obstacle"].values(states["track_obstacle"])
+                action = avoidance_action(values, self.categories, self.rng)
+            else:
+                mode = "pursue"
+                action = self.tables["pursue"].greedy(states["pursue"], self.rng)
+            self.modes[mode] += 1
+        if request.max_actions and self.taken >= request.max_actions:
+            return Output(report=self._finish("max_actions"))
+        return Output(command=self.driver.command(self.actions[action]))
+
+    def _finish(self, reason: str) -> TaskReport:
+        request = self.request
+        assert request is not None
+        self._end_learning()
+        self.request = None
+        return TaskReport(
+            robot=self.robot,
+            task=request.task,
+            episode=request.episode,
+            actions=self.taken,
+            reward=self.reward,
+            finished=True,
+            reason=reason,
+            metrics={f"{m}_actions": float(n) for m, n in self.modes.items()},
+        )
+
+    def _end_learning(self) -> None:
+        """Replay the learning episode's transitions (all recorded ones, newest first)."""
+        request = self.request
+        if request is not None and request.learn and request.task in TABLES:
+            self.tables[request.task].replay(self.replay_sweeps)
+        self.previous = None

@@ -1,0 +1,363 @@
+"""Stages 2–4 of the motion sketch (seed 001 §4) as plain numpy: percepts, states, Q-learning.
+
+* :func:`target_percept` reads the target's position and size from the vision cues (the
+  five-window tracker while it tracks, else the colour blob that (re)starts it).
+* :func:`obstacle_percept` finds obstacle candidates as the seed does: windows whose observed
+  flow differs from the floor flow expected for the action just run (its reconstruction from
+  the principal components), or that could not be matched at all (a flat face); the connected
+  group of such windows nearest the one followed before is the obstacle.
+* :class:`Quantiser` maps percepts to the seed's states: 3 positions × 3 sizes × 3 position
+  changes × 3 size changes, plus lost-left and lost-right, times the 25 last actions.
+* :class:`QTable` is one-step Q-learning (eq. 3) with ε-greedy choice, optionally replaying its
+  recorded transitions (experience replay) to propagate the sparse reward faster.
+* :func:`action_categories`, :func:`avoidance_action` and :func:`coordinate` are §4.3's
+  avoidance by categories of (a1, a2) and this project's stage 4 arbitration.
+"""
+
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from schemas.cues import VisionCues
+
+POSITIONS = ("left", "centre", "right")
+SIZES = ("small", "medium", "large")
+MOVES = ("left", "none", "right")
+GROWTH = ("shrink", "none", "enlarge")
+#: The seed's 81 seen sub-states and 2 lost ones.
+VISUAL_STATES = len(POSITIONS) * len(SIZES) * len(MOVES) * len(GROWTH) + 2
+LOST_LEFT, LOST_RIGHT = VISUAL_STATES - 2, VISUAL_STATES - 1
+
+
+@dataclass(frozen=True)
+class Percept:
+    """Where something is in the image, in fractions of the image (0..1), and how big."""
+
+    x_frac: float
+    size_frac: float
+    touching: bool = False
+    cells: frozenset[int] = frozenset()
+    """Flow windows it covers (obstacles only)."""
+
+
+@dataclass(frozen=True)
+class PerceptConfig:
+    """Thresholds of perception; sizes are fractions of the image, so no body is special."""
+
+    small_below: float = 0.10
+    """Target side (sqrt of area) below this fraction of the width is small (far, > ~1.4 m)."""
+    large_from: float = 0.25
+    """… from this fraction on it is large (near, < ~0.5 m)."""
+    touch_area: float = 0.6
+    """The target covering this fraction of the image is touching the camera's bumper."""
+    obstacle_small_below: float = 4 / 49
+    obstacle_large_from: float = 12 / 49
+    """Obstacle sizes as fractions of the flow windows it covers."""
+    obstacle_touch: float = 0.5
+    min_obstacle_cells: int = 2
+    residual_px: float = 1.5
+    residual_ratio: float = 0.35
+    """A window is a candidate when |observed − expected| > max(residual_px, ratio·|expected|)."""
+    move_frac: float = 0.03
+    grow_ratio: float = 0.08
+    """Changes smaller than these (x in width fractions, relative size) are "no change"."""
+
+
+def target_percept(
+    cues: VisionCues, width_px: int, height_px: int, config: PerceptConfig, label: str = "target"
+) -> Percept | None:
+    """The target from the tracker when it tracks, else from its blob; None when unseen."""
+    blob = cues.blob(label)
+    tracked = next((t for t in cues.targets if t.label == label and not t.lost), None)
+    area_frac = blob.area_px / (width_px * height_px) if blob else 0.0
+    if tracked is not None:
+        x, side = tracked.center_px[0], tracked.size_px
+    elif blob is not None:
+        x, side = blob.center_px[0], float(np.sqrt(blob.area_px))
+    else:
+        return None
+    if blob is not None:
+        side = max(side, float(np.sqrt(blob.area_px)))
+    return Percept(x / width_px, side / width_px, area_frac >= config.touch_area)
+
+
+def _grid_shape(centers_px: np.ndarray) -> tuple[int, int]:
+    return len(np.unique(centers_px[:, 1])), len(np.unique(centers_px[:, 0]))
+
+
+def candidate_cells(
+    flow_px: np.ndarray,
+    expected_px: np.ndarray,
+    config: PerceptConfig,
+    excluded: np.ndarray | None = None,
+) -> np.ndarray:
+    """Boolean per window: flow unmatched or unlike the floor flow expected for the action."""
+    residual = np.linalg.norm(flow_px - expected_px, axis=1)
+    limit = np.maximum(
+        config.residual_px, config.residual_ratio * np.linalg.norm(expected_px, axis=1)
+    )
+    candidate = ~np.isfinite(residual) | (residual > limit)
+    if excluded is not None:
+        candidate &= ~excluded
+    return candidate
+
+
+def _components(mask: np.ndarray) -> list[set[int]]:
+    """4-connected groups of True cells of a rows×columns grid, as flat indices."""
+    rows, cols = mask.shape
+    seen: set[int] = set()
+    groups = []
+    for start in np.flatnonzero(mask):
+        if start in seen:
+            continue
+        group, todo = set(), [int(start)]
+        while todo:
+            cell = todo.pop()
+            if cell in group:
+                continue
+            group.add(cell)
+            r, c = divmod(cell, cols)
+            for rr, cc in ((r - 1, c), (r + 1, c), (r, c - 1), (r, c + 1)):
+                if 0 <= rr < rows and 0 <= cc < cols and mask[rr, cc]:
+                    todo.append(rr * cols + cc)
+        seen |= group
+        groups.append(group)
+    return groups
+
+
+def obstacle_percept(
+    cues: VisionCues,
+    expected_px: np.ndarray,
+    width_px: int,
+    config: PerceptConfig,
+    previous: Percept | None = None,
+    target_label: str = "target",
+) -> Percept | None:
+    """The obstacle candidate region followed from ``previous`` (else the largest), or None.
+
+    Windows on the target's blob are not obstacles: the target is known by its colour.
+    """
+    centers = np.asarray(cues.flow_centers_px)
+    excluded = np.zeros(len(centers), dtype=bool)
+    blob = cues.blob(target_label)
+    if blob is not None:
+        x, y, w, h = blob.bbox_px
+        excluded = (
+            (centers[:, 0] >= x)
+            & (centers[:, 0] < x + w)
+            & (centers[:, 1] >= y)
+            & (centers[:, 1] < y + h)
+        )
+    mask = candidate_cells(np.asarray(cues.flow_px), expected_px, config, excluded)
+    rows, cols = _grid_shape(centers)
+    groups = [
+        g for g in _components(mask.reshape(rows, cols)) if len(g) >= config.min_obstacle_cells
+    ]
+    if not groups:
+        return None
+    if previous is not None and any(previous.cells & g for g in groups):
+        chosen = max(groups, key=lambda g: (len(previous.cells & g), len(g)))
+    else:
+        chosen = max(groups, key=len)
+    cells = sorted(chosen)
+    fraction = len(cells) / len(centers)
+    return Percept(
+        float(centers[cells, 0].mean()) / width_px,
+        fraction,
+        fraction >= config.obstacle_touch,
+        frozenset(cells),
+    )
+
+
+class Quantiser:
+    """Percepts → the seed's visual sub-state (0 … 82); remembers the previous percept."""
+
+    def __init__(self, small_below: float, large_from: float, config: PerceptConfig) -> None:
+        self.small_below, self.large_from = small_below, large_from
+        self.config = config
+        self.previous: Percept | None = None
+        self.last_seen_x = 0.5
+
+    @classmethod
+    def for_target(cls, config: PerceptConfig) -> Quantiser:
+        return cls(config.small_below, config.large_from, config)
+
+    @classmethod
+    def for_obstacle(cls, config: PerceptConfig) -> Quantiser:
+        return cls(config.obstacle_small_below, config.obstacle_large_from, config)
+
+    def reset(self) -> None:
+        """Forget the previous percept (a new episode)."""
+        self.previous, self.last_seen_x = None, 0.5
+
+    def visual_state(self, now: Percept | None) -> int:
+        """The sub-state of ``now`` given the previous percept; then remember ``now``."""
+        before, self.previous = self.previous, now
+        if now is None:
+            return LOST_LEFT if self.last_seen_x < 0.5 else LOST_RIGHT
+        self.last_seen_x = now.x_frac
+        position = 0 if now.x_frac < 1 / 3 else (1 if now.x_frac < 2 / 3 else 2)
+        size = (
+            0 if now.size_frac < self.small_below else (1 if now.size_frac < self.large_from else 2)
+        )
+        move = growth = 1
+        if before is not None:
+            dx = now.x_frac - before.x_frac
+            move = 1 if abs(dx) < self.config.move_frac else (0 if dx < 0 else 2)
+            ratio = now.size_frac / max(before.size_frac, 1e-6) - 1.0
+            growth = 1 if abs(ratio) < self.config.grow_ratio else (0 if ratio < 0 else 2)
+        return ((position * 3 + size) * 3 + move) * 3 + growth
+
+
+def describe_visual_state(visual: int) -> str:
+    """A readable name of a visual sub-state (reports, tests)."""
+    if visual == LOST_LEFT:
+        return "lost-left"
+    if visual == LOST_RIGHT:
+        return "lost-right"
+    rest, growth = divmod(visual, 3)
+    rest, move = divmod(rest, 3)
+    position, size = divmod(rest, 3)
+    return f"{POSITIONS[position]}/{SIZES[size]}/move-{MOVES[move]}/{GROWTH[growth]}"
+
+
+@dataclass
+class QTable:
+    """Tabular one-step Q-learning over (visual sub-state, last action) × action."""
+
+    actions: int
+    gamma: float = 0.9
+    alpha: float = 0.5
+    q: np.ndarray = field(init=False)
+    visits: np.ndarray = field(init=False)
+    transitions: list[tuple[int, int, float, int, bool]] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.q = np.zeros((VISUAL_STATES * self.actions, self.actions))
+        self.visits = np.zeros_like(self.q, dtype=np.int64)
+
+    def state(self, visual: int, last_action: int) -> int:
+        """The full state: the seed adds the last action to fight perceptual aliasing."""
+        return visual * self.actions + last_action
+
+    def update(self, s: int, a: int, reward: float, s_next: int, terminal: bool) -> None:
+        """Eq. (3): Q(s,a) ← (1−α) Q(s,a) + α (r + γ max_a' Q(s',a')); no bootstrap at the end."""
+        target = reward if terminal else reward + self.gamma * float(self.q[s_next].max())
+        self.q[s, a] += self.alpha * (target - self.q[s, a])
+        self.visits[s, a] += 1
+
+    def learn(self, s: int, a: int, reward: float, s_next: int, terminal: bool) -> None:
+        """Update and remember the transition for replay."""
+        self.update(s, a, reward, s_next, terminal)
+        self.transitions.append((s, a, reward, s_next, terminal))
+
+    def replay(self, sweeps: int) -> None:
+        """Re-apply the recorded transitions, newest first, so a reward flows back quickly."""
+        for _ in range(sweeps):
+            for s, a, reward, s_next, terminal in reversed(self.transitions):
+                target = reward if terminal else reward + self.gamma * float(self.q[s_next].max())
+                self.q[s, a] += self.alpha * (target - self.q[s, a])
+
+    def values(self, s: int) -> np.ndarray:
+        """Q(s, ·); for a state never tried, the visit-weighted mean over the same visual
+        sub-state with other last actions (a back-off, so sparse data still gives a policy)."""
+        if self.visits[s].any():
+            return self.q[s]
+        visual = s // self.actions
+        block = slice(visual * self.actions, (visual + 1) * self.actions)
+        tried = self.visits[block].sum(axis=1) > 0
+        return self.q[block][tried].mean(axis=0) if tried.any() else self.q[s]
+
+    def greedy(self, s: int, rng: np.random.Generator) -> int:
+        """Eq. (4), ties broken at random."""
+        values = self.values(s)
+        best = np.flatnonzero(values >= values.max() - 1e-12)
+        return int(rng.choice(best))
+
+    def choose(self, s: int, epsilon: float, rng: np.random.Generator) -> int:
+        """ε-greedy."""
+        if rng.random() < epsilon:
+            return int(rng.integers(self.actions))
+        return self.greedy(s, rng)
+
+    def to_bytes(self) -> bytes:
+        buffer = io.BytesIO()
+        np.savez(buffer, q=self.q, visits=self.visits, gamma=self.gamma, alpha=self.alpha)
+        return buffer.getvalue()
+
+    @classmethod
+    def from_bytes(cls, payload: bytes) -> QTable:
+        with np.load(io.BytesIO(payload), allow_pickle=False) as data:
+            table = cls(
+                actions=data["q"].shape[1], gamma=float(data["gamma"]), alpha=float(data["alpha"])
+            )
+            table.q, table.visits = data["q"].copy(), data["visits"].copy()
+        return table
+
+
+def action_categories(coefficients: np.ndarray, categories: int = 4, seed: int = 0) -> np.ndarray:
+    """k-means of the actions in (a1, a2) (§4.3 (1), Fig. 7b): a category index per action.
+
+    Farthest-point initialisation makes it deterministic; Lloyd iterations until stable.
+    """
+    points = np.asarray(coefficients, dtype=np.float64)[:, :2]
+    rng = np.random.default_rng(seed)
+    centres = [points[int(rng.integers(len(points)))]]
+    while len(centres) < categories:
+        d2 = np.min([((points - c) ** 2).sum(axis=1) for c in centres], axis=0)
+        centres.append(points[int(np.argmax(d2))])
+    centre = np.array(centres)
+    labels = np.full(len(points), -1)
+    for _ in range(100):
+        new = np.argmin(((points[:, None] - centre[None]) ** 2).sum(axis=2), axis=1)
+        if np.array_equal(new, labels):
+            break
+        labels = new
+        centre = np.array(
+            [
+                points[labels == k].mean(axis=0) if (labels == k).any() else centre[k]
+                for k in range(categories)
+            ]
+        )
+    return labels
+
+
+def avoidance_action(
+    track_values: np.ndarray, categories: np.ndarray, rng: np.random.Generator
+) -> int:
+    """§4.3 (2)–(3): the category Ct of the obstacle-tracking action; outside Ct, the action
+    with the smallest obstacle-tracking value (ties at random)."""
+    values = np.asarray(track_values)
+    best = np.flatnonzero(values >= values.max() - 1e-12)
+    tracking = int(rng.choice(best))
+    others = np.flatnonzero(categories != categories[tracking])
+    lowest = others[values[others] <= values[others].min() + 1e-12]
+    return int(rng.choice(lowest))
+
+
+@dataclass(frozen=True)
+class Arbitration:
+    """Stage 4: when the obstacle in view matters more than the target."""
+
+    near_size: float = 8 / 49
+    """An obstacle covering this fraction of the windows …"""
+    centre_band: float = 0.25
+    """… within this distance of the image centre (fraction of the width) is in the way."""
+    touch_size: float = 20 / 49
+    """An obstacle this large is in the way wherever it is."""
+
+
+def coordinate(target: Percept | None, obstacle: Percept | None, rule: Arbitration) -> str:
+    """ "avoid" when an obstacle is near and ahead (or very near anywhere), else "pursue".
+
+    A target about to be touched wins: the last approach is not interrupted.
+    """
+    if obstacle is None or (target is not None and target.touching):
+        return "pursue"
+    ahead = abs(obstacle.x_frac - 0.5) <= rule.centre_band
+    if obstacle.size_frac >= rule.touch_size or (ahead and obstacle.size_frac >= rule.near_size):
+        return "avoid"
+    return "pursue"
