@@ -18,6 +18,7 @@ from rich.table import Table
 
 from orchestrator import compose, inspect
 from orchestrator.launcher import Launcher
+from orchestrator.sketch import commands as sketch_commands
 from schemas import keys
 from services.runtime import ZenohBus, zenoh_config
 from services.runtime import router as zrouter
@@ -30,6 +31,8 @@ schemas_app = typer.Typer(help="Message schemas.", no_args_is_help=True)
 probe_app = typer.Typer(help="Readiness probes for the compose file.", no_args_is_help=True)
 app.add_typer(schemas_app, name="schemas")
 app.add_typer(probe_app, name="probe")
+app.add_typer(sketch_commands.run_app, name="run")
+app.add_typer(sketch_commands.eval_app, name="eval")
 console = Console()
 
 ZenohOpt = Annotated[

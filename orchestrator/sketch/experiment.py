@@ -47,6 +47,7 @@ class Episode:
     collided: bool
     touched: bool
     trajectory_xy_m: list[tuple[float, float]]
+    obstacles: dict[str, tuple[float, float, float, float]] = field(default_factory=dict)
     modes: dict[str, float] = field(default_factory=dict)
 
 
@@ -213,6 +214,7 @@ class Experimenter:
             collided="collision" in kinds,
             touched="target_touch" in kinds,
             trajectory_xy_m=trajectory,
+            obstacles=dict(start.obstacles),
             modes=dict(report.metrics) if report else {},
         )
 

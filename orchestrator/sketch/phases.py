@@ -28,6 +28,8 @@ CONTACT_M = 0.21
 FIELD_HALF_M = 2.5
 MARGIN_M = 0.35
 EVAL_SALT = 10_007
+#: The shuttle's back-and-forth travel (sim/worlds/sketch.toml).
+SHUTTLE_TRAVEL_M = 1.2
 
 
 @dataclass(frozen=True)

@@ -30,6 +30,7 @@ class WanderLearner:
         self.request: TaskRequest | None = None
         self.rng = np.random.default_rng(0)
         self.done = 0
+        self.centers_px: np.ndarray | None = None
 
     def on_task(self, request: TaskRequest) -> PrimitiveCommand | None:
         """A wander request starts stage 1 from scratch; anything else stops it."""
@@ -56,6 +57,7 @@ class WanderLearner:
             return None
         if finished.cues is not None and finished.status.state == "done":
             self.samples[finished.primitive].append(np.asarray(finished.cues.flow_px))
+            self.centers_px = np.asarray(finished.cues.flow_centers_px)
         self.done += 1
         if self.request.max_actions and self.done >= self.request.max_actions:
             self.request = None
@@ -69,4 +71,4 @@ class WanderLearner:
             lmeds_mean(np.array(self.samples[a])) if self.samples[a] else np.zeros(shape)
             for a in self.actions
         ]
-        return fit_basis(self.actions, np.array(means))
+        return fit_basis(self.actions, np.array(means), self.centers_px)

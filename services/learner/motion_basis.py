@@ -73,6 +73,8 @@ class MotionBasis:
     error_px: np.ndarray
     """E(K) for K = 1 … rank."""
     k: int
+    centers_px: np.ndarray
+    """N×2 window centres (x, y) the flows were measured at (for figures)."""
 
     @property
     def delta_error_px(self) -> np.ndarray:
@@ -101,6 +103,7 @@ class MotionBasis:
             coefficients=self.coefficients,
             error_px=self.error_px,
             k=np.array(self.k),
+            centers_px=self.centers_px,
         )
         return buffer.getvalue()
 
@@ -116,6 +119,7 @@ class MotionBasis:
                 coefficients=data["coefficients"],
                 error_px=data["error_px"],
                 k=int(data["k"]),
+                centers_px=data["centers_px"],
             )
 
 
@@ -130,7 +134,9 @@ def choose_k(delta_error_px: np.ndarray, threshold_px: float = ONE_PIXEL) -> int
     return int(kept[-1]) + 1 if len(kept) else 1
 
 
-def fit_basis(actions: list[str], mean_flows_px: np.ndarray) -> MotionBasis:
+def fit_basis(
+    actions: list[str], mean_flows_px: np.ndarray, centers_px: np.ndarray
+) -> MotionBasis:
     """SVD of P (actions × N × 2 averaged flows); windows NaN in any action are set to 0.
 
     A window that never matched carries no information on any action, so zeroing it changes
@@ -146,4 +152,6 @@ def fit_basis(actions: list[str], mean_flows_px: np.ndarray) -> MotionBasis:
         [mean_error_px(p, coefficients[:, :k] @ et[:k]) for k in range(1, len(s) + 1)]
     )
     k = choose_k(delta_error(errors))
-    return MotionBasis(tuple(actions), p, s, et, coefficients, errors, k)
+    return MotionBasis(
+        tuple(actions), p, s, et, coefficients, errors, k, np.asarray(centers_px, float)
+    )

@@ -1,0 +1,66 @@
+"""`visuomotor run sketch` and `visuomotor eval sketch` (sub-apps the other scenarios join)."""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+
+from orchestrator.sketch.phases import Budget
+
+REPO = Path(__file__).resolve().parents[2]
+run_app = typer.Typer(help="Run a scenario end to end and write its report.", no_args_is_help=True)
+eval_app = typer.Typer(
+    help="Learn a scenario from scratch and print its metrics.", no_args_is_help=True
+)
+
+SeedOpt = Annotated[int, typer.Option(help="One seed gives one run (world texture, starts).")]
+EpisodesOpt = Annotated[int, typer.Option(help="Evaluation episodes per behaviour.")]
+ComposeOpt = Annotated[Path, typer.Option("--file", "-f", help="Compose file.")]
+
+
+def _sketch(
+    seed: int, episodes: int, file: Path, runs: Path, console: Console
+) -> dict[str, object]:
+    from orchestrator.sketch import report
+    from orchestrator.sketch.run import execute
+
+    run_dir = runs / f"sketch-{time.strftime('%Y%m%d-%H%M%S')}-s{seed}"
+    results = execute(file, run_dir, seed, Budget(eval_episodes=episodes), console)
+    summary = report.write(results, run_dir, seed, " ".join(["visuomotor", *sys.argv[1:]]))
+    console.print(f"report: {run_dir / 'report.md'}")
+    return summary
+
+
+@run_app.command("sketch")
+def run_sketch(
+    seed: SeedOpt = 0,
+    episodes: EpisodesOpt = 20,
+    file: ComposeOpt = REPO / "compose" / "process-compose.yaml",
+    runs: Annotated[Path, typer.Option(help="Folder of runs.")] = Path("runs"),
+) -> None:
+    """Motion sketch (seed 001), stages 1–4 on the mobile robot; writes runs/<id>/report.md."""
+    summary = _sketch(seed, episodes, file, runs, Console())
+    Console().print_json(json.dumps(summary))
+
+
+@eval_app.command("sketch")
+def eval_sketch(
+    seed: SeedOpt = 0,
+    episodes: EpisodesOpt = 20,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object last.")] = False,
+    file: ComposeOpt = REPO / "compose" / "process-compose.yaml",
+    runs: Annotated[Path, typer.Option(help="Folder of runs.")] = Path("runs"),
+) -> None:
+    """Learn stages 1–3 from scratch, evaluate from unseen random starts, print the metrics."""
+    console = Console(stderr=as_json)
+    summary = _sketch(seed, episodes, file, runs, console)
+    if as_json:
+        print(json.dumps(summary), flush=True)
+    else:
+        console.print_json(json.dumps(summary))

@@ -1,0 +1,143 @@
+"""Q-learning, state quantisation, obstacle candidates, categories and arbitration."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from schemas.cues import Blob, TrackedTarget, VisionCues
+from services.qlearner.core import (
+    LOST_LEFT,
+    LOST_RIGHT,
+    Arbitration,
+    Percept,
+    PerceptConfig,
+    QTable,
+    Quantiser,
+    action_categories,
+    avoidance_action,
+    coordinate,
+    describe_visual_state,
+    obstacle_percept,
+    target_percept,
+)
+
+CONFIG = PerceptConfig()
+XS, YS = np.meshgrid(np.linspace(12, 148, 7), np.linspace(12, 108, 7))
+CENTERS = np.stack([XS.ravel(), YS.ravel()], axis=1)
+
+
+def _cues(
+    flow: np.ndarray | None = None,
+    targets: list[TrackedTarget] | None = None,
+    blobs: list[Blob] | None = None,
+) -> VisionCues:
+    flow = np.zeros((49, 2)) if flow is None else flow
+    return VisionCues(
+        robot="mobile",
+        frame_index=1,
+        command_seq=1,
+        last_of_command=True,
+        blobs=blobs or [],
+        flow_centers_px=CENTERS,
+        flow_px=flow,
+        compensated_flow_px=flow,
+        targets=targets or [],
+        latency_s=0.0,
+    )
+
+
+def test_q_learning_finds_the_shortest_way_along_a_chain() -> None:
+    """States 0…5 of a chain, actions left/right, reward 1 on reaching state 5."""
+    table = QTable(actions=2, gamma=0.9, alpha=0.5)
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        s = int(rng.integers(5))
+        while s != 5:
+            a = table.choose(s, 0.3, rng)
+            s_next = min(s + 1, 5) if a == 1 else max(s - 1, 0)
+            table.learn(s, a, float(s_next == 5), s_next, s_next == 5)
+            s = s_next
+    assert [table.greedy(s, rng) for s in range(5)] == [1] * 5
+    np.testing.assert_allclose(table.q[:5, 1], 0.9 ** np.arange(4, -1, -1), atol=1e-3)
+
+
+def test_unvisited_states_back_off_to_the_same_view_with_other_last_actions() -> None:
+    table = QTable(actions=3)
+    table.update(table.state(7, 0), 2, 1.0, table.state(7, 0), True)
+    assert table.greedy(table.state(7, 1), np.random.default_rng(0)) == 2
+    replayed = QTable(actions=3)
+    replayed.learn(0, 1, 0.0, 3, False)
+    replayed.learn(3, 2, 1.0, 3, True)
+    replayed.q[:] = 0.0
+    replayed.replay(sweeps=1)  # newest first: the reward reaches the first step in one sweep
+    assert replayed.q[0, 1] > 0.0
+
+
+def test_hand_made_tracker_outputs_map_to_the_documented_states() -> None:
+    quantiser = Quantiser.for_target(CONFIG)
+    far_left = _cues(
+        targets=[TrackedTarget(label="target", lost=False, center_px=(20, 30), size_px=8)]
+    )
+    percept = target_percept(far_left, 160, 120, CONFIG)
+    assert describe_visual_state(quantiser.visual_state(percept)) == "left/small/move-none/none"
+    nearer = _cues(
+        targets=[TrackedTarget(label="target", lost=False, center_px=(80, 40), size_px=30)]
+    )
+    state = quantiser.visual_state(target_percept(nearer, 160, 120, CONFIG))
+    assert describe_visual_state(state) == "centre/medium/move-right/enlarge"
+    assert quantiser.visual_state(target_percept(_cues(), 160, 120, CONFIG)) == LOST_RIGHT
+    left = _cues(
+        targets=[TrackedTarget(label="target", lost=False, center_px=(30, 40), size_px=30)]
+    )
+    quantiser.visual_state(target_percept(left, 160, 120, CONFIG))
+    assert quantiser.visual_state(None) == LOST_LEFT  # it left the view on the left
+    blob = Blob(
+        label="target", center_px=(80, 60), area_px=0.7 * 160 * 120, bbox_px=(0, 0, 160, 120)
+    )
+    close = target_percept(_cues(blobs=[blob]), 160, 120, CONFIG)
+    assert close is not None and close.touching and close.size_frac > CONFIG.large_from
+
+
+def test_a_region_moving_unlike_the_floor_is_the_obstacle() -> None:
+    expected = np.tile([0.0, 3.0], (49, 1))  # driving forward: the floor flows down
+    observed = expected + np.random.default_rng(2).normal(0.0, 0.3, expected.shape)
+    region = [r * 7 + c for r in (3, 4) for c in (4, 5)]
+    observed[region] = [4.0, 0.0]  # something crossing to the right
+    observed[10] = np.nan  # one unmatched window alone is noise, not an obstacle
+    percept = obstacle_percept(_cues(observed), expected, 160, CONFIG)
+    assert percept is not None
+    assert percept.cells == frozenset(region)
+    assert 0.55 < percept.x_frac < 0.85
+    assert obstacle_percept(_cues(expected.copy()), expected, 160, CONFIG) is None
+
+
+def test_the_target_blob_is_not_an_obstacle() -> None:
+    expected = np.zeros((49, 2))
+    observed = expected.copy()
+    observed[[25, 26, 32, 33]] = np.nan  # a flat-coloured target cannot be matched
+    blob = Blob(label="target", center_px=(110, 75), area_px=900.0, bbox_px=(85, 50, 50, 50))
+    assert obstacle_percept(_cues(observed, blobs=[blob]), expected, 160, CONFIG) is None
+
+
+def test_avoidance_leaves_the_tracking_category() -> None:
+    coefficients = np.array([[x, y] for x in (-2, -1, 1, 2) for y in (-2, -1, 1, 2)], float) * 5
+    coefficients[:8, 0] -= 20  # two well separated halves in a1 …
+    coefficients[::2, 1] += 30  # … and in a2: four clear groups
+    categories = action_categories(coefficients)
+    assert len(set(categories)) == 4
+    values = np.linspace(0.0, 1.0, 16)
+    rng = np.random.default_rng(0)
+    chosen = avoidance_action(values, categories, rng)
+    assert categories[chosen] != categories[15]
+    others = np.flatnonzero(categories != categories[15])
+    assert values[chosen] == values[others].min()
+
+
+def test_arbitration_avoids_only_what_is_near_and_ahead() -> None:
+    rule = Arbitration()
+    target = Percept(0.5, 0.2)
+    assert coordinate(target, None, rule) == "pursue"
+    assert coordinate(target, Percept(0.5, 10 / 49), rule) == "avoid"
+    assert coordinate(target, Percept(0.95, 10 / 49), rule) == "pursue"
+    assert coordinate(target, Percept(0.95, 25 / 49), rule) == "avoid"
+    assert coordinate(Percept(0.5, 0.5, touching=True), Percept(0.5, 25 / 49), rule) == "pursue"
