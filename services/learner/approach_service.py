@@ -13,6 +13,7 @@ import logging
 from pathlib import Path
 
 import numpy as np
+import torch
 
 from schemas import keys
 from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription
@@ -52,6 +53,7 @@ class HumanoidLearnerService:
     def __init__(
         self, node: Node, world: str, description: RobotDescription, store_dir: Path
     ) -> None:
+        torch.set_num_threads(1)
         robot = description.robot
         self.robot = robot
         self.store = ModelStore(store_dir)

@@ -205,7 +205,7 @@ class ApproachBabbler:
                     }
                 )
         if self._flows:
-            with np.errstate(all="ignore"), warnings.catch_warnings():
+            with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)  # a window never matched: NaN
                 flow = np.nanmean(np.array(self._flows), axis=0)
             self.dataset.append(

@@ -1,6 +1,7 @@
 """The vision service: a thin bus adapter around VisionCore, one process per robot.
 
-It reads only its robot's camera and primitive status, and its description once at start
+It reads only its robot's camera, primitive status and the learner's static-flow announcements
+(self-motion compensation, read from the model store), and its description once at start
 (DESIGN.md contracts 1 and 8); it publishes one VisionCues per frame. A bad frame raises in the
 core, and the node counts it as a handler error and goes on (contract 3).
 Run: ``python -m services.vision.service`` with ``VM_VISION_WORLD`` and ``VM_VISION_ROBOT``.
@@ -8,14 +9,19 @@ Run: ``python -m services.vision.service`` with ``VM_VISION_WORLD`` and ``VM_VIS
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from pydantic import Field
 from pydantic_settings import SettingsConfigDict
 
 from schemas import keys
 from schemas.commands import PrimitiveStatus, RobotDescription
 from schemas.cues import VisionCues
+from schemas.learning import ModelAnnouncement
 from schemas.sensors import CameraImage
+from services.learner.approach_service import STATIC_FLOW_MODEL, static_flow_from_bytes
 from services.runtime import Node, ServiceSettings, open_node
+from services.runtime.model_store import ModelStore
 from services.vision.core import VisionConfig, VisionCore
 
 
@@ -26,6 +32,9 @@ class VisionSettings(ServiceSettings, VisionConfig):
 
     description_timeout_s: float = Field(
         default=30.0, gt=0.0, description="How long to wait for the sim's robot description."
+    )
+    store_dir: Path = Field(
+        default=Path("models"), description="Model store the learner announces static flows in."
     )
 
 
@@ -38,6 +47,14 @@ def attach(node: Node, settings: VisionSettings, description: RobotDescription) 
         keys.camera(world, robot), CameraImage, lambda image: cues.put(core.on_image(image))
     )
     node.subscribe(keys.primitive_status(world, robot), PrimitiveStatus, core.on_status)
+    store = ModelStore(settings.store_dir)
+
+    def on_model(announcement: ModelAnnouncement) -> None:
+        if announcement.model_name == STATIC_FLOW_MODEL:
+            for primitive, flow in static_flow_from_bytes(store.read(announcement)).items():
+                core.set_static_flow(primitive, flow)
+
+    node.subscribe(keys.models(world, robot), ModelAnnouncement, on_model)
     return core
 
 

@@ -1,0 +1,295 @@
+"""The approach experiment (seed 000 §3.1, Fig. 7): babble, calibrate, learn, then approach trials.
+
+The orchestrator is the experimenter: it places the robot, the ball and the partner (a pole)
+through the sim's fixtures, asks the learner to babble, calibrate and save, and sends the
+selector ``approach`` requests. Success is the referee's: after a primitive, the ball lies in
+the kicking zone of a foot and the partner is within ±10° of straight ahead; a trial fails on a
+fall, on the selector stopping elsewhere (arrived, search) or after 30 primitives. Only this side
+reads ground truth.
+
+:class:`Rig` is bus-agnostic: ``pump`` lets time pass (a spin of the orchestrator's node over
+zenoh, or one round of an in-process graph in tests).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from schemas import keys
+from schemas.commands import FixtureAck, FixtureAction, PrimitiveStatus, SimFixture
+from schemas.cues import VisionCues
+from schemas.learning import ModelAnnouncement, ModuleRequest, SelectorDecision
+from schemas.referee import BodyPose, RefereeEvent, RefereeState
+from schemas.tasks import Task, TaskReport, TaskRequest
+from services.learner.approach_maps import ball_px, receiver_px
+from services.learner.babbling import RECEIVER_LABELS
+from services.runtime import Node
+
+HOME = (-2.5, 0.0)
+"""Where the robot stands at the start of every episode and trial (approach.toml's field)."""
+PARTNER = "partner"
+KICK_SPOT_X_M = 0.13
+"""Ball centre ahead of the robot's root when the experimenter holds it for a kick: a few cm in
+front of the toes (the toes are 0.05 m ahead, the ball's radius 0.04 m)."""
+FOOT_Y_M = 0.045
+"""Lateral offset of each foot's centre from the root in the stance."""
+ZONE_X_M = (0.09, 0.19)
+ZONE_HALF_Y_M = 0.035
+"""The kicking zone of a foot: ball centre this far ahead of the root, and this close sideways
+to the foot's centre line."""
+PARTNER_BEARING_RAD = math.radians(10.0)
+WALKING = frozenset(
+    f"{kind}_{side}"
+    for kind in ("forward_walk", "curve_walk", "side_step")
+    for side in ("left", "right")
+)
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Ball and partner for one trial, in the frame of the robot at HOME facing +x."""
+
+    ball_xy_m: tuple[float, float]
+    partner_xy_m: tuple[float, float]
+
+
+def random_placement(
+    rng: np.random.Generator,
+    ball_range_m: tuple[float, float] = (0.3, 1.5),
+    bearing_rad: float = math.radians(45.0),
+    partner_range_m: tuple[float, float] = (1.0, 2.0),
+    partner_spread_rad: float = math.radians(30.0),
+) -> Placement:
+    """Ball at 0.3–1.5 m and ±45°; partner 1–2 m beyond it, within ±30° of the robot→ball line."""
+    d, b = rng.uniform(*ball_range_m), rng.uniform(-bearing_rad, bearing_rad)
+    ball = (d * math.cos(b), d * math.sin(b))
+    pd, pb = rng.uniform(*partner_range_m), b + rng.uniform(-partner_spread_rad, partner_spread_rad)
+    return Placement(ball, (ball[0] + pd * math.cos(pb), ball[1] + pd * math.sin(pb)))
+
+
+def in_world(xy: tuple[float, float]) -> tuple[float, float]:
+    """A HOME-frame point in world coordinates."""
+    return (HOME[0] + xy[0], HOME[1] + xy[1])
+
+
+def judge(robot: BodyPose, ball: BodyPose, partner: BodyPose) -> tuple[bool, str]:
+    """The referee's verdict: ball in a foot's kicking zone, partner within ±10° ahead."""
+    c, s = math.cos(robot.yaw_rad), math.sin(robot.yaw_rad)
+    dx, dy = ball.x_m - robot.x_m, ball.y_m - robot.y_m
+    ahead, left = c * dx + s * dy, -s * dx + c * dy
+    in_zone = ZONE_X_M[0] <= ahead <= ZONE_X_M[1] and any(
+        abs(left - side * FOOT_Y_M) <= ZONE_HALF_Y_M for side in (1.0, -1.0)
+    )
+    bearing = math.atan2(partner.y_m - robot.y_m, partner.x_m - robot.x_m) - robot.yaw_rad
+    bearing = math.atan2(math.sin(bearing), math.cos(bearing))
+    aligned = abs(bearing) <= PARTNER_BEARING_RAD
+    return in_zone and aligned, (
+        f"ball {ahead:.3f} m ahead, {left:+.3f} m left; partner at {math.degrees(bearing):+.1f}°"
+    )
+
+
+@dataclass
+class Trial:
+    """One approach from one placement, as the referee and the selector saw it."""
+
+    module: str
+    placement: Placement
+    success: bool = False
+    primitives: int = 0
+    fell: bool = False
+    ended: str = ""
+    verdict: str = ""
+    ball_track_px: list[Point] = field(default_factory=list)
+    receiver_track_px: list[Point] = field(default_factory=list)
+    decisions: list[SelectorDecision] = field(default_factory=list)
+
+
+Point = tuple[float, float]
+
+
+def _point(xy: np.ndarray | None) -> Point | None:
+    return None if xy is None else (float(xy[0]), float(xy[1]))
+
+
+class ExperimentError(RuntimeError):
+    """The graph did not answer in time."""
+
+
+class Rig:
+    """The experimenter's hands (fixtures, tasks, module requests) and eyes (referee)."""
+
+    def __init__(
+        self,
+        node: Node,
+        world: str,
+        robot: str,
+        pump: Callable[[], None],
+        height_px: float,
+        timeout_s: float = 120.0,
+    ) -> None:
+        self.node, self.world, self.robot, self.pump = node, world, robot, pump
+        self.timeout_s, self.height_px = timeout_s, height_px
+        self.fixtures = node.publisher(keys.fixture(world), SimFixture)
+        self.tasks = node.publisher(keys.task(world, robot), TaskRequest)
+        self.requests = node.publisher(keys.module_request(world, robot), ModuleRequest)
+        self.poses: dict[str, BodyPose] = {}
+        self.acks: dict[int, FixtureAck] = {}
+        self.reports: list[TaskReport] = []
+        self.models: list[ModelAnnouncement] = []
+        self.decisions: list[SelectorDecision] = []
+        self.statuses: list[PrimitiveStatus] = []
+        self.falls = 0
+        self.tracks: list[tuple[Point | None, Point | None]] = []
+        node.subscribe(keys.referee_state(world), RefereeState, self._on_state)
+        node.subscribe(keys.referee_event(world), RefereeEvent, self._on_event)
+        node.subscribe(keys.fixture_ack(world), FixtureAck, self._on_ack)
+        node.subscribe(keys.task_report(world, robot), TaskReport, self.reports.append)
+        node.subscribe(keys.models(world, robot), ModelAnnouncement, self.models.append)
+        node.subscribe(keys.decision(world, robot), SelectorDecision, self.decisions.append)
+        node.subscribe(keys.primitive_status(world, robot), PrimitiveStatus, self._on_status)
+        node.subscribe(keys.cues(world, robot), VisionCues, self._on_cues)
+
+    # --- eyes ---------------------------------------------------------------------------
+    def _on_state(self, state: RefereeState) -> None:
+        self.poses = {b.name: b for b in state.bodies}
+
+    def _on_ack(self, ack: FixtureAck) -> None:
+        self.acks[ack.fixture_seq] = ack
+
+    def _on_event(self, event: RefereeEvent) -> None:
+        if event.kind == "fall" and event.robot == self.robot:
+            self.falls += 1
+
+    def _on_status(self, status: PrimitiveStatus) -> None:
+        if status.state != "running":
+            self.statuses.append(status)
+
+    def _on_cues(self, cues: VisionCues) -> None:
+        """Where the ball and the receiver were seen at the end of each primitive (Fig. 7)."""
+        if cues.last_of_command:
+            ball = ball_px(cues)
+            receiver = receiver_px(cues, RECEIVER_LABELS, self.height_px)
+            self.tracks.append((_point(ball), _point(receiver)))
+
+    def wait(self, done: Callable[[], bool], what: str) -> None:
+        """Pump until ``done()``; ExperimentError after ``timeout_s`` wall seconds."""
+        end = time.monotonic() + self.timeout_s
+        while not done():
+            if time.monotonic() > end:
+                raise ExperimentError(f"timed out waiting for {what}")
+            self.pump()
+
+    # --- hands --------------------------------------------------------------------------
+    def fixture(self, action: FixtureAction, x_m: float, y_m: float, target: str = "") -> None:
+        """Apply a fixture and wait for the sim's ack."""
+        message = SimFixture(
+            seq=self.fixtures.next_seq(), action=action, target=target, x_m=x_m, y_m=y_m
+        )
+        self.fixtures.put(message)
+        self.wait(lambda: message.seq in self.acks, f"the {action} fixture")
+        if not self.acks[message.seq].ok:
+            raise ExperimentError(f"{action} refused: {self.acks[message.seq].reason}")
+
+    def place(self, placement: Placement) -> None:
+        """The robot at HOME facing +x, then the ball and the partner."""
+        self.fixture("place_robot", *HOME, target=self.robot)
+        self.fixture("place_ball", *in_world(placement.ball_xy_m))
+        self.fixture("place_obstacle", *in_world(placement.partner_xy_m), target=PARTNER)
+
+    def task(self, task: Task, episode: int, max_actions: int = 0, seed: int = 0) -> TaskReport:
+        """Ask the learner for a task and wait for its report."""
+        before = len(self.reports)
+        self.tasks.put(
+            TaskRequest(
+                seq=self.tasks.next_seq(),
+                robot=self.robot,
+                task=task,
+                episode=episode,
+                max_actions=max_actions,
+                seed=seed,
+            )
+        )
+        self.wait(lambda: len(self.reports) > before, f"the learner's {task} report")
+        return self.reports[-1]
+
+    def request(self, module: str) -> None:
+        self.requests.put(
+            ModuleRequest(seq=self.requests.next_seq(), robot=self.robot, module=module)
+        )
+
+
+def learn(rig: Rig, primitives: int, seed: int, per_episode: int = 8) -> tuple[int, float]:
+    """Calibrate both kicking positions, babble ``primitives`` walking primitives, train.
+
+    Returns the samples the maps were trained on and the learning wall time.
+    """
+    started = time.monotonic()
+    rng = np.random.default_rng(seed)
+    for episode, side in enumerate((1.0, -1.0)):
+        rig.place(Placement((KICK_SPOT_X_M, side * FOOT_Y_M), (2.0, 0.0)))
+        rig.task("calibrate", episode)
+    done, episode = 0, 2
+    while done < primitives:
+        rig.place(random_placement(rng, ball_range_m=(0.2, 1.3), bearing_rad=math.radians(40.0)))
+        report = rig.task("babble", episode, min(per_episode, primitives - done), seed)
+        done += report.actions
+        episode += 1
+    models_before = len(rig.models)
+    rig.task("save", episode, seed=seed)
+    rig.wait(
+        lambda: any(m.model_name == "approach_maps" for m in rig.models[models_before:]),
+        "the approach maps",
+    )
+    maps = next(m for m in reversed(rig.models) if m.model_name == "approach_maps")
+    return int(maps.metrics.get("samples", 0)), time.monotonic() - started
+
+
+def approach_trial(rig: Rig, module: str, placement: Placement, max_primitives: int = 30) -> Trial:
+    """One approach: place, request, then judge after every primitive until an end.
+
+    The verdict uses the newest ground truth (published every 0.05 s of sim time), because a
+    selector that has stopped leaves the lockstep sim waiting, with no newer state to come.
+    """
+    trial = Trial(module, placement)
+    rig.place(placement)
+    falls, decisions, statuses, tracks = (
+        rig.falls,
+        len(rig.decisions),
+        len(rig.statuses),
+        len(rig.tracks),
+    )
+    first_decision = decisions
+    rig.request(module)
+    while not trial.ended:
+        rig.wait(
+            lambda s=statuses, d=decisions: len(rig.statuses) > s or len(rig.decisions) > d,
+            "the selector",
+        )
+        stopped = next((d for d in rig.decisions[decisions:] if not d.chosen), None)
+        decisions = len(rig.decisions)
+        for status in rig.statuses[statuses:]:
+            trial.primitives += status.primitive in WALKING
+            trial.fell |= status.state == "fallen"
+        statuses = len(rig.statuses)
+        trial.fell |= rig.falls > falls
+        poses = rig.poses
+        trial.success, trial.verdict = judge(poses[rig.robot], poses["ball"], poses[PARTNER])
+        trial.success &= not trial.fell
+        if trial.fell:
+            trial.ended = "fell"
+        elif trial.success:
+            trial.ended = "in position"
+        elif stopped is not None:
+            trial.ended = f"selector: {stopped.reason}"
+        elif trial.primitives >= max_primitives:
+            trial.ended = f"{max_primitives} primitives"
+    trial.decisions = rig.decisions[first_decision:]
+    trial.ball_track_px = [b for b, _ in rig.tracks[tracks:] if b is not None]
+    trial.receiver_track_px = [r for _, r in rig.tracks[tracks:] if r is not None]
+    rig.request("stop")
+    return trial

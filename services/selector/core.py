@@ -1,0 +1,219 @@
+"""The primitive selector (seed 000 §3.1, eqs. 8–12): module request + cues + maps → primitive.
+
+Pure core, no I/O. For ``approach``, on the cues of the last frame of the finished primitive:
+
+* s_ball = kicking position − r_ball; s_re = (image centre column − r_re,x, 0)   (desired flows)
+* n_step = ‖s_ball‖ / Δr_max (eq. 8), s̃_ball = s_ball / n_step (eq. 9)
+* the SOM node nearest to (r_ball, s̃_ball) gives the candidates m_ij (g_m, eq. 10)
+* a^i = g_p^i(r_ball, s̃_ball), clamped to the parameter ranges (eq. 11)
+* V(m_i) = ‖s̃_ball − f^i(r_ball, a^i)‖ + k ‖s_re − n_step f^i(r_re, a^i)‖, P = argmin V (eq. 12)
+
+One reading of eq. 9 is ours: n_step is a number of steps, so it is at least 1. Taken
+literally, a ball closer than Δr_max would be asked to move Δr_max — past the kicking position
+on every last step. The kicking position is where this robot saw the ball when the
+experimenter held it at its foot (the learner's ``calibrate`` task); of the learned ones, the
+nearest to the ball when the request starts is kept for the whole approach.
+
+A request first takes a short look (``idle``), so the first decision sees the world as it is
+now, not as the last primitive left it. Missing cues are never guessed: the decision is a
+``search`` for the behaviour layer. Two baselines share the same cues and kicking position:
+``approach_random`` (random primitive and parameters) and ``approach_proportional`` (a
+hand-written proportional controller).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import BaseModel, Field
+
+from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription
+from schemas.cues import VisionCues
+from schemas.learning import ModuleRequest, SelectorDecision
+from services.learner.approach_maps import ApproachMaps, ball_px, receiver_px, scaled
+from services.runtime.action_driver import ActionDriver, Finished
+
+APPROACH_MODULES = ("approach", "approach_random", "approach_proportional")
+LOOK_PRIMITIVE = "idle"
+
+Out = PrimitiveCommand | SelectorDecision
+
+
+class SelectorConfig(BaseModel):
+    """What the selector can be tuned by; nothing here is per robot."""
+
+    k_receiver: float = Field(default=1.0, ge=0.0, description="k of eq. 12.")
+    arrive_ball_px: float = Field(
+        default=4.0, gt=0.0, description="‖s_ball‖ under which the ball is at the kicking position."
+    )
+    arrive_receiver_px: float = Field(
+        default=6.0, gt=0.0, description="|s_re| under which the receiver is straight ahead."
+    )
+    look_s: float = Field(default=0.2, gt=0.0, description="Length of the look on a new request.")
+    look_first: bool = Field(default=True, description="Look before the first decision.")
+    receiver_labels: list[str] = Field(
+        default_factory=lambda: ["knee", "pole"],
+        description="Vision labels of the receiver, in order of preference.",
+    )
+    proportional_gain_per_px: float = Field(
+        default=0.05, gt=0.0, description="Baseline: parameter fraction per pixel of error."
+    )
+    proportional_far_px: float = Field(
+        default=20.0, gt=0.0, description="Baseline: s_ball,y beyond which it walks and turns."
+    )
+    seed: int = Field(default=0, ge=0, description="Seed of the random baseline.")
+
+
+def evaluate(
+    maps: ApproachMaps,
+    r_ball: np.ndarray,
+    r_re: np.ndarray,
+    target_px: np.ndarray,
+    k: float,
+) -> tuple[dict[str, np.ndarray], dict[str, float], float]:
+    """Eqs. 8–12: per candidate its clamped parameters a^i (in [0, 1]) and V(m_i); and n_step."""
+    s_ball = target_px - r_ball
+    s_re = np.array([maps.image_size_px[0] / 2.0 - r_re[0], 0.0])
+    n_step = max(1.0, float(np.linalg.norm(s_ball)) / maps.dr_max_px)
+    desired = s_ball / n_step
+    params: dict[str, np.ndarray] = {}
+    values: dict[str, float] = {}
+    for primitive in maps.candidates(r_ball, desired):
+        a = np.clip(maps.params_for(primitive, r_ball, desired)[0], 0.0, 1.0)
+        ball_error = desired - maps.predict_flow_px(primitive, r_ball, a)[0]
+        re_error = s_re - n_step * maps.predict_flow_px(primitive, r_re, a)[0]
+        params[primitive] = a
+        values[primitive] = float(np.linalg.norm(ball_error) + k * np.linalg.norm(re_error))
+    return params, values, n_step
+
+
+class ApproachSelector:
+    """One robot's selector: a module at a time, one primitive at a time."""
+
+    def __init__(self, description: RobotDescription, config: SelectorConfig | None = None):
+        self.config = config or SelectorConfig()
+        self.robot = description.robot
+        self.specs = {p.name: p for p in description.primitives if p.module == "approach"}
+        self.width_px = float(description.camera.width_px)
+        self.height_px = float(description.camera.height_px)
+        self.driver = ActionDriver(description.robot)
+        self.maps: ApproachMaps | None = None
+        self.module: str | None = None
+        self.target_px: np.ndarray | None = None
+        self.rng = np.random.default_rng(self.config.seed)
+
+    def set_maps(self, maps: ApproachMaps) -> None:
+        self.maps = maps
+
+    # --- inputs -------------------------------------------------------------------------
+    def on_request(self, request: ModuleRequest, cues: VisionCues | None = None) -> list[Out]:
+        """Start an approach module (anything else stops); look first, or decide on ``cues``."""
+        self.driver.cancel()
+        self.module, self.target_px = None, None
+        if request.module not in APPROACH_MODULES:
+            return []
+        self.module = request.module
+        if self.config.look_first or cues is None:
+            return [self.driver.command(LOOK_PRIMITIVE, {"duration": self.config.look_s})]
+        return self.decide(cues)
+
+    def on_status(self, status: PrimitiveStatus) -> list[Out]:
+        return self._step(self.driver.on_status(status))
+
+    def on_cues(self, cues: VisionCues) -> list[Out]:
+        return self._step(self.driver.on_cues(cues))
+
+    def _step(self, finished: Finished | None) -> list[Out]:
+        if finished is None or self.module is None:
+            return []
+        if finished.status.state != "done" or finished.cues is None:
+            return [self._stop(f"stopped: {finished.status.state} {finished.status.reason}")]
+        return self.decide(finished.cues)
+
+    # --- deciding -----------------------------------------------------------------------
+    def _stop(self, reason: str, **fields: object) -> SelectorDecision:
+        module = self.module or "approach"
+        self.module = None
+        return SelectorDecision(robot=self.robot, module=module, reason=reason, **fields)  # type: ignore[arg-type]
+
+    def decide(self, cues: VisionCues) -> list[Out]:
+        """The next primitive for the running module on these cues, with its logged decision."""
+        assert self.module is not None
+        r_ball = ball_px(cues)
+        r_re = receiver_px(cues, self.config.receiver_labels, self.height_px)
+        if self.maps is None or len(self.maps.kick_targets_px) == 0:
+            return [self._stop("no maps: learn first")]
+        if r_ball is None or r_re is None:
+            missing = "ball" if r_ball is None else "receiver"
+            return [self._stop(f"search: {missing} not seen")]
+        if self.target_px is None:
+            targets = self.maps.kick_targets_px
+            self.target_px = targets[np.argmin(np.linalg.norm(targets - r_ball, axis=1))]
+        s_ball = self.target_px - r_ball
+        s_re = self.width_px / 2.0 - r_re[0]
+        if (
+            np.linalg.norm(s_ball) <= self.config.arrive_ball_px
+            and abs(s_re) <= self.config.arrive_receiver_px
+        ):
+            where = f"s_ball {s_ball.round(1).tolist()} px, s_re {s_re:.1f} px"
+            return [self._stop(f"arrived: {where}")]
+        if self.module == "approach":
+            return self._approach(r_ball, r_re)
+        if self.module == "approach_random":
+            return self._random()
+        return self._proportional(s_ball, s_re)
+
+    def _emit(
+        self, primitive: str, a: np.ndarray, reason: str, values: dict[str, float] | None = None
+    ) -> list[Out]:
+        params = scaled(self.specs[primitive], a)
+        decision = SelectorDecision(
+            robot=self.robot,
+            module=self.module or "approach",
+            candidates=sorted(values or {primitive: 0.0}),
+            values=values or {},
+            chosen=primitive,
+            params=params,
+            reason=reason,
+        )
+        return [decision, self.driver.command(primitive, params)]
+
+    def _approach(self, r_ball: np.ndarray, r_re: np.ndarray) -> list[Out]:
+        assert self.maps is not None and self.target_px is not None
+        params, values, n_step = evaluate(
+            self.maps, r_ball, r_re, self.target_px, self.config.k_receiver
+        )
+        if not values:
+            return [self._stop("search: no primitive in the maps for this flow")]
+        chosen = min(values, key=values.__getitem__)
+        return self._emit(chosen, params[chosen], f"n_step {n_step:.2f}", values)
+
+    def _random(self) -> list[Out]:
+        names = sorted(self.specs)
+        name = names[int(self.rng.integers(len(names)))]
+        return self._emit(name, self.rng.uniform(0.0, 1.0, len(self.specs[name].params)), "random")
+
+    def _proportional(self, s_ball: np.ndarray, s_re: float) -> list[Out]:
+        """Hand-written: turn toward a far ball, then centre it sideways, then turn the
+        receiver ahead, else walk on.
+
+        Image x grows to the right and y downwards: s_ball,y > 0 means the ball must come
+        closer (walk forward); s_ball,x > 0 that it must move right (step or turn left);
+        s_re > 0 that the receiver must move right (turn left).
+        """
+        gain, cfg = self.config.proportional_gain_per_px, self.config
+        forward = float(np.clip(gain * s_ball[1], 0.0, 1.0))
+        toward_ball = "left" if s_ball[0] > 0 else "right"
+        if s_ball[1] > cfg.proportional_far_px:
+            turn = gain * abs(s_ball[0])
+            return self._emit(f"curve_walk_{toward_ball}", _pair(1.0, turn), "far")
+        if abs(s_ball[0]) > 2.0 * cfg.arrive_ball_px:
+            side = gain * abs(s_ball[0])
+            return self._emit(f"side_step_{toward_ball}", _pair(side, forward), "side")
+        if abs(s_re) > cfg.arrive_receiver_px:
+            side = "left" if s_re > 0 else "right"
+            return self._emit(f"curve_walk_{side}", _pair(forward, gain * abs(s_re)), "turn")
+        return self._emit(f"forward_walk_{toward_ball}", _pair(forward, 0.0), "forward")
+
+
+def _pair(first: float, second: float) -> np.ndarray:
+    return np.clip(np.array([first, second]), 0.0, 1.0)

@@ -1,0 +1,72 @@
+"""The approach maps: forward/inverse nets, the SOM's m_ij, serialisation."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from services.learner.approach_maps import ApproachMaps, Samples, label_som, train_maps
+from tests.learner.approach_fakes import linear_samples
+
+SIZE = (160.0, 120.0)
+torch.set_num_threads(1)  # like the services: two cores shared by many processes
+
+
+def test_inverse_of_forward_recovers_the_parameters_of_a_linear_map() -> None:
+    matrices = {"walk": np.array([[8.0, -2.0], [1.0, 6.0]])}
+    maps = train_maps(linear_samples(["walk"], matrices, 300), ["walk"], SIZE, np.zeros((0, 2)))
+    rng = np.random.default_rng(1)
+    a = rng.uniform(0.1, 0.9, (50, 2))
+    r = rng.uniform((20.0, 20.0), (140.0, 100.0), (50, 2))
+    flow = maps.predict_flow_px("walk", r, a)
+    assert np.abs(flow - a @ matrices["walk"].T).max() < 1.0  # forward ≈ the true map (px)
+    back = maps.params_for("walk", r, flow)
+    assert np.abs(back - a).mean() < 0.05
+    assert maps.metrics["forward_err_px/walk"] < 0.5
+    assert maps.metrics["forward_err_px/walk"] < maps.metrics["forward_mean_err_px/walk"]
+
+
+def test_som_nodes_carry_the_primitives_that_reach_them() -> None:
+    rng = np.random.default_rng(0)
+    centres = {0: (30.0, 30.0, 5.0, 0.0), 1: (130.0, 30.0, -5.0, 0.0), 2: (80.0, 100.0, 0.0, 8.0)}
+    rows = []
+    for k, centre in centres.items():
+        rows += [(k, *(np.array(centre) + rng.normal(0.0, 0.5, 4))) for _ in range(60)]
+    data = np.array(rows)
+    names = np.array(["p0", "p1", "p2"])[data[:, 0].astype(int)]
+    samples = Samples(
+        names, np.full((len(data), 2), 0.5), data[:, 1:3], data[:, 3:5], np.ones(len(data), bool)
+    )
+    maps = train_maps(samples, ["p0", "p1", "p2"], SIZE, np.zeros((0, 2)), steps=10)
+    for k, centre in centres.items():
+        assert maps.candidates(np.array(centre[:2]), np.array(centre[2:])) == [f"p{k}"]
+    for row in data:
+        node = maps.node(row[1:3], row[3:5])
+        assert maps.m[node].tolist() == (np.arange(3) == row[0]).tolist()
+
+
+def test_label_som_sets_every_primitive_that_maps_to_a_node() -> None:
+    codebook = np.zeros((2, 2, 2))
+    codebook[0, 0], codebook[1, 1] = (0.0, 0.0), (1.0, 1.0)
+    codebook[0, 1], codebook[1, 0] = (5.0, 5.0), (-5.0, -5.0)
+    x = np.array([[0.1, 0.0], [0.0, 0.1], [0.9, 1.0]])
+    m = label_som(codebook, x, np.array([1, 2, 2]), 3)
+    assert m[0, 0].tolist() == [False, True, True]  # eq. 10: (0, 1, 1)
+    assert m[1, 1].tolist() == [False, False, True]
+    assert not m[0, 1].any() and not m[1, 0].any()
+
+
+def test_maps_survive_serialisation() -> None:
+    matrices = {"a": np.eye(2) * 5.0, "b": -np.eye(2) * 5.0}
+    maps = train_maps(
+        linear_samples(["a", "b"], matrices, 40),
+        ["a", "b"],
+        SIZE,
+        np.array([[80.0, 100.0]]),
+        steps=50,
+    )
+    loaded = ApproachMaps.from_bytes(maps.to_bytes())
+    r, a = np.array([[50.0, 60.0]]), np.array([[0.3, 0.7]])
+    assert np.allclose(loaded.predict_flow_px("b", r, a), maps.predict_flow_px("b", r, a))
+    assert np.allclose(loaded.kick_targets_px, [[80.0, 100.0]])
+    assert (loaded.m == maps.m).all() and loaded.dr_max_px == maps.dr_max_px

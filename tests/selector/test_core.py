@@ -1,0 +1,125 @@
+"""The selector core on a fake model: eqs. 8–12, clamping, missing cues, arrival."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from torch import nn
+
+from schemas.commands import PrimitiveCommand, PrimitiveStatus
+from schemas.learning import ModuleRequest, SelectorDecision
+from services.learner.approach_maps import SOM_SIDE, ApproachMaps
+from services.selector.core import ApproachSelector, SelectorConfig, evaluate
+from tests.learner.approach_fakes import WALKS, cues, description
+
+SCALE_PX = 4.0
+TARGET_PX = (80.0, 100.0)
+
+
+def linear_net(matrix: np.ndarray, offset: int) -> nn.Module:
+    """A net of the maps' shape computing (inputs[offset:offset+2]) @ matrix.T."""
+    net = nn.Linear(4, 2)
+    with torch.no_grad():
+        net.weight.zero_()
+        net.bias.zero_()
+        net.weight[:, offset : offset + 2] = torch.as_tensor(matrix, dtype=torch.float32)
+    return net
+
+
+def fake_maps(matrices: dict[str, np.ndarray]) -> ApproachMaps:
+    """Δr = M_i a px everywhere; g_p^i its exact inverse; every node proposes every primitive."""
+    return ApproachMaps(
+        primitives=list(WALKS),
+        image_size_px=(160.0, 120.0),
+        dr_scale_px=SCALE_PX,
+        dr_max_px=10.0,
+        forward={p: linear_net(m / SCALE_PX, 2) for p, m in matrices.items()},
+        inverse={p: linear_net(np.linalg.inv(m) * SCALE_PX, 2) for p, m in matrices.items()},
+        som_codebook=np.random.default_rng(0).normal(size=(SOM_SIDE, SOM_SIDE, 4)),
+        m=np.isin(WALKS, list(matrices))[None, None, :].repeat(SOM_SIDE, 0).repeat(SOM_SIDE, 1),
+        kick_targets_px=np.array([TARGET_PX]),
+    )
+
+
+#: forward_walk_left brings the ball down the image (closer); side_step_left moves it sideways.
+MATRICES = {
+    "forward_walk_left": np.array([[1.0, 0.0], [0.0, 10.0]]),
+    "side_step_left": np.array([[10.0, 0.0], [0.0, 1.0]]),
+}
+
+
+def started(maps: ApproachMaps, config: SelectorConfig | None = None) -> ApproachSelector:
+    selector = ApproachSelector(description(), config)
+    selector.set_maps(maps)
+    look = selector.on_request(ModuleRequest(robot="hoap1", module="approach"))
+    assert isinstance(look[0], PrimitiveCommand) and look[0].primitive == "idle"
+    return selector
+
+
+def finish(selector: ApproachSelector, ball, knee) -> list:  # type: ignore[no-untyped-def]
+    seq = selector.driver.pending.seq  # type: ignore[union-attr]
+    status = PrimitiveStatus(robot="hoap1", command_seq=seq, primitive="idle", state="done")
+    assert selector.on_status(status) == []
+    return selector.on_cues(cues(ball, knee, seq))
+
+
+def test_picks_the_primitive_whose_forward_model_fits_eq_12_best() -> None:
+    """s_ball = (0, 40), n_step = 4, s̃ = (0, 10); s_re = (0, 0) (receiver centred).
+
+    forward: a = (0, 1) realises s̃; the receiver moves 4·(0, 10) → V = 0 + k·40.
+    side step: a = (0, 10) clamps to (0, 1) → f = (0, 1) → V = 9 + k·4.
+    """
+    maps = fake_maps(MATRICES)
+    config = SelectorConfig(k_receiver=0.1)
+    decision, command = finish(started(maps, config), ball=(80.0, 60.0), knee=(80.0, 30.0))
+    assert isinstance(decision, SelectorDecision) and isinstance(command, PrimitiveCommand)
+    assert decision.chosen == command.primitive == "forward_walk_left"
+    assert decision.values == pytest.approx(
+        {"forward_walk_left": 4.0, "side_step_left": 9.4}, abs=1e-3
+    )
+    assert command.params == pytest.approx({"p1": 0.0, "p2": 1.0}, abs=1e-5)
+    _, _, n_step = evaluate(
+        maps, np.array([80.0, 60.0]), np.array([80.0, 30.0]), np.array(TARGET_PX), 0.1
+    )
+    assert n_step == pytest.approx(4.0)
+
+
+def test_the_receiver_term_weighs_with_k() -> None:
+    """With k = 1 the receiver's predicted drift (40 px against 4) outweighs the ball's 9 px."""
+    config = SelectorConfig(k_receiver=1.0)
+    decision, _ = finish(started(fake_maps(MATRICES), config), ball=(80.0, 60.0), knee=(80.0, 30.0))
+    assert decision.chosen == "side_step_left"
+    assert decision.values == pytest.approx(
+        {"forward_walk_left": 40.0, "side_step_left": 13.0}, abs=1e-3
+    )
+
+
+def test_parameters_are_clamped_to_their_range() -> None:
+    slow = {"forward_walk_left": np.array([[0.5, 0.0], [0.0, 1.0]])}  # needs a_2 = 10 for s̃
+    _, command = finish(started(fake_maps(slow)), ball=(80.0, 60.0), knee=(80.0, 30.0))
+    assert command.params["p2"] == 1.0
+    assert all(0.0 <= v <= 1.0 for v in command.params.values())
+
+
+@pytest.mark.parametrize(
+    ("ball", "knee", "missing"), [(None, (80.0, 30.0), "ball"), ((80.0, 60.0), None, "receiver")]
+)
+def test_missing_cues_ask_for_a_search_instead_of_acting(ball, knee, missing) -> None:  # type: ignore[no-untyped-def]
+    selector = started(fake_maps(MATRICES))
+    out = finish(selector, ball=ball, knee=knee)
+    assert len(out) == 1 and isinstance(out[0], SelectorDecision)
+    assert out[0].reason == f"search: {missing} not seen" and not out[0].chosen
+    assert selector.module is None  # nothing more is sent until the next request
+
+
+def test_arrival_stops_without_a_command() -> None:
+    out = finish(started(fake_maps(MATRICES)), ball=(81.0, 99.0), knee=(82.0, 30.0))
+    assert len(out) == 1 and out[0].reason.startswith("arrived")
+
+
+def test_no_maps_no_action() -> None:
+    selector = ApproachSelector(description())
+    selector.on_request(ModuleRequest(robot="hoap1", module="approach"))
+    out = finish(selector, ball=(80.0, 60.0), knee=(80.0, 30.0))
+    assert out[0].reason.startswith("no maps")
