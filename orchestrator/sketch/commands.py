@@ -12,8 +12,8 @@ import typer
 from rich.console import Console
 
 from orchestrator.sketch.phases import Budget
+from orchestrator.sketch.run import DEFAULT_COMPOSE
 
-REPO = Path(__file__).resolve().parents[2]
 run_app = typer.Typer(help="Run a scenario end to end and write its report.", no_args_is_help=True)
 eval_app = typer.Typer(
     help="Learn a scenario from scratch and print its metrics.", no_args_is_help=True
@@ -41,7 +41,7 @@ def _sketch(
 def run_sketch(
     seed: SeedOpt = 0,
     episodes: EpisodesOpt = 20,
-    file: ComposeOpt = REPO / "compose" / "process-compose.yaml",
+    file: ComposeOpt = DEFAULT_COMPOSE,
     runs: Annotated[Path, typer.Option(help="Folder of runs.")] = Path("runs"),
 ) -> None:
     """Motion sketch (seed 001), stages 1–4 on the mobile robot; writes runs/<id>/report.md."""
@@ -54,7 +54,7 @@ def eval_sketch(
     seed: SeedOpt = 0,
     episodes: EpisodesOpt = 20,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object last.")] = False,
-    file: ComposeOpt = REPO / "compose" / "process-compose.yaml",
+    file: ComposeOpt = DEFAULT_COMPOSE,
     runs: Annotated[Path, typer.Option(help="Folder of runs.")] = Path("runs"),
 ) -> None:
     """Learn stages 1–3 from scratch, evaluate from unseen random starts, print the metrics."""

@@ -8,11 +8,13 @@ requests, and the episode ends when the referee says so (or the robot reports it
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from collections import defaultdict
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -54,8 +56,9 @@ class Episode:
 class Experimenter:
     """Drives one robot's experiment over the bus; handlers run in this thread via spin."""
 
-    def __init__(self, node: Node, world: str, robot: str) -> None:
+    def __init__(self, node: Node, world: str, robot: str, log: Path | None = None) -> None:
         self.node, self.world, self.robot = node, world, robot
+        self.log = log
         self.poses: dict[str, BodyPose] = {}
         self.sim_s = 0.0
         self.events: list[RefereeEvent] = []
@@ -183,13 +186,20 @@ class Experimenter:
         wanted = "collision" if task == "track_obstacle" else "target_touch"
         outcome = ["timeout"]
 
+        touched_at = [math.inf]
+
         def over() -> bool:
             pose = self.poses.get(self.robot)
             if pose is not None and (not trajectory or trajectory[-1] != (pose.x_m, pose.y_m)):
                 trajectory.append((pose.x_m, pose.y_m))
             mine = [e for e in self.events if e.robot == self.robot]
             if any(e.kind == wanted for e in mine):
+                # A learner must see the touch itself (its reward is what it perceives): give
+                # it the rest of the action and one more before the episode is called.
+                touched_at[0] = min(touched_at[0], self.sim_s)
                 outcome[0] = "touch"
+                robot_saw_it = any(r.finished for r in self.reports)
+                return not learn or robot_saw_it or self.sim_s - touched_at[0] > 0.7
             elif stop_on_collision and any(e.kind == "collision" for e in mine):
                 outcome[0] = "collision"
             elif any(r.finished for r in self.reports):
@@ -204,9 +214,8 @@ class Experimenter:
             raise TimeoutError(f"episode of {task} got stuck at sim {self.sim_s:.1f} s")
         self.request("idle")
         kinds = {e.kind for e in self.events if e.robot == self.robot}
-        self.spin_until(lambda: bool(self.reports) or True, 0.0)
         report = next((r for r in self.reports if r.finished), None)
-        return Episode(
+        episode = Episode(
             task=task,
             outcome=outcome[0],
             sim_s=self.sim_s - t0,
@@ -217,6 +226,11 @@ class Experimenter:
             obstacles=dict(start.obstacles),
             modes=dict(report.metrics) if report else {},
         )
+        if self.log is not None:
+            with self.log.open("a") as handle:
+                summary = {k: v for k, v in asdict(episode).items() if k != "trajectory_xy_m"}
+                handle.write(json.dumps(summary) + "\n")
+        return episode
 
     def save_models(self) -> None:
         """Ask the qlearner to store its Q-tables; wait for its report."""

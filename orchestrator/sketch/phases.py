@@ -36,12 +36,12 @@ SHUTTLE_TRAVEL_M = 1.2
 class Budget:
     """How much experience each stage gets; the defaults fit the 10-minute goal."""
 
-    wander_actions: int = 500
-    pursuit_episodes: int = 120
+    wander_actions: int = 400
+    pursuit_episodes: int = 60
     pursuit_max_s: float = 30.0
-    tracking_episodes: int = 40
+    tracking_episodes: int = 20
     tracking_max_s: float = 15.0
-    eval_episodes: int = 20
+    eval_episodes: int = 10
     pursuit_eval_s: float = 60.0
     avoid_eval_s: float = 15.0
     coordinate_eval_s: float = 60.0
@@ -60,9 +60,10 @@ def _bearing(from_xy: tuple[float, float], to_xy: tuple[float, float]) -> float:
 
 
 def pursuit_start(rng: np.random.Generator, difficulty: float) -> Start:
-    """Robot at 0.45…(0.45 + 2.1·d) m from the target, heading error up to (0.4 + 2.74·d) rad."""
+    """Robot at 0.27…(0.27 + 2.2·d) m from the target (contact at 0.21 m), heading error up
+    to (0.3 + 2.84·d) rad: the easiest missions are two forward actions from a touch."""
     while True:
-        distance = rng.uniform(0.45, 0.45 + 2.1 * difficulty)
+        distance = rng.uniform(0.27, 0.27 + 2.2 * difficulty)
         around = rng.uniform(-math.pi, math.pi)
         xy = (
             TARGET_XY_M[0] + distance * math.cos(around),
@@ -70,7 +71,7 @@ def pursuit_start(rng: np.random.Generator, difficulty: float) -> Start:
         )
         if _inside(xy):
             break
-    error = rng.uniform(-1.0, 1.0) * (0.4 + (math.pi - 0.4) * difficulty)
+    error = rng.uniform(-1.0, 1.0) * (0.3 + (math.pi - 0.3) * difficulty)
     return Start(xy, _bearing(xy, TARGET_XY_M) + error)
 
 
@@ -234,7 +235,7 @@ def run_sketch(
     with _timed(results, "stage2"):
         advance = progress("stage 2: learn pursuit", budget.pursuit_episodes)
         for i in range(budget.pursuit_episodes):
-            difficulty = min(1.0, (i + 1) / (0.7 * budget.pursuit_episodes))
+            difficulty = min(1.0, i / (0.7 * budget.pursuit_episodes))
             epsilon = max(0.05, 0.3 * (1.0 - i / budget.pursuit_episodes))
             start = pursuit_start(rng, difficulty)
             results.pursuit_learning.append(

@@ -8,6 +8,7 @@ never meets another run's bus; the model store is the run's own ``models/`` fold
 from __future__ import annotations
 
 import os
+import signal
 import socket
 import threading
 import time
@@ -27,8 +28,13 @@ from services.runtime import Node, ZenohBus, zenoh_config
 from services.runtime.model_store import ModelStore
 
 WORLD, ROBOT = "sketch", "mobile"
+DEFAULT_COMPOSE = Path(__file__).resolve().parents[2] / "compose" / "process-compose.yaml"
 PROCESSES = ["sim-sketch", "vision-mobile", "learner-mobile", "qlearner-mobile"]
 SERVICES = [("sim", "all"), ("vision", ROBOT), ("learner", ROBOT), ("qlearner", ROBOT)]
+
+
+def _interrupt(*_: object) -> None:
+    raise KeyboardInterrupt
 
 
 def _free_port() -> int:
@@ -57,6 +63,7 @@ def graph(compose_file: Path, run_dir: Path, seed: int) -> Iterator[Node]:
 
     launcher = Launcher(compose.load(compose_file), only=PROCESSES, out=write)
     thread = threading.Thread(target=launcher.run, daemon=True)
+    signal.signal(signal.SIGTERM, _interrupt)  # unwind through the finally below: no orphans
     thread.start()
     node = Node(ZenohBus(zenoh_config.client_config()), "orchestrator", ROBOT, WORLD)
     try:
@@ -70,6 +77,7 @@ def graph(compose_file: Path, run_dir: Path, seed: int) -> Iterator[Node]:
         node.close()
         launcher.stop()
         thread.join(timeout=30.0)
+        launcher.shutdown()  # whatever a stuck thread left: every process group is stopped
         log.close()
 
 
@@ -90,5 +98,5 @@ def execute(
             task = bars.add_task(name, total=total)
             return lambda n: bars.advance(task, n)
 
-        experimenter = Experimenter(node, WORLD, ROBOT)
+        experimenter = Experimenter(node, WORLD, ROBOT, log=run_dir / "episodes.jsonl")
         return run_sketch(experimenter, ModelStore(run_dir / "models"), seed, budget, progress)

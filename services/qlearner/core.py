@@ -51,8 +51,9 @@ class PerceptConfig:
     """Target side (sqrt of area) below this fraction of the width is small (far, > ~1.4 m)."""
     large_from: float = 0.25
     """… from this fraction on it is large (near, < ~0.5 m)."""
-    touch_area: float = 0.6
-    """The target covering this fraction of the image is touching the camera's bumper."""
+    touch_area: float = 0.35
+    """The target covering this fraction of the image is being touched (≤ 0.1 m ahead; any
+    closer and the renderer's near plane cuts it away, as a real lens would blur it)."""
     obstacle_small_below: float = 4 / 49
     obstacle_large_from: float = 12 / 49
     """Obstacle sizes as fractions of the flow windows it covers."""

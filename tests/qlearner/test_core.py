@@ -92,7 +92,7 @@ def test_hand_made_tracker_outputs_map_to_the_documented_states() -> None:
     quantiser.visual_state(target_percept(left, 160, 120, CONFIG))
     assert quantiser.visual_state(None) == LOST_LEFT  # it left the view on the left
     blob = Blob(
-        label="target", center_px=(80, 60), area_px=0.7 * 160 * 120, bbox_px=(0, 0, 160, 120)
+        label="target", center_px=(80, 60), area_px=0.5 * 160 * 120, bbox_px=(0, 0, 160, 120)
     )
     close = target_percept(_cues(blobs=[blob]), 160, 120, CONFIG)
     assert close is not None and close.touching and close.size_frac > CONFIG.large_from
