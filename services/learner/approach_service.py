@@ -51,13 +51,19 @@ class HumanoidLearnerService:
     """Task requests, statuses and cues in; commands, reports and model announcements out."""
 
     def __init__(
-        self, node: Node, world: str, description: RobotDescription, store_dir: Path
+        self,
+        node: Node,
+        world: str,
+        description: RobotDescription,
+        store_dir: Path,
+        train_steps: int = 1500,
     ) -> None:
         torch.set_num_threads(1)
         robot = description.robot
         self.robot = robot
         self.store = ModelStore(store_dir)
-        self.core = ApproachBabbler(description, Dataset(dataset_path(store_dir, robot)))
+        dataset = Dataset(dataset_path(store_dir, robot))
+        self.core = ApproachBabbler(description, dataset, train_steps=train_steps)
         self.cmd = node.publisher(keys.cmd(world, robot), PrimitiveCommand)
         self.models = node.publisher(keys.models(world, robot), ModelAnnouncement)
         self.report = node.publisher(keys.task_report(world, robot), TaskReport)

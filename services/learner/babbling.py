@@ -108,6 +108,7 @@ class ApproachBabbler:
         description: RobotDescription,
         dataset: Dataset,
         receiver_labels: Sequence[str] = RECEIVER_LABELS,
+        train_steps: int = 1500,
     ) -> None:
         self.specs: dict[str, PrimitiveSpec] = {
             p.name: p for p in description.primitives if p.module == "approach"
@@ -119,6 +120,7 @@ class ApproachBabbler:
         self.image_size_px = (float(camera.width_px), float(camera.height_px))
         self.dataset = dataset
         self.receiver_labels = tuple(receiver_labels)
+        self.train_steps = train_steps
         self.driver = ActionDriver(description.robot)
         self.request: TaskRequest | None = None
         self.rng = np.random.default_rng(0)
@@ -245,5 +247,6 @@ class ApproachBabbler:
             self.image_size_px,
             kicks.reshape(-1, 2),
             seed=seed,
+            steps=self.train_steps,
         )
         return Trained(maps, static_flow_of(records))

@@ -1,0 +1,182 @@
+"""`visuomotor eval approach`: learn (or load) a humanoid's maps, then approach from random
+placements with the selector and with both baselines on the same placements; figures and one
+JSON object.
+
+The graph is the sim, vision, learner and selector service adapters on the in-memory bus in one
+process (:mod:`orchestrator.approach.graph`): the same code as the compose graph's processes,
+deterministic for a seed and without a zenoh hop per frame on two shared cores.
+"""
+
+from __future__ import annotations
+
+import json
+import statistics
+from pathlib import Path
+from typing import Annotated
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import typer
+from rich.progress import Progress
+
+from orchestrator.approach.experiment import (
+    Rig,
+    Trial,
+    approach_trial,
+    learn,
+    random_placement,
+)
+from orchestrator.approach.graph import WORLD, in_process
+from services.learner.approach_maps import ApproachMaps
+from services.learner.approach_service import MAPS_MODEL
+from services.runtime.model_store import ModelStore
+
+MODULES = {
+    "approach": "approach",
+    "random": "approach_random",
+    "proportional": "approach_proportional",
+}
+
+
+def som_figure(maps: ApproachMaps, path: Path) -> None:
+    """Fig. 6: which primitives can generate each node's flow, one panel per primitive."""
+    fig, axes = plt.subplots(2, 3, figsize=(9, 6))
+    for k, (ax, name) in enumerate(zip(axes.ravel(), maps.primitives, strict=False)):
+        ax.imshow(maps.m[:, :, k], cmap="Greens", vmin=0, vmax=1)
+        ax.set_title(f"{name} ({int(maps.m[:, :, k].sum())} nodes)", fontsize=9)
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.suptitle("m_ij on the 15×15 SOM of (r, Δr): node → primitives that produced it")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def error_figure(maps: ApproachMaps, path: Path) -> None:
+    """Held-out forward-net error per primitive, against predicting the mean flow."""
+    names = [p for p in maps.primitives if f"forward_err_px/{p}" in maps.metrics]
+    x = np.arange(len(names))
+    fig, ax = plt.subplots(figsize=(8, 4))
+    ax.bar(x - 0.2, [maps.metrics[f"forward_err_px/{p}"] for p in names], 0.4, label="f^i")
+    ax.bar(x + 0.2, [maps.metrics[f"forward_mean_err_px/{p}"] for p in names], 0.4, label="mean Δr")
+    ax.set_xticks(x, names, rotation=20, fontsize=8)
+    ax.set_ylabel("held-out error of Δr [px]")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def trajectory_figure(
+    trial: Trial, maps: ApproachMaps, size_px: tuple[float, float], path: Path
+) -> None:
+    """Fig. 7: the ball's and the receiver's image positions after each primitive."""
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    for track, label, colour in (
+        (trial.ball_track_px, "ball", "tab:orange"),
+        (trial.receiver_track_px, "receiver", "goldenrod"),
+    ):
+        if track:
+            xy = np.array(track)
+            ax.plot(xy[:, 0], xy[:, 1], "o-", color=colour, label=label, ms=3)
+    ax.plot(*maps.kick_targets_px.T, "kx", ms=10, label="kicking positions")
+    ax.axvline(size_px[0] / 2, color="grey", lw=0.8, ls="--")
+    ax.set_xlim(0, size_px[0])
+    ax.set_ylim(size_px[1], 0)
+    ax.set_title(f"{trial.module}: {trial.primitives} primitives, {trial.ended}", fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def run(
+    robot: str, trials: int, seed: int, babble: int, run_dir: Path, max_primitives: int
+) -> dict[str, object]:
+    """Learn unless the run folder's store has maps, then every controller on every placement."""
+    store_dir = run_dir / "models"
+    store = ModelStore(store_dir)
+    with in_process(robot, seed, store_dir) as graph:
+        camera = graph.core.description(robot).camera
+        rig = Rig(graph.orchestrator, WORLD, robot, graph.pump, float(camera.height_px))
+        samples, learn_wall_s = 0, 0.0
+        if store.latest(robot, MAPS_MODEL) is None:
+            samples, learn_wall_s = learn(rig, babble, seed)
+        maps = ApproachMaps.from_bytes(store.latest(robot, MAPS_MODEL) or b"")
+        samples = samples or int(maps.metrics.get("samples", 0))
+        rng = np.random.default_rng(seed + 1)
+        placements = [random_placement(rng) for _ in range(trials)]
+        results: dict[str, list[Trial]] = {}
+        with Progress(transient=True) as progress:
+            for name, module in MODULES.items():
+                task = progress.add_task(f"{robot} {name}", total=trials)
+                results[name] = []
+                for placement in placements:
+                    results[name].append(approach_trial(rig, module, placement, max_primitives))
+                    progress.advance(task)
+    ours = results["approach"]
+    run_dir.mkdir(parents=True, exist_ok=True)
+    som_figure(maps, run_dir / f"som_{robot}.png")
+    error_figure(maps, run_dir / f"forward_error_{robot}.png")
+    best = next((t for t in ours if t.success), ours[0])
+    size = (float(camera.width_px), float(camera.height_px))
+    trajectory_figure(best, maps, size, run_dir / f"trajectory_{robot}.png")
+    with (run_dir / f"trials_{robot}.jsonl").open("w") as handle:
+        for name, done in results.items():
+            for t in done:
+                row = {"controller": name, "success": t.success, "primitives": t.primitives}
+                row |= {"fell": t.fell, "ended": t.ended, "verdict": t.verdict}
+                row |= {
+                    "ball_xy_m": t.placement.ball_xy_m,
+                    "partner_xy_m": t.placement.partner_xy_m,
+                }
+                handle.write(json.dumps(row) + "\n")
+
+    def rate(done: list[Trial]) -> float:
+        return round(sum(t.success for t in done) / max(len(done), 1), 3)
+
+    return {
+        "robot": robot,
+        "success_rate": rate(ours),
+        "primitives_median": statistics.median([t.primitives for t in ours if t.success] or [0]),
+        "falls": sum(t.fell for t in ours),
+        "samples_used": samples,
+        "learn_wall_s": round(learn_wall_s, 1),
+        "baselines": {
+            "random": rate(results["random"]),
+            "proportional": rate(results["proportional"]),
+        },
+    }
+
+
+def register(eval_app: typer.Typer) -> None:
+    """Add ``approach`` to the ``eval`` sub-app."""
+
+    @eval_app.command("approach")
+    def eval_approach(
+        robot: Annotated[
+            str, typer.Option(help="hoap1 or hoap2 (a spec in sim/robots/).")
+        ] = "hoap1",
+        trials: Annotated[int, typer.Option(help="Placements, each run by every controller.")] = 20,
+        seed: Annotated[int, typer.Option(help="Seed of the world, babbling and placements.")] = 0,
+        babble: Annotated[int, typer.Option(help="Walking primitives of babbling.")] = 500,
+        max_primitives: Annotated[int, typer.Option(help="Primitives per trial.")] = 30,
+        run_dir: Annotated[
+            Path | None,
+            typer.Option(
+                help="Run folder (default runs/approach-<robot>-<seed>); its models are reused."
+            ),
+        ] = None,
+        as_json: Annotated[
+            bool, typer.Option("--json", help="Print only the JSON object.")
+        ] = False,
+    ) -> None:
+        """Learn a humanoid's approach maps, then walk to the kicking position (seed 000 §3.1)."""
+        folder = run_dir or Path("runs") / f"approach-{robot}-{seed}"
+        result = run(robot, trials, seed, babble, folder, max_primitives)
+        if not as_json:
+            typer.echo(f"figures and trials in {folder}")
+        typer.echo(json.dumps(result))
