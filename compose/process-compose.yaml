@@ -64,3 +64,33 @@ processes:
         command: visuomotor probe alive qlearner mobile --world sketch
       period_seconds: 1
       timeout_seconds: 5
+  # --- the approach (seed 000 §3.1): one humanoid and a post for the partner on world "pass" --
+  sim-approach:
+    description: pybullet sim of the approach layout (one humanoid, the ball, a post for the partner)
+    command: visuomotor sim --world pass --layout approach --robots "${VM_APPROACH_ROBOT:-hoap1}=${VM_APPROACH_ROBOT:-hoap1}" --seed "${VM_SIM_SEED:-0}"
+    depends_on:
+      router:
+        condition: process_healthy
+    readiness_probe:
+      exec:
+        command: visuomotor probe alive sim all --world pass
+      period_seconds: 1
+      timeout_seconds: 5
+  vision-approach:
+    description: colour blobs and block-matching flow of the approaching humanoid
+    command: visuomotor vision --world pass --robot "${VM_APPROACH_ROBOT:-hoap1}" --store-dir runs/approach/models
+    depends_on:
+      sim-approach:
+        condition: process_healthy
+  learner-approach:
+    description: babbling, forward/inverse nets, SOM and m_ij of the approaching humanoid
+    command: visuomotor learner --world pass --robot "${VM_APPROACH_ROBOT:-hoap1}" --store-dir runs/approach/models
+    depends_on:
+      sim-approach:
+        condition: process_healthy
+  selector-approach:
+    description: primitive selector, eqs. 8-12 of seed 000, for the approaching humanoid
+    command: visuomotor selector --world pass --robot "${VM_APPROACH_ROBOT:-hoap1}" --store-dir runs/approach/models
+    depends_on:
+      sim-approach:
+        condition: process_healthy

@@ -17,6 +17,7 @@ from rich.live import Live
 from rich.table import Table
 
 from orchestrator import compose, inspect
+from orchestrator.approach import evaluate as approach_commands
 from orchestrator.launcher import Launcher
 from orchestrator.sketch import commands as sketch_commands
 from schemas import keys
@@ -32,6 +33,7 @@ probe_app = typer.Typer(help="Readiness probes for the compose file.", no_args_i
 app.add_typer(schemas_app, name="schemas")
 app.add_typer(probe_app, name="probe")
 app.add_typer(sketch_commands.run_app, name="run")
+approach_commands.register(sketch_commands.eval_app)
 app.add_typer(sketch_commands.eval_app, name="eval")
 console = Console()
 
@@ -70,6 +72,7 @@ SERVICES: dict[str, tuple[str, str]] = {
     "vision": ("services.vision.service", "VisionSettings"),
     "learner": ("services.learner.service", "LearnerSettings"),
     "qlearner": ("services.qlearner.service", "QLearnerSettings"),
+    "selector": ("services.selector.service", "SelectorSettings"),
 }
 
 
