@@ -13,6 +13,7 @@ from schemas.referee import RefereeState
 from schemas.sensors import CameraImage, Proprioception
 from sim.core import SimCore
 from sim.lockstep import Lockstep, Phase
+from sim.spec import load as load_spec
 from sim.world import WorldSpec
 from tests.sim.conftest import FakeClock, run_command
 
@@ -55,7 +56,9 @@ def test_the_sim_waits_for_a_silent_brain_times_out_to_stop_and_resumes(
         frames = [m for _, m in out if isinstance(m, CameraImage)]
         assert done.state == "done" and done.last_frame_index == frames[-1].frame_index
         assert frames[-1].last_of_command and not any(f.last_of_command for f in frames[:-1])
-        assert len(frames) == 3 and {f.command_seq for f in frames} == {1}
+        spec = load_spec("mobile")
+        per_action = round(spec.controller.params["action_s"] / spec.camera.period_s)
+        assert len(frames) == per_action and {f.command_seq for f in frames} == {1}
         assert any(isinstance(m, Proprioception) for _, m in out)
         stopped_at = core.sim_time_s
         for _ in range(50):  # a silent brain: the sim does not advance
