@@ -172,15 +172,15 @@ class SketchResults:
                 "episodes": len(episodes),
             }
 
-        def pursuit(episodes: list[Episode]) -> dict[str, float]:
+        def pursuit(episodes: list[Episode]) -> dict[str, float | None]:
             touched = [e for e in episodes if e.touched]
             steps = [e.actions for e in touched]
             return {
                 "success_rate": round(len(touched) / max(len(episodes), 1), 3),
-                "steps_median": float(np.median(steps)) if steps else float("nan"),
+                "steps_median": float(np.median(steps)) if steps else None,
                 "sim_s_median": round(float(np.median([e.sim_s for e in touched])), 2)
                 if touched
-                else float("nan"),
+                else None,
                 "episodes": len(episodes),
             }
 
