@@ -9,6 +9,7 @@ stops every process group on Ctrl-C, so no orphan survives.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import os
 import signal
 import subprocess
@@ -21,6 +22,7 @@ from dataclasses import dataclass
 from orchestrator.compose import Process, Project
 
 POLL_S = 0.05
+PR_SET_PDEATHSIG = 1  # from <linux/prctl.h>
 
 
 @dataclass
@@ -157,6 +159,7 @@ class Launcher:
             stderr=subprocess.STDOUT,
             stdin=subprocess.DEVNULL,
             start_new_session=True,
+            preexec_fn=_die_with_launcher,
         )
         run.state = "running" if run.spec.readiness_probe else "ready"
         probe = run.spec.readiness_probe
@@ -228,6 +231,12 @@ class Launcher:
         for run in self.runs.values():
             if run.popen:  # children a process left behind in its group
                 _signal_group(run.popen, signal.SIGKILL)
+
+
+def _die_with_launcher() -> None:
+    """In the child: get SIGTERM if the launcher dies, even by SIGKILL (Linux), so no orphan."""
+    libc = ctypes.CDLL(None, use_errno=True)
+    libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
 def _signal_group(popen: subprocess.Popen[bytes], sig: int) -> None:

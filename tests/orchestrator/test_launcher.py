@@ -183,3 +183,27 @@ def test_stop_from_another_thread(tmp_path: Path) -> None:
     threading.Timer(0.5, launcher.stop).start()
     code, lines = _run(launcher)
     assert code == 0 and any("stopped s" in line for line in lines)
+
+
+def test_children_die_with_a_killed_launcher(tmp_path: Path) -> None:
+    pids = tmp_path / "pids"
+    compose_file = tmp_path / "pc.yaml"
+    compose_file.write_text(
+        yaml.safe_dump({"processes": {"s": {"command": f"echo $$ >> {pids}; exec sleep 60"}}})
+    )
+    launcher = subprocess.Popen(
+        [sys.executable, "-m", "orchestrator.cli", "up", "-f", str(compose_file)],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline and not pids.exists():
+        time.sleep(0.1)
+    child = int(pids.read_text().split()[0])
+    launcher.kill()  # SIGKILL: no chance to clean up
+    launcher.wait()
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and _alive(child):
+        time.sleep(0.1)
+    assert not _alive(child)
