@@ -107,6 +107,7 @@ def run(
             samples, learn_wall_s = learn(rig, babble, seed)
         maps = ApproachMaps.from_bytes(store.latest(robot, MAPS_MODEL) or b"")
         samples = samples or int(maps.metrics.get("samples", 0))
+        rig.own_px = maps.own_px
         rng = np.random.default_rng(seed + 1)
         placements = [random_placement(rng) for _ in range(trials)]
         results: dict[str, list[Trial]] = {}

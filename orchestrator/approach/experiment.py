@@ -145,6 +145,8 @@ class Rig:
         self.statuses: list[PrimitiveStatus] = []
         self.falls = 0
         self.tracks: list[tuple[Point | None, Point | None]] = []
+        self.own_px = np.zeros((0, 2))
+        """Where the robot sees its own knees (its maps'), left out of the receiver track."""
         node.subscribe(keys.referee_state(world), RefereeState, self._on_state)
         node.subscribe(keys.referee_event(world), RefereeEvent, self._on_event)
         node.subscribe(keys.fixture_ack(world), FixtureAck, self._on_ack)
@@ -173,7 +175,7 @@ class Rig:
         """Where the ball and the receiver were seen at the end of each primitive (Fig. 7)."""
         if cues.last_of_command:
             ball = ball_px(cues)
-            receiver = receiver_px(cues, RECEIVER_LABELS, self.height_px)
+            receiver = receiver_px(cues, RECEIVER_LABELS, self.height_px, self.own_px)
             self.tracks.append((_point(ball), _point(receiver)))
 
     def wait(self, done: Callable[[], bool], what: str) -> None:

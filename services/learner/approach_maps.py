@@ -31,6 +31,12 @@ SOM_SIDE = 15
 #: vision glitch (a blob swapped for another), so the top 2 % are left out.
 DR_MAX_QUANTILE = 0.98
 HIDDEN = 32
+#: A blob that moved less than this over a walking primitive stayed put.
+STATIC_PX = 1.5
+#: Cell size of the own-body map; a receiver blob this near an own cell is the robot itself.
+OWN_PX = 3.0
+OWN_MIN_SIGHTINGS = 10
+OWN_STATIC_FRACTION = 0.9
 
 
 def ball_px(cues: VisionCues) -> np.ndarray | None:
@@ -39,8 +45,10 @@ def ball_px(cues: VisionCues) -> np.ndarray | None:
     return None if blob is None else np.array(blob.center_px, dtype=np.float64)
 
 
-def receiver_px(cues: VisionCues, labels: Sequence[str], height_px: float) -> np.ndarray | None:
-    """The receiver's centre: the mean of the first label's blobs that is seen (both knees).
+def receiver_blobs_px(
+    cues: VisionCues, labels: Sequence[str], height_px: float
+) -> list[tuple[float, float]]:
+    """Centres of the receiver-coloured blobs of the first label seen, edge blobs left out.
 
     Blobs that touch the image's top or bottom edge are not the receiver: white above the walls
     and the robot's own legs at the bottom of its view have the pole's colour.
@@ -52,8 +60,49 @@ def receiver_px(cues: VisionCues, labels: Sequence[str], height_px: float) -> np
             if b.label == label and b.bbox_px[1] > 0 and b.bbox_px[1] + b.bbox_px[3] < height_px
         ]
         if found:
-            return np.mean(np.array(found, dtype=np.float64), axis=0)
-    return None
+            return found
+    return []
+
+
+def _near(point: tuple[float, float], points: np.ndarray, radius_px: float) -> bool:
+    return bool(len(points)) and bool(
+        (np.linalg.norm(points - np.asarray(point), axis=1) <= radius_px).any()
+    )
+
+
+def receiver_px(
+    cues: VisionCues,
+    labels: Sequence[str],
+    height_px: float,
+    own_px: np.ndarray | None = None,
+) -> np.ndarray | None:
+    """The receiver's centre: the mean of its blobs (both knees), leaving out the robot's own
+    body (``own_px``: where this robot sees its own knees, learned while babbling)."""
+    own = np.zeros((0, 2)) if own_px is None else np.asarray(own_px).reshape(-1, 2)
+    found = [c for c in receiver_blobs_px(cues, labels, height_px) if not _near(c, own, OWN_PX)]
+    return np.mean(np.array(found, dtype=np.float64), axis=0) if found else None
+
+
+def static_blobs_px(
+    before: list[tuple[float, float]], after: list[tuple[float, float]]
+) -> list[tuple[float, float]]:
+    """Blobs of ``after`` that a primitive left where they were in ``before``."""
+    earlier = np.array(before, dtype=np.float64).reshape(-1, 2)
+    return [c for c in after if _near(c, earlier, STATIC_PX)]
+
+
+def own_body_px(centres_px: np.ndarray, static: np.ndarray) -> np.ndarray:
+    """Cells where receiver-coloured blobs (almost) never move while the robot walks: its own
+    knees in its view. The partner far ahead stays put under a short forward step, but not
+    under turns and side steps, so a cell counts only when nearly every sighting was static."""
+    if not len(centres_px):
+        return np.zeros((0, 2))
+    cells = np.round(np.asarray(centres_px) / OWN_PX) * OWN_PX
+    unique, index = np.unique(cells, axis=0, return_inverse=True)
+    seen = np.bincount(index.ravel(), minlength=len(unique))
+    stayed = np.bincount(index.ravel(), weights=np.asarray(static, float), minlength=len(unique))
+    own = (seen >= OWN_MIN_SIGHTINGS) & (stayed >= OWN_STATIC_FRACTION * seen)
+    return unique[own]
 
 
 def scaled(spec: PrimitiveSpec, a: np.ndarray) -> dict[str, float]:
@@ -124,6 +173,8 @@ class ApproachMaps:
     som_codebook: np.ndarray  # (15, 15, 4) in the nets' normalised (r, Δr) space
     m: np.ndarray  # (15, 15, P) motion-primitive vectors m_ij (eq. 10)
     kick_targets_px: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    own_px: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    """Where the robot sees its own knees (:func:`own_body_px`)."""
     metrics: dict[str, float] = field(default_factory=dict)
 
     # --- normalisation: r to [-1, 1] of the image, Δr by the flow scale --------------------
@@ -172,6 +223,7 @@ class ApproachMaps:
             "som_codebook": torch.as_tensor(self.som_codebook),
             "m": torch.as_tensor(self.m),
             "kick_targets_px": torch.as_tensor(self.kick_targets_px),
+            "own_px": torch.as_tensor(self.own_px),
             "metrics": dict(self.metrics),
         }
         buffer = io.BytesIO()
@@ -200,6 +252,7 @@ class ApproachMaps:
             som_codebook=state["som_codebook"].numpy(),
             m=state["m"].numpy().astype(bool),
             kick_targets_px=state["kick_targets_px"].numpy().reshape(-1, 2),
+            own_px=state["own_px"].numpy().reshape(-1, 2),
             metrics={k: float(v) for k, v in state["metrics"].items()},
         )
 
@@ -222,6 +275,7 @@ def train_maps(
     image_size_px: tuple[float, float],
     kick_targets_px: np.ndarray,
     seed: int = 0,
+    own_px: np.ndarray | None = None,
     steps: int = 1500,
     som_iterations: int = 10_000,
     held_out: float = 0.2,
@@ -245,6 +299,7 @@ def train_maps(
         som_codebook=np.zeros((SOM_SIDE, SOM_SIDE, 4)),
         m=np.zeros((SOM_SIDE, SOM_SIDE, len(primitives)), dtype=bool),
         kick_targets_px=np.asarray(kick_targets_px, dtype=np.float64).reshape(-1, 2),
+        own_px=np.zeros((0, 2)) if own_px is None else np.asarray(own_px).reshape(-1, 2),
         metrics={"samples": float(len(samples)), "dr_max_px": dr_max_px},
     )
     trained = []

@@ -6,7 +6,9 @@ with a ``stand`` so the first sample's r(t) is seen after the placement. For eve
 primitive that ends ``done`` with nothing interrupting it, the ball's and the receiver's
 (r, a^i, Δr) — centres on the last frames before and after — are appended durably to the
 dataset, with the mean block-matching flow of the primitive's frames (the static environment's
-flow, for self-motion compensation). A ``calibrate`` task is the experimenter holding the ball
+flow, for self-motion compensation). Receiver-coloured blobs that a primitive leaves in place
+are the robot's own knees: every sighting is logged, so training learns where they are.
+A ``calibrate`` task is the experimenter holding the ball
 where a kick would take it: the ball's image position is a kicking position of this robot.
 A ``save`` task trains the maps on everything recorded so far.
 """
@@ -29,8 +31,11 @@ from services.learner.approach_maps import (
     ApproachMaps,
     Samples,
     ball_px,
+    own_body_px,
+    receiver_blobs_px,
     receiver_px,
     scaled,
+    static_blobs_px,
     train_maps,
 )
 from services.runtime.action_driver import ActionDriver, Finished
@@ -187,11 +192,19 @@ class ApproachBabbler:
         if before is None or params is None:
             return
         a = [float(v) for v in params]
+        labels, height = self.receiver_labels, self.image_size_px[1]
+        blobs_after = receiver_blobs_px(after, labels, height)
+        stayed = static_blobs_px(receiver_blobs_px(before, labels, height), blobs_after)
+        for centre in blobs_after:
+            self.dataset.append(
+                {"kind": "receiver_blob", "r_px": list(centre), "static": centre in stayed}
+            )
         seen = {
             "ball": (ball_px(before), ball_px(after)),
+            # What this primitive left in place is the robot itself, not the receiver.
             "receiver": (
-                receiver_px(before, self.receiver_labels, self.image_size_px[1]),
-                receiver_px(after, self.receiver_labels, self.image_size_px[1]),
+                receiver_px(before, labels, height, np.array(stayed)),
+                receiver_px(after, labels, height, np.array(stayed)),
             ),
         }
         for name, (r0, r1) in seen.items():
@@ -241,12 +254,16 @@ class ApproachBabbler:
         """Maps and static flows from every record so far."""
         records = self.dataset.records()
         kicks = np.array([r["r_px"] for r in records if r["kind"] == "kick_target"])
+        blobs = [r for r in records if r["kind"] == "receiver_blob"]
+        centres = np.array([r["r_px"] for r in blobs]).reshape(-1, 2)
+        own = own_body_px(centres, np.array([r["static"] for r in blobs]))
         maps = train_maps(
             samples_of(records),
             sorted(self.specs),
             self.image_size_px,
             kicks.reshape(-1, 2),
             seed=seed,
+            own_px=own,
             steps=self.train_steps,
         )
         return Trained(maps, static_flow_of(records))

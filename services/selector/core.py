@@ -15,10 +15,11 @@ experimenter held it at its foot (the learner's ``calibrate`` task); of the lear
 nearest to the ball when the request starts is kept for the whole approach.
 
 A request first takes a short look (``idle``), so the first decision sees the world as it is
-now, not as the last primitive left it. Missing cues are never guessed: the decision is a
-``search`` for the behaviour layer. Two baselines share the same cues and kicking position:
-``approach_random`` (random primitive and parameters) and ``approach_proportional`` (a
-hand-written proportional controller).
+now, not as the last primitive left it. A missing ball is never guessed: the decision is a
+``search`` for the behaviour layer; a receiver out of view drops eq. 12's receiver term (and
+the arrival needs it in view). Receiver blobs where the robot sees its own knees are left out.
+Two baselines share the same cues and kicking position: ``approach_random`` (random primitive
+and parameters) and ``approach_proportional`` (a hand-written proportional controller).
 """
 
 from __future__ import annotations
@@ -66,23 +67,28 @@ class SelectorConfig(BaseModel):
 def evaluate(
     maps: ApproachMaps,
     r_ball: np.ndarray,
-    r_re: np.ndarray,
+    r_re: np.ndarray | None,
     target_px: np.ndarray,
     k: float,
 ) -> tuple[dict[str, np.ndarray], dict[str, float], float]:
-    """Eqs. 8–12: per candidate its clamped parameters a^i (in [0, 1]) and V(m_i); and n_step."""
+    """Eqs. 8–12: per candidate its clamped parameters a^i (in [0, 1]) and V(m_i); and n_step.
+
+    With the receiver out of view (still far to one side, or hidden behind the ball), eq. 12
+    keeps only its ball term: the robot walks on to the ball, which turns the receiver in."""
     s_ball = target_px - r_ball
-    s_re = np.array([maps.image_size_px[0] / 2.0 - r_re[0], 0.0])
     n_step = max(1.0, float(np.linalg.norm(s_ball)) / maps.dr_max_px)
     desired = s_ball / n_step
     params: dict[str, np.ndarray] = {}
     values: dict[str, float] = {}
     for primitive in maps.candidates(r_ball, desired):
         a = np.clip(maps.params_for(primitive, r_ball, desired)[0], 0.0, 1.0)
-        ball_error = desired - maps.predict_flow_px(primitive, r_ball, a)[0]
-        re_error = s_re - n_step * maps.predict_flow_px(primitive, r_re, a)[0]
+        value = float(np.linalg.norm(desired - maps.predict_flow_px(primitive, r_ball, a)[0]))
+        if r_re is not None:
+            s_re = np.array([maps.image_size_px[0] / 2.0 - r_re[0], 0.0])
+            re_error = s_re - n_step * maps.predict_flow_px(primitive, r_re, a)[0]
+            value += k * float(np.linalg.norm(re_error))
         params[primitive] = a
-        values[primitive] = float(np.linalg.norm(ball_error) + k * np.linalg.norm(re_error))
+        values[primitive] = value
     return params, values, n_step
 
 
@@ -139,19 +145,19 @@ class ApproachSelector:
         """The next primitive for the running module on these cues, with its logged decision."""
         assert self.module is not None
         r_ball = ball_px(cues)
-        r_re = receiver_px(cues, self.config.receiver_labels, self.height_px)
         if self.maps is None or len(self.maps.kick_targets_px) == 0:
             return [self._stop("no maps: learn first")]
-        if r_ball is None or r_re is None:
-            missing = "ball" if r_ball is None else "receiver"
-            return [self._stop(f"search: {missing} not seen")]
+        r_re = receiver_px(cues, self.config.receiver_labels, self.height_px, self.maps.own_px)
+        if r_ball is None:
+            return [self._stop("search: ball not seen")]
         if self.target_px is None:
             targets = self.maps.kick_targets_px
             self.target_px = targets[np.argmin(np.linalg.norm(targets - r_ball, axis=1))]
         s_ball = self.target_px - r_ball
-        s_re = self.width_px / 2.0 - r_re[0]
+        s_re = None if r_re is None else self.width_px / 2.0 - r_re[0]
         if (
-            np.linalg.norm(s_ball) <= self.config.arrive_ball_px
+            s_re is not None
+            and np.linalg.norm(s_ball) <= self.config.arrive_ball_px
             and abs(s_re) <= self.config.arrive_receiver_px
         ):
             where = f"s_ball {s_ball.round(1).tolist()} px, s_re {s_re:.1f} px"
@@ -177,7 +183,7 @@ class ApproachSelector:
         )
         return [decision, self.driver.command(primitive, params)]
 
-    def _approach(self, r_ball: np.ndarray, r_re: np.ndarray) -> list[Out]:
+    def _approach(self, r_ball: np.ndarray, r_re: np.ndarray | None) -> list[Out]:
         assert self.maps is not None and self.target_px is not None
         params, values, n_step = evaluate(
             self.maps, r_ball, r_re, self.target_px, self.config.k_receiver
@@ -192,7 +198,7 @@ class ApproachSelector:
         name = names[int(self.rng.integers(len(names)))]
         return self._emit(name, self.rng.uniform(0.0, 1.0, len(self.specs[name].params)), "random")
 
-    def _proportional(self, s_ball: np.ndarray, s_re: float) -> list[Out]:
+    def _proportional(self, s_ball: np.ndarray, s_re: float | None) -> list[Out]:
         """Hand-written: turn toward a far ball, then centre it sideways, then turn the
         receiver ahead, else walk on.
 
@@ -209,7 +215,7 @@ class ApproachSelector:
         if abs(s_ball[0]) > 2.0 * cfg.arrive_ball_px:
             side = gain * abs(s_ball[0])
             return self._emit(f"side_step_{toward_ball}", _pair(side, forward), "side")
-        if abs(s_re) > cfg.arrive_receiver_px:
+        if s_re is not None and abs(s_re) > cfg.arrive_receiver_px:
             side = "left" if s_re > 0 else "right"
             return self._emit(f"curve_walk_{side}", _pair(forward, gain * abs(s_re)), "turn")
         return self._emit(f"forward_walk_{toward_ball}", _pair(forward, 0.0), "forward")

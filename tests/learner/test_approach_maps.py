@@ -5,7 +5,14 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from services.learner.approach_maps import ApproachMaps, Samples, label_som, train_maps
+from services.learner.approach_maps import (
+    ApproachMaps,
+    Samples,
+    label_som,
+    own_body_px,
+    static_blobs_px,
+    train_maps,
+)
 from tests.learner.approach_fakes import linear_samples
 
 SIZE = (160.0, 120.0)
@@ -70,3 +77,29 @@ def test_maps_survive_serialisation() -> None:
     assert np.allclose(loaded.predict_flow_px("b", r, a), maps.predict_flow_px("b", r, a))
     assert np.allclose(loaded.kick_targets_px, [[80.0, 100.0]])
     assert (loaded.m == maps.m).all() and loaded.dr_max_px == maps.dr_max_px
+
+
+def test_blobs_that_never_move_are_the_robots_own_body() -> None:
+    """Own knees stay put over every primitive; the partner ahead only over some."""
+    rng = np.random.default_rng(0)
+    own = [(70.0 + rng.normal(0, 0.3), 102.0) for _ in range(30)]
+    partner = [(80.0 + rng.normal(0, 0.3), 20.0) for _ in range(30)]
+    centres = np.array(own + partner)
+    static = np.array([True] * 30 + [k % 2 == 0 for k in range(30)])
+    cells = own_body_px(centres, static)
+    assert len(cells) >= 1 and np.all(np.abs(cells - [70.0, 102.0]).max(axis=1) <= 3.0)
+    assert static_blobs_px([(10.0, 10.0), (50.0, 50.0)], [(10.5, 10.0), (58.0, 50.0)]) == [
+        (10.5, 10.0)
+    ]
+
+
+def test_maps_keep_where_the_robot_sees_itself() -> None:
+    maps = train_maps(
+        linear_samples(["a"], {"a": np.eye(2)}, 20),
+        ["a"],
+        SIZE,
+        np.zeros((0, 2)),
+        steps=5,
+        own_px=np.array([[70.0, 102.0]]),
+    )
+    assert np.allclose(ApproachMaps.from_bytes(maps.to_bytes()).own_px, [[70.0, 102.0]])

@@ -102,15 +102,31 @@ def test_parameters_are_clamped_to_their_range() -> None:
     assert all(0.0 <= v <= 1.0 for v in command.params.values())
 
 
-@pytest.mark.parametrize(
-    ("ball", "knee", "missing"), [(None, (80.0, 30.0), "ball"), ((80.0, 60.0), None, "receiver")]
-)
-def test_missing_cues_ask_for_a_search_instead_of_acting(ball, knee, missing) -> None:  # type: ignore[no-untyped-def]
+def test_a_missing_ball_asks_for_a_search_instead_of_acting() -> None:
     selector = started(fake_maps(MATRICES))
-    out = finish(selector, ball=ball, knee=knee)
+    out = finish(selector, ball=None, knee=(80.0, 30.0))
     assert len(out) == 1 and isinstance(out[0], SelectorDecision)
-    assert out[0].reason == f"search: {missing} not seen" and not out[0].chosen
+    assert out[0].reason == "search: ball not seen" and not out[0].chosen
     assert selector.module is None  # nothing more is sent until the next request
+
+
+def test_a_receiver_out_of_view_leaves_only_the_ball_term() -> None:
+    unseen, _ = finish(started(fake_maps(MATRICES)), ball=(80.0, 60.0), knee=None)
+    config = SelectorConfig(k_receiver=0.0)
+    ball_only, _ = finish(
+        started(fake_maps(MATRICES), config), ball=(80.0, 60.0), knee=(80.0, 30.0)
+    )
+    assert unseen.chosen and unseen.values == pytest.approx(ball_only.values)
+
+
+def test_the_robots_own_knees_are_not_the_receiver() -> None:
+    maps = fake_maps(MATRICES)
+    maps.own_px = np.array([[80.0, 30.0]])
+    seen_self, _ = finish(started(maps), ball=(80.0, 60.0), knee=(80.5, 29.0))
+    ball_only, _ = finish(
+        started(fake_maps(MATRICES), SelectorConfig(k_receiver=0.0)), ball=(80.0, 60.0), knee=None
+    )
+    assert seen_self.values == pytest.approx(ball_only.values)
 
 
 def test_arrival_stops_without_a_command() -> None:

@@ -63,7 +63,10 @@ class Gait:
             hip_below_m=0.85 * length,
             foot_centre_x_m=foot_centre_x_m,
             foot_length_m=foot_length_m,
-            max_stride_m=0.25 * length,
+            # One primitive is one step-to step (each foot moves once, by the stride), so a
+            # swing covers one stride, not the two of a continuous gait: 0.4 leg lengths
+            # (0.072 m for hoap1) walked 40 random primitives of both bodies without a fall.
+            max_stride_m=0.4 * length,
             max_side_m=0.15 * length,
             max_turn_rad=0.3,
             kick_lift_m=0.2 * length,
