@@ -42,7 +42,8 @@ def _r(low: tuple[int, int, int], high: tuple[int, int, int]) -> HsvRange:
 #: Colours of the world's objects; the sim's materials must agree with these.
 DEFAULT_COLOURS: tuple[ColourClass, ...] = (
     ColourClass(label="ball", ranges=[_r((5, 120, 90), (20, 255, 255))]),
-    ColourClass(label="knee", ranges=[_r((24, 110, 90), (36, 255, 255))], max_count=2),
+    # 4 knees: the partner's two and the robot's own two at the bottom of its view.
+    ColourClass(label="knee", ranges=[_r((24, 110, 90), (36, 255, 255))], max_count=4),
     ColourClass(label="pole", ranges=[_r((0, 0, 200), (179, 40, 255))], max_count=4),
     ColourClass(label="target", ranges=[_r((100, 120, 60), (125, 255, 255))]),
     ColourClass(
