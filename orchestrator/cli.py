@@ -161,21 +161,14 @@ def _rate_table(rows: list[inspect.KeyRate]) -> Table:
 
 @app.command()
 def demo(
-    seconds: Annotated[float, typer.Option(help="How long to show the live graph.")] = 20.0,
+    seed: Annotated[int, typer.Option(help="One seed gives one run.")] = 0,
+    episodes: Annotated[int, typer.Option(help="Evaluation episodes per behaviour.")] = 10,
 ) -> None:
-    """Start the compose graph and show its live topics (until a scenario command exists)."""
-    launcher = Launcher(
-        compose.load(DEFAULT_COMPOSE), out=lambda line: console.print(line, markup=False)
-    )
-    runner = threading.Thread(target=launcher.run, daemon=True)
-    runner.start()
-    try:
-        while not any(r.state == "ready" for r in launcher.runs.values()):
-            time.sleep(0.2)
-        topics(world="*", seconds=seconds, zenoh=None)
-    finally:
-        launcher.stop()
-        runner.join(timeout=30)
+    """The main job there is so far: the motion sketch end to end, with its report.
+
+    The face-to-face pass takes this place once it exists.
+    """
+    sketch_commands.run_sketch(seed=seed, episodes=episodes)
 
 
 @app.command()
