@@ -166,9 +166,7 @@ def test_ctrl_c_stops_every_process_group_with_no_orphan(tmp_path: Path) -> None
         start_new_session=True,
     )
     deadline = time.monotonic() + 20
-    while time.monotonic() < deadline and (
-        not pids.exists() or len(pids.read_text().split()) < 3
-    ):
+    while time.monotonic() < deadline and (not pids.exists() or len(pids.read_text().split()) < 3):
         time.sleep(0.1)
     recorded = [int(p) for p in pids.read_text().split()]
     assert len(recorded) == 3 and all(_alive(p) for p in recorded)

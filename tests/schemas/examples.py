@@ -95,7 +95,12 @@ def example(model: type[Message], rng: np.random.Generator) -> Message:
         ),
         RefereeEvent: lambda: RefereeEvent(kind="fall", robot="hoap1"),
         ServiceHealth: lambda: ServiceHealth(
-            service="vision", robot="hoap1", pid=1, uptime_s=3, received=5, published=4,
+            service="vision",
+            robot="hoap1",
+            pid=1,
+            uptime_s=3,
+            received=5,
+            published=4,
             dropped_invalid=1,
         ),
         TaskRequest: lambda: TaskRequest(robot="mobile", task="pursue", episode=2, epsilon=0.1),
