@@ -35,7 +35,9 @@ HIDDEN = 32
 STATIC_PX = 1.5
 #: Cell size of the own-body map; a receiver blob this near an own cell is the robot itself.
 OWN_PX = 3.0
-OWN_MIN_SIGHTINGS = 10
+#: An own cell holds this share of all sightings at least: own knees are in view after every
+#: primitive, a partner standing still far ahead only in a few episodes.
+OWN_MIN_SHARE = 0.05
 OWN_STATIC_FRACTION = 0.9
 
 
@@ -101,7 +103,7 @@ def own_body_px(centres_px: np.ndarray, static: np.ndarray) -> np.ndarray:
     unique, index = np.unique(cells, axis=0, return_inverse=True)
     seen = np.bincount(index.ravel(), minlength=len(unique))
     stayed = np.bincount(index.ravel(), weights=np.asarray(static, float), minlength=len(unique))
-    own = (seen >= OWN_MIN_SIGHTINGS) & (stayed >= OWN_STATIC_FRACTION * seen)
+    own = (seen >= OWN_MIN_SHARE * len(cells)) & (stayed >= OWN_STATIC_FRACTION * seen)
     return unique[own]
 
 
@@ -202,13 +204,16 @@ class ApproachMaps:
         i, j = np.unravel_index(int(np.argmin(distance)), distance.shape)
         return int(i), int(j)
 
-    def candidates(self, r_px: np.ndarray, dr_px: np.ndarray) -> list[str]:
-        """g_m: the primitives whose m_ij is 1 at the nearest node that any primitive reached."""
+    def candidates(self, r_px: np.ndarray, dr_px: np.ndarray, radius: int = 0) -> list[str]:
+        """g_m: the primitives whose m_ij is 1 at the nearest node that any primitive reached,
+        or at any node within ``radius`` of it on the map (its SOM neighbours hold similar
+        flows, so eq. 12 gets more than one primitive to weigh)."""
         x = np.hstack([self._r(r_px), self._dr(dr_px)])[0]
         distance = ((self.som_codebook - x) ** 2).sum(axis=2)
         distance[~self.m.any(axis=2)] = np.inf  # a node no sample mapped to proposes nothing
         i, j = np.unravel_index(int(np.argmin(distance)), distance.shape)
-        return [p for p, on in zip(self.primitives, self.m[i, j], strict=True) if on]
+        near = self.m[max(i - radius, 0) : i + radius + 1, max(j - radius, 0) : j + radius + 1]
+        return [p for p, on in zip(self.primitives, near.any(axis=(0, 1)), strict=True) if on]
 
     # --- serialisation ------------------------------------------------------------------
     def to_bytes(self) -> bytes:

@@ -4,7 +4,8 @@ Pure core, no I/O. For ``approach``, on the cues of the last frame of the finish
 
 * s_ball = kicking position − r_ball; s_re = (image centre column − r_re,x, 0)   (desired flows)
 * n_step = ‖s_ball‖ / Δr_max (eq. 8), s̃_ball = s_ball / n_step (eq. 9)
-* the SOM node nearest to (r_ball, s̃_ball) gives the candidates m_ij (g_m, eq. 10)
+* the SOM node nearest to (r_ball, s̃_ball) and its map neighbours give the candidates m_ij
+  (g_m, eq. 10)
 * a^i = g_p^i(r_ball, s̃_ball), clamped to the parameter ranges (eq. 11)
 * V(m_i) = ‖s̃_ball − f^i(r_ball, a^i)‖ + k ‖s_re − n_step f^i(r_re, a^i)‖, P = argmin V (eq. 12)
 
@@ -49,6 +50,9 @@ class SelectorConfig(BaseModel):
     arrive_receiver_px: float = Field(
         default=6.0, gt=0.0, description="|s_re| under which the receiver is straight ahead."
     )
+    som_radius: int = Field(
+        default=1, ge=0, description="SOM nodes around the nearest whose primitives are candidates."
+    )
     look_s: float = Field(default=0.2, gt=0.0, description="Length of the look on a new request.")
     look_first: bool = Field(default=True, description="Look before the first decision.")
     receiver_labels: list[str] = Field(
@@ -70,6 +74,7 @@ def evaluate(
     r_re: np.ndarray | None,
     target_px: np.ndarray,
     k: float,
+    som_radius: int = 0,
 ) -> tuple[dict[str, np.ndarray], dict[str, float], float]:
     """Eqs. 8–12: per candidate its clamped parameters a^i (in [0, 1]) and V(m_i); and n_step.
 
@@ -80,7 +85,7 @@ def evaluate(
     desired = s_ball / n_step
     params: dict[str, np.ndarray] = {}
     values: dict[str, float] = {}
-    for primitive in maps.candidates(r_ball, desired):
+    for primitive in maps.candidates(r_ball, desired, som_radius):
         a = np.clip(maps.params_for(primitive, r_ball, desired)[0], 0.0, 1.0)
         value = float(np.linalg.norm(desired - maps.predict_flow_px(primitive, r_ball, a)[0]))
         if r_re is not None:
@@ -186,7 +191,7 @@ class ApproachSelector:
     def _approach(self, r_ball: np.ndarray, r_re: np.ndarray | None) -> list[Out]:
         assert self.maps is not None and self.target_px is not None
         params, values, n_step = evaluate(
-            self.maps, r_ball, r_re, self.target_px, self.config.k_receiver
+            self.maps, r_ball, r_re, self.target_px, self.config.k_receiver, self.config.som_radius
         )
         if not values:
             return [self._stop("search: no primitive in the maps for this flow")]

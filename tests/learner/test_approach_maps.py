@@ -103,3 +103,16 @@ def test_maps_keep_where_the_robot_sees_itself() -> None:
         own_px=np.array([[70.0, 102.0]]),
     )
     assert np.allclose(ApproachMaps.from_bytes(maps.to_bytes()).own_px, [[70.0, 102.0]])
+
+
+def test_som_neighbours_widen_the_candidates() -> None:
+    maps = train_maps(
+        linear_samples(["a"], {"a": np.eye(2)}, 20), ["a", "b"], SIZE, np.zeros((0, 2)), steps=5
+    )
+    maps.m[:] = False
+    maps.m[7, 7, 0], maps.m[7, 8, 1] = True, True
+    x = maps.som_codebook[7, 7]
+    r = (x[:2] + 1.0) / 2.0 * np.array(SIZE)
+    dr = x[2:] * maps.dr_scale_px
+    assert maps.candidates(r, dr) == ["a"]
+    assert maps.candidates(r, dr, radius=1) == ["a", "b"]
