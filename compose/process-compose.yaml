@@ -33,7 +33,7 @@ processes:
       timeout_seconds: 5
   vision-mobile:
     description: block-matching flow, colour blobs and the five-window tracker of the mobile robot
-    command: visuomotor vision --world sketch --robot mobile --search-px 48
+    command: visuomotor vision --world sketch --robot mobile --search-px 48 --min-contrast-per-px 0.5
     depends_on:
       sim-sketch:
         condition: process_healthy

@@ -29,6 +29,10 @@ from sim.core import SimCore
 from sim.world import load_world
 
 ROBOT = "mobile"
+#: The vision settings of compose's ``vision-mobile``: a turn's flow stays inside ±24 px, and a
+#: window counts as unmatched only when its texture is nearly flat (the near floor's smooth
+#: noise at the default 2 grey levels per pixel left half the windows unmatched in motion).
+MOBILE_VISION = VisionConfig(search_px=48, min_contrast_per_px=0.5)
 
 
 def _features(percept: Percept | None) -> list[float]:
@@ -57,7 +61,7 @@ class SketchEnv(gymnasium.Env[np.ndarray, int]):
         self.basis, self.obstacles, self.max_actions = basis, obstacles, max_actions
         self.render_mode = render_mode
         self.config = PerceptConfig()
-        self.vision = VisionCore(self.description, VisionConfig(search_px=48))
+        self.vision = VisionCore(self.description, MOBILE_VISION)
         self._seq = 0
         self._taken = 0
         self._obstacle: Percept | None = None

@@ -37,7 +37,9 @@ class Budget:
     """How much experience each stage gets; the defaults fit the 10-minute goal."""
 
     wander_actions: int = 400
-    pursuit_episodes: int = 60
+    pursuit_episodes: int = 80
+    pursuit_min_s: float = 10.0
+    """An easy mission's time limit; it grows with the difficulty up to ``pursuit_max_s``."""
     pursuit_max_s: float = 30.0
     tracking_episodes: int = 20
     tracking_max_s: float = 15.0
@@ -235,11 +237,15 @@ def run_sketch(
     with _timed(results, "stage2"):
         advance = progress("stage 2: learn pursuit", budget.pursuit_episodes)
         for i in range(budget.pursuit_episodes):
-            difficulty = min(1.0, i / (0.7 * budget.pursuit_episodes))
+            difficulty = min(1.0, i / (0.8 * budget.pursuit_episodes))
             epsilon = max(0.05, 0.3 * (1.0 - i / budget.pursuit_episodes))
             start = pursuit_start(rng, difficulty)
+            # Short limits for short missions: a lost easy mission wastes few actions.
+            max_s = (
+                budget.pursuit_min_s + (budget.pursuit_max_s - budget.pursuit_min_s) * difficulty
+            )
             results.pursuit_learning.append(
-                ex.episode("pursue", start, budget.pursuit_max_s, True, epsilon, seed + i)
+                ex.episode("pursue", start, max_s, True, epsilon, seed + i)
             )
             advance(1)
     with _timed(results, "stage3"):

@@ -58,7 +58,7 @@ class PerceptConfig:
     obstacle_large_from: float = 12 / 49
     """Obstacle sizes as fractions of the flow windows it covers."""
     obstacle_touch: float = 0.5
-    min_obstacle_cells: int = 2
+    min_obstacle_cells: int = 3
     residual_px: float = 1.5
     residual_ratio: float = 0.35
     """A window is a candidate when |observed − expected| > max(residual_px, ratio·|expected|)."""

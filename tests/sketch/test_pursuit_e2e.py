@@ -1,5 +1,5 @@
-"""End to end over the real compose graph: stage 1, then pursuit from easy starts reaches the
-target (as the referee sees it) at least once."""
+"""End to end over the real compose graph: stage 1, pursuit learned from easy starts, then a
+greedy pursuit from an easy start reaches the target as the referee sees it."""
 
 from __future__ import annotations
 
@@ -22,8 +22,10 @@ def test_short_pursuit_reaches_the_target(tmp_path: Path) -> None:
         ex.place(Start((-1.0, 0.0), 0.0))
         report = ex.wander(100, 1, lambda _: None)
         assert report.finished and report.metrics["K"] >= 1
-        episodes = [
-            ex.episode("pursue", pursuit_start(rng, 0.0), 20.0, learn=True, epsilon=0.3)
+        learned = [
+            ex.episode("pursue", pursuit_start(rng, 0.0), 10.0, learn=True, epsilon=0.3)
             for _ in range(12)
         ]
-    assert any(e.touched for e in episodes)
+        greedy = [ex.episode("pursue", pursuit_start(rng, 0.0), 10.0) for _ in range(3)]
+    assert any(e.outcome == "robot_end" or e.touched for e in learned)  # perceived touches
+    assert any(e.touched for e in greedy)
