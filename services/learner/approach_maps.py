@@ -35,9 +35,9 @@ HIDDEN = 32
 STATIC_PX = 1.5
 #: Cell size of the own-body map; a receiver blob this near an own cell is the robot itself.
 OWN_PX = 3.0
-#: An own cell holds this share of all sightings at least: own knees are in view after every
-#: primitive, a partner standing still far ahead only in a few episodes.
-OWN_MIN_SHARE = 0.05
+#: An own cell is sighted after this share of the walking primitives at least: own knees are in
+#: view after every one, a partner standing still far ahead only in a few episodes.
+OWN_MIN_SHARE = 0.2
 OWN_STATIC_FRACTION = 0.9
 
 
@@ -93,17 +93,18 @@ def static_blobs_px(
     return [c for c in after if _near(c, earlier, STATIC_PX)]
 
 
-def own_body_px(centres_px: np.ndarray, static: np.ndarray) -> np.ndarray:
+def own_body_px(centres_px: np.ndarray, static: np.ndarray, primitives: int) -> np.ndarray:
     """Cells where receiver-coloured blobs (almost) never move while the robot walks: its own
     knees in its view. The partner far ahead stays put under a short forward step, but not
-    under turns and side steps, so a cell counts only when nearly every sighting was static."""
+    under turns and side steps, so a cell counts only when nearly every sighting was static and
+    it was sighted after a good share of the ``primitives`` walked."""
     if not len(centres_px):
         return np.zeros((0, 2))
     cells = np.round(np.asarray(centres_px) / OWN_PX) * OWN_PX
     unique, index = np.unique(cells, axis=0, return_inverse=True)
     seen = np.bincount(index.ravel(), minlength=len(unique))
     stayed = np.bincount(index.ravel(), weights=np.asarray(static, float), minlength=len(unique))
-    own = (seen >= OWN_MIN_SHARE * len(cells)) & (stayed >= OWN_STATIC_FRACTION * seen)
+    own = (seen >= OWN_MIN_SHARE * primitives) & (stayed >= OWN_STATIC_FRACTION * seen)
     return unique[own]
 
 

@@ -256,7 +256,8 @@ class ApproachBabbler:
         kicks = np.array([r["r_px"] for r in records if r["kind"] == "kick_target"])
         blobs = [r for r in records if r["kind"] == "receiver_blob"]
         centres = np.array([r["r_px"] for r in blobs]).reshape(-1, 2)
-        own = own_body_px(centres, np.array([r["static"] for r in blobs]))
+        walked = sum(r["kind"] == "static_flow" for r in records)
+        own = own_body_px(centres, np.array([r["static"] for r in blobs]), walked)
         maps = train_maps(
             samples_of(records),
             sorted(self.specs),

@@ -86,8 +86,9 @@ def test_blobs_that_never_move_are_the_robots_own_body() -> None:
     partner = [(80.0 + rng.normal(0, 0.3), 20.0) for _ in range(30)]
     centres = np.array(own + partner)
     static = np.array([True] * 30 + [k % 2 == 0 for k in range(30)])
-    cells = own_body_px(centres, static)
+    cells = own_body_px(centres, static, primitives=30)
     assert len(cells) >= 1 and np.all(np.abs(cells - [70.0, 102.0]).max(axis=1) <= 3.0)
+    assert len(own_body_px(centres[30:], np.ones(30, bool), primitives=300)) == 0  # seldom seen
     assert static_blobs_px([(10.0, 10.0), (50.0, 50.0)], [(10.5, 10.0), (58.0, 50.0)]) == [
         (10.5, 10.0)
     ]
