@@ -4,7 +4,10 @@ Pure core, no I/O. From babbling samples (r, a^i, Δr) — an object's image pos
 primitive, the primitive's parameters and the object's image motion over it — it trains, per
 primitive i, a forward net f^i(r, a^i) → Δr (eq. 4/7) and an inverse net g_p^i(r, Δr) → a^i
 (eq. 3/6), a 15×15 SOM over every (r, Δr) with the motion-primitive vector m_ij of each node
-(g_m, eqs. 5 and 10), and Δr_max, the longest experienced flow (eq. 8). The ball's and the
+(g_m, eqs. 5 and 10), and Δr_max, the longest experienced flow (eq. 8), both over the whole
+image and near each image position along each direction: a full stride brings a ball far ahead
+a pixel or two closer, one at the feet ten, so one value for the image would ask a distant ball
+for a flow no step gives. The ball's and the
 receiver's samples train the same maps: the seed's point is that one model of the
 environment's flow serves every object in view.
 
@@ -35,6 +38,12 @@ HIDDEN = 32
 STATIC_PX = 1.5
 #: Cell size of the own-body map; a receiver blob this near an own cell is the robot itself.
 OWN_PX = 3.0
+#: Ball samples nearest in the image whose flows give Δr_max there, and their quantile
+#: (high, not the maximum: one vision glitch among them would be it).
+DR_MAX_NEIGHBOURS = 30
+DR_MAX_LOCAL_QUANTILE = 0.9
+#: Floor of the local Δr_max: where no sample moved the ball the right way, n_step stays finite.
+MIN_DR_MAX_PX = 0.5
 #: An own cell is sighted after this share of the walking primitives at least: own knees are in
 #: view after every one, a partner standing still far ahead only in a few episodes.
 OWN_MIN_SHARE = 0.2
@@ -178,6 +187,9 @@ class ApproachMaps:
     kick_targets_px: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     own_px: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     """Where the robot sees its own knees (:func:`own_body_px`)."""
+    ball_r_px: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    ball_dr_px: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    """The ball's babbling positions and flows there, for :meth:`dr_max_at`."""
     metrics: dict[str, float] = field(default_factory=dict)
 
     # --- normalisation: r to [-1, 1] of the image, Δr by the flow scale --------------------
@@ -197,6 +209,20 @@ class ApproachMaps:
     def params_for(self, primitive: str, r_px: np.ndarray, dr_px: np.ndarray) -> np.ndarray:
         """g_p^i(r, Δr): parameters (scaled to [0, 1], not yet clamped) that give the flow."""
         return _run(self.inverse[primitive], np.hstack([self._r(r_px), self._dr(dr_px)]))
+
+    def dr_max_at(self, r_px: np.ndarray, toward: np.ndarray) -> float:
+        """Δr_max of eq. 8 near ``r_px`` and along ``toward``: a high quantile of the ball's flow
+        along that direction among the babbling samples nearest in the image (a turn sweeps a
+        distant ball sideways by ten pixels, a full stride brings it one closer); the whole
+        image's while too few were seen."""
+        length = float(np.linalg.norm(toward))
+        if len(self.ball_dr_px) < DR_MAX_NEIGHBOURS or length == 0.0:
+            return self.dr_max_px
+        distance = np.linalg.norm(self.ball_r_px - np.asarray(r_px).ravel()[:2], axis=1)
+        nearest = np.argpartition(distance, DR_MAX_NEIGHBOURS - 1)[:DR_MAX_NEIGHBOURS]
+        along = self.ball_dr_px[nearest] @ (np.asarray(toward).ravel() / length)
+        local = float(np.quantile(along, DR_MAX_LOCAL_QUANTILE))
+        return float(np.clip(local, MIN_DR_MAX_PX, self.dr_max_px))
 
     def node(self, r_px: np.ndarray, dr_px: np.ndarray) -> tuple[int, int]:
         """The SOM node whose representational vector is nearest to (r, Δr)."""
@@ -230,6 +256,8 @@ class ApproachMaps:
             "m": torch.as_tensor(self.m),
             "kick_targets_px": torch.as_tensor(self.kick_targets_px),
             "own_px": torch.as_tensor(self.own_px),
+            "ball_r_px": torch.as_tensor(self.ball_r_px),
+            "ball_dr_px": torch.as_tensor(self.ball_dr_px),
             "metrics": dict(self.metrics),
         }
         buffer = io.BytesIO()
@@ -259,6 +287,8 @@ class ApproachMaps:
             m=state["m"].numpy().astype(bool),
             kick_targets_px=state["kick_targets_px"].numpy().reshape(-1, 2),
             own_px=state["own_px"].numpy().reshape(-1, 2),
+            ball_r_px=state["ball_r_px"].numpy().reshape(-1, 2),
+            ball_dr_px=state["ball_dr_px"].numpy().reshape(-1, 2),
             metrics={k: float(v) for k, v in state["metrics"].items()},
         )
 
@@ -306,6 +336,8 @@ def train_maps(
         m=np.zeros((SOM_SIDE, SOM_SIDE, len(primitives)), dtype=bool),
         kick_targets_px=np.asarray(kick_targets_px, dtype=np.float64).reshape(-1, 2),
         own_px=np.zeros((0, 2)) if own_px is None else np.asarray(own_px).reshape(-1, 2),
+        ball_r_px=samples.r_px[samples.is_ball].astype(np.float64).reshape(-1, 2),
+        ball_dr_px=samples.dr_px[samples.is_ball].astype(np.float64).reshape(-1, 2),
         metrics={"samples": float(len(samples)), "dr_max_px": dr_max_px},
     )
     trained = []

@@ -3,11 +3,14 @@
 Pure core, no I/O. For ``approach``, on the cues of the last frame of the finished primitive:
 
 * s_ball = kicking position − r_ball; s_re = (image centre column − r_re,x, 0)   (desired flows)
-* n_step = ‖s_ball‖ / Δr_max (eq. 8), s̃_ball = s_ball / n_step (eq. 9)
+* n_step = ‖s_ball‖ / Δr_max(r_ball) (eq. 8), s̃_ball = s_ball / n_step (eq. 9); Δr_max is the
+  longest flow experienced near r_ball along s_ball, not over the whole image
 * the SOM node nearest to (r_ball, s̃_ball) and its map neighbours give the candidates m_ij
   (g_m, eq. 10)
 * a^i = g_p^i(r_ball, s̃_ball), clamped to the parameter ranges (eq. 11)
-* V(m_i) = ‖s̃_ball − f^i(r_ball, a^i)‖ + k ‖s_re − n_step f^i(r_re, a^i)‖, P = argmin V (eq. 12)
+* V(m_i) = ‖s̃_ball − f^i(r_ball, a^i)‖ + k ‖s_re − n_step f^i(r_re, a^i)‖, P = argmin V (eq. 12),
+  V scored at g_p^i's a^i and, near the ball (n_step ≤ 2), at a 3×3 grid of parameters too,
+  the lowest kept
 
 One reading of eq. 9 is ours: n_step is a number of steps, so it is at least 1. Taken
 literally, a ball closer than Δr_max would be asked to move Δr_max — past the kicking position
@@ -53,6 +56,14 @@ class SelectorConfig(BaseModel):
     som_radius: int = Field(
         default=1, ge=0, description="SOM nodes around the nearest whose primitives are candidates."
     )
+    param_grid: int = Field(
+        default=3,
+        ge=0,
+        description="Eq. 12 also scores every primitive at this many values per parameter.",
+    )
+    grid_within_steps: float = Field(
+        default=2.0, ge=1.0, description="n_step up to which eq. 12 scores the grid too."
+    )
     look_s: float = Field(default=0.2, gt=0.0, description="Length of the look on a new request.")
     look_first: bool = Field(default=True, description="Look before the first decision.")
     receiver_labels: list[str] = Field(
@@ -68,6 +79,14 @@ class SelectorConfig(BaseModel):
     seed: int = Field(default=0, ge=0, description="Seed of the random baseline.")
 
 
+def parameter_grid(values_per_param: int, count: int = 2) -> np.ndarray:
+    """Every combination of ``values_per_param`` evenly spaced values in [0, 1] (none for 0)."""
+    if values_per_param == 0:
+        return np.zeros((0, count))
+    axis = np.linspace(0.0, 1.0, values_per_param)
+    return np.stack(np.meshgrid(*[axis] * count, indexing="ij"), axis=-1).reshape(-1, count)
+
+
 def evaluate(
     maps: ApproachMaps,
     r_ball: np.ndarray,
@@ -75,25 +94,38 @@ def evaluate(
     target_px: np.ndarray,
     k: float,
     som_radius: int = 0,
+    grid: np.ndarray | None = None,
+    grid_within_steps: float = 0.0,
 ) -> tuple[dict[str, np.ndarray], dict[str, float], float]:
-    """Eqs. 8–12: per candidate its clamped parameters a^i (in [0, 1]) and V(m_i); and n_step.
+    """Eqs. 8–12: per candidate its best parameters a^i (in [0, 1]), V(m_i) there; and n_step.
 
+    Δr_max is the one near r_ball along s_ball (:meth:`ApproachMaps.dr_max_at`), so s̃_ball asks
+    for a flow a step can give there. V is scored at the inverse net's (clamped) a^i and, once
+    n_step is within ``grid_within_steps``, at every row of ``grid`` too, the lowest kept: near
+    the ball g_p^i answers the last few pixels with a small step, too little turn to bring the
+    receiver round, while f^i can tell a larger one is better. Farther out the receiver term's
+    n_step times any drift outweighs the ball term, and the grid's standing still would win.
     With the receiver out of view (still far to one side, or hidden behind the ball), eq. 12
     keeps only its ball term: the robot walks on to the ball, which turns the receiver in."""
     s_ball = target_px - r_ball
-    n_step = max(1.0, float(np.linalg.norm(s_ball)) / maps.dr_max_px)
+    n_step = max(1.0, float(np.linalg.norm(s_ball)) / maps.dr_max_at(r_ball, s_ball))
     desired = s_ball / n_step
+    extra = grid if grid is not None and n_step <= grid_within_steps else np.zeros((0, 2))
     params: dict[str, np.ndarray] = {}
     values: dict[str, float] = {}
     for primitive in maps.candidates(r_ball, desired, som_radius):
-        a = np.clip(maps.params_for(primitive, r_ball, desired)[0], 0.0, 1.0)
-        value = float(np.linalg.norm(desired - maps.predict_flow_px(primitive, r_ball, a)[0]))
+        inverse = np.clip(maps.params_for(primitive, r_ball, desired), 0.0, 1.0)
+        tried = np.vstack([inverse, extra])
+        at = np.repeat(np.atleast_2d(r_ball), len(tried), axis=0)
+        value = np.linalg.norm(desired - maps.predict_flow_px(primitive, at, tried), axis=1)
         if r_re is not None:
             s_re = np.array([maps.image_size_px[0] / 2.0 - r_re[0], 0.0])
-            re_error = s_re - n_step * maps.predict_flow_px(primitive, r_re, a)[0]
-            value += k * float(np.linalg.norm(re_error))
-        params[primitive] = a
-        values[primitive] = value
+            at_re = np.repeat(np.atleast_2d(r_re), len(tried), axis=0)
+            re_error = s_re - n_step * maps.predict_flow_px(primitive, at_re, tried)
+            value = value + k * np.linalg.norm(re_error, axis=1)
+        best = int(np.argmin(value))
+        params[primitive] = tried[best]
+        values[primitive] = float(value[best])
     return params, values, n_step
 
 
@@ -190,8 +222,17 @@ class ApproachSelector:
 
     def _approach(self, r_ball: np.ndarray, r_re: np.ndarray | None) -> list[Out]:
         assert self.maps is not None and self.target_px is not None
+        cfg = self.config
+        grid = parameter_grid(cfg.param_grid)
         params, values, n_step = evaluate(
-            self.maps, r_ball, r_re, self.target_px, self.config.k_receiver, self.config.som_radius
+            self.maps,
+            r_ball,
+            r_re,
+            self.target_px,
+            cfg.k_receiver,
+            cfg.som_radius,
+            grid,
+            cfg.grid_within_steps,
         )
         if not values:
             return [self._stop("search: no primitive in the maps for this flow")]

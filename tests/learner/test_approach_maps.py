@@ -77,6 +77,36 @@ def test_maps_survive_serialisation() -> None:
     assert np.allclose(loaded.predict_flow_px("b", r, a), maps.predict_flow_px("b", r, a))
     assert np.allclose(loaded.kick_targets_px, [[80.0, 100.0]])
     assert (loaded.m == maps.m).all() and loaded.dr_max_px == maps.dr_max_px
+    assert np.allclose(loaded.ball_dr_px, maps.ball_dr_px) and len(loaded.ball_r_px) == 80
+
+
+def test_dr_max_is_the_flow_a_step_gave_near_the_ball_along_the_way_it_must_go() -> None:
+    """Far ahead (top) a turn sweeps the ball 10 px sideways, a stride brings it 1 px down;
+    at the feet (bottom) a stride brings it 8 px down."""
+    rng = np.random.default_rng(0)
+    far = rng.uniform((40.0, 10.0), (120.0, 30.0), (40, 2))
+    near = rng.uniform((40.0, 90.0), (120.0, 110.0), (40, 2))
+    flows = np.vstack(
+        [[[10.0, 0.0], [0.0, 1.0]] * 20, [[10.0, 0.0], [0.0, 8.0]] * 20]
+    ) * rng.uniform(0.9, 1.0, (80, 1))
+    samples = Samples(
+        np.array(["a"] * 80),
+        np.full((80, 2), 0.5),
+        np.vstack([far, near]),
+        flows,
+        np.ones(80, bool),
+    )
+    maps = train_maps(samples, ["a"], SIZE, np.zeros((0, 2)), steps=10)
+    down, side = np.array([0.0, 50.0]), np.array([-30.0, 0.0])
+    assert 0.9 <= maps.dr_max_at(np.array([80.0, 20.0]), down) <= 1.0
+    assert 7.2 <= maps.dr_max_at(np.array([80.0, 100.0]), down) <= 8.0
+    assert 9.0 <= maps.dr_max_at(np.array([80.0, 20.0]), -side) <= 10.0
+    assert maps.dr_max_at(np.array([80.0, 20.0]), side) == 0.5  # never went left: the floor
+    few = Samples(
+        samples.primitive[:20], samples.params[:20], far[:20], flows[:20], np.ones(20, bool)
+    )
+    few_maps = train_maps(few, ["a"], SIZE, np.zeros((0, 2)), steps=10)
+    assert few_maps.dr_max_at(np.array([80.0, 20.0]), down) == few_maps.dr_max_px  # the image's
 
 
 def test_blobs_that_never_move_are_the_robots_own_body() -> None:

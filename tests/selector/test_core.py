@@ -10,7 +10,7 @@ from torch import nn
 from schemas.commands import PrimitiveCommand, PrimitiveStatus
 from schemas.learning import ModuleRequest, SelectorDecision
 from services.learner.approach_maps import SOM_SIDE, ApproachMaps
-from services.selector.core import ApproachSelector, SelectorConfig, evaluate
+from services.selector.core import ApproachSelector, SelectorConfig, evaluate, parameter_grid
 from tests.learner.approach_fakes import WALKS, cues, description
 
 SCALE_PX = 4.0
@@ -139,3 +139,50 @@ def test_no_maps_no_action() -> None:
     selector.on_request(ModuleRequest(robot="hoap1", module="approach"))
     out = finish(selector, ball=(80.0, 60.0), knee=(80.0, 30.0))
     assert out[0].reason.startswith("no maps")
+
+
+#: A curve walk: a_1 turns (sweeps everything in view sideways), a_2 strides (brings it closer).
+CURVE = {"curve_walk_left": np.array([[20.0, 0.0], [0.0, 2.0]])}
+
+
+def test_near_the_ball_eq_12_also_weighs_a_grid_of_parameters() -> None:
+    """s_ball = (0, 2), n_step = 1; s_re = 20 (receiver left of centre). g_p^i answers a = (0, 1)
+    (no turn): V = 0 + 2·‖(20, −2)‖ = 40.2; the grid's turn on the spot a = (1, 0):
+    V = ‖(−20, 2)‖ + 0 = 20.1 (with the stride too, (1, 1): 20 + 2·2 = 24)."""
+    knee = (60.0, 30.0)
+    inverse_only = SelectorConfig(k_receiver=2.0, param_grid=0)
+    decision, _ = finish(started(fake_maps(CURVE), inverse_only), ball=(80.0, 98.0), knee=knee)
+    assert decision.values["curve_walk_left"] == pytest.approx(40.2, abs=0.01)
+    assert decision.params == pytest.approx({"p1": 0.0, "p2": 1.0}, abs=1e-5)
+    config = SelectorConfig(k_receiver=2.0, param_grid=3)
+    decision, _ = finish(started(fake_maps(CURVE), config), ball=(80.0, 98.0), knee=knee)
+    assert decision.values["curve_walk_left"] == pytest.approx(20.1, abs=0.01)
+    assert decision.params == pytest.approx({"p1": 1.0, "p2": 0.0}, abs=1e-5)
+
+
+def test_far_from_the_ball_the_grid_is_not_weighed() -> None:
+    """n_step = 4 > 2: the receiver term's 4× drift would make standing still the best."""
+    maps, ball, knee = fake_maps(CURVE), np.array([80.0, 60.0]), np.array([60.0, 30.0])
+    target, grid = np.array(TARGET_PX), parameter_grid(3)
+    with_grid = evaluate(maps, ball, knee, target, 2.0, 0, grid, grid_within_steps=2.0)
+    without = evaluate(maps, ball, knee, target, 2.0)
+    assert with_grid[1] == pytest.approx(without[1])
+    assert with_grid[0]["curve_walk_left"] == pytest.approx([0.0, 1.0], abs=1e-5)
+    assert evaluate(maps, ball, knee, target, 2.0, 0, grid, grid_within_steps=4.0)[1] != (
+        pytest.approx(without[1])
+    )
+
+
+def test_n_step_divides_by_the_flow_a_step_gave_near_the_ball() -> None:
+    """Thirty samples near the ball each brought it 2 px closer: n_step = 40 / 2, not 40 / 10."""
+    maps = fake_maps(MATRICES)
+    maps.ball_r_px = np.random.default_rng(0).normal((80.0, 60.0), 3.0, (30, 2))
+    maps.ball_dr_px = np.tile([0.0, 2.0], (30, 1))
+    _, _, n_step = evaluate(maps, np.array([80.0, 60.0]), None, np.array(TARGET_PX), 1.0)
+    assert n_step == pytest.approx(20.0)
+
+
+def test_parameter_grid_spans_the_unit_square() -> None:
+    grid = parameter_grid(3)
+    assert grid.shape == (9, 2) and {tuple(row) for row in grid} >= {(0.0, 0.0), (1.0, 0.5)}
+    assert parameter_grid(0).shape == (0, 2)
