@@ -1,9 +1,9 @@
 """The learner service: one process per robot, dispatching on the body's kind.
 
 The mobile robot learns the motion-sketch flow basis (stage 1, :mod:`services.learner.mobile`);
-a humanoid learns its approach maps (seed 000, :mod:`services.learner.approach_service`). The learner reads only its robot's cues,
-primitive status, description and task requests (contract 1), writes models to the store and
-announces them on ``models``.
+a humanoid learns its approach maps (seed 000, :mod:`services.learner.approach_service`).
+The learner reads only its robot's cues, primitive status, description and task requests
+(contract 1), writes models to the store and announces them on ``models``.
 Run: ``visuomotor learner --world W --robot R --store-dir D``.
 """
 

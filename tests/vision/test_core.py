@@ -7,11 +7,11 @@ import itertools
 import cv2
 import numpy as np
 import pytest
-from tests.vision.vision_scenes import texture
 
 from schemas.commands import CameraInfo, PrimitiveStatus, RobotDescription
 from schemas.sensors import CameraImage
 from services.vision.core import FrameError, VisionCore
+from tests.vision.vision_scenes import texture
 
 
 def _description(body_kind: str = "mobile", width_px: int = 160, height_px: int = 120):  # type: ignore[no-untyped-def]

@@ -5,9 +5,9 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import pytest
-from tests.vision.vision_scenes import texture
 
 from services.vision.flow import block_matching_flow, grid_centers, match_blocks
+from tests.vision.vision_scenes import texture
 
 CENTERS = grid_centers(160, 120, 7, 7, 12)
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from tests.vision.test_core import _description, _frame, _scene
 
 from schemas import keys
 from schemas.codec import decode, encode
@@ -11,6 +10,7 @@ from schemas.commands import PrimitiveStatus
 from schemas.cues import VisionCues
 from services.runtime import MemoryBroker, MemoryBus, Node
 from services.vision.service import VisionSettings, attach
+from tests.vision.test_core import _description, _frame, _scene
 
 
 def test_frames_in_cues_out_bad_frames_counted(rng: np.random.Generator) -> None:

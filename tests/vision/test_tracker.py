@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-from tests.vision.vision_scenes import paste, texture
 
 from services.vision.tracker import FiveWindowTracker
+from tests.vision.vision_scenes import paste, texture
 
 
 def _scene(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
