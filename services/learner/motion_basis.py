@@ -134,9 +134,7 @@ def choose_k(delta_error_px: np.ndarray, threshold_px: float = ONE_PIXEL) -> int
     return int(kept[-1]) + 1 if len(kept) else 1
 
 
-def fit_basis(
-    actions: list[str], mean_flows_px: np.ndarray, centers_px: np.ndarray
-) -> MotionBasis:
+def fit_basis(actions: list[str], mean_flows_px: np.ndarray, centers_px: np.ndarray) -> MotionBasis:
     """SVD of P (actions × N × 2 averaged flows); windows NaN in any action are set to 0.
 
     A window that never matched carries no information on any action, so zeroing it changes
