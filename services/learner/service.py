@@ -23,7 +23,7 @@ from schemas.tasks import TaskReport, TaskRequest
 from services.learner.approach_service import HumanoidLearnerService
 from services.learner.mobile import WanderLearner
 from services.learner.motion_basis import MotionBasis
-from services.runtime import Node, ServiceSettings, open_node
+from services.runtime import BrainSettings, Node, open_node
 from services.runtime.model_store import ModelStore
 
 log = logging.getLogger("visuomotor.learner")
@@ -32,13 +32,12 @@ log = logging.getLogger("visuomotor.learner")
 BASIS_MODEL = "motion_basis"
 
 
-class LearnerSettings(ServiceSettings):
+class LearnerSettings(BrainSettings):
     """Settings of the learner (env prefix ``VM_LEARNER_``)."""
 
     model_config = SettingsConfigDict(env_prefix="VM_LEARNER_", extra="forbid")
 
     store_dir: Path = Field(default=Path("models"), description="Root of the model store.")
-    description_timeout_s: float = Field(default=30.0, gt=0.0)
 
 
 class MobileLearnerService:
@@ -97,11 +96,7 @@ class MobileLearnerService:
 def main(settings: LearnerSettings) -> None:
     """Wait for the description, then learn what the body's kind calls for."""
     with open_node("learner", settings) as node:
-        description = node.wait_for(
-            keys.description(settings.world, settings.robot),
-            RobotDescription,
-            settings.description_timeout_s,
-        )
+        description = node.robot_description(settings.description_timeout_s)
         if description.body_kind == "humanoid":
             HumanoidLearnerService(node, settings.world, description, settings.store_dir)
         else:

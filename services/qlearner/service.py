@@ -24,20 +24,19 @@ from services.learner.motion_basis import MotionBasis
 from services.learner.service import BASIS_MODEL
 from services.qlearner.agent import TABLES, Output, SketchAgent
 from services.qlearner.core import QTable
-from services.runtime import Node, ServiceSettings, open_node
+from services.runtime import BrainSettings, Node, open_node
 from services.runtime.model_store import ModelStore
 
 log = logging.getLogger("visuomotor.qlearner")
 
 
-class QLearnerSettings(ServiceSettings):
+class QLearnerSettings(BrainSettings):
     """Settings of the qlearner (env prefix ``VM_QLEARNER_``)."""
 
     model_config = SettingsConfigDict(env_prefix="VM_QLEARNER_", extra="forbid")
 
     store_dir: Path = Field(default=Path("models"), description="Root of the model store.")
     replay_sweeps: int = Field(default=5, ge=0, description="Replays per learning episode.")
-    description_timeout_s: float = Field(default=30.0, gt=0.0)
 
 
 def q_model(task: str) -> str:
@@ -114,10 +113,6 @@ class QLearnerService:
 def main(settings: QLearnerSettings) -> None:
     """Wait for the description, then behave and learn as task requests say."""
     with open_node("qlearner", settings) as node:
-        description = node.wait_for(
-            keys.description(settings.world, settings.robot),
-            RobotDescription,
-            settings.description_timeout_s,
-        )
+        description = node.robot_description(settings.description_timeout_s)
         QLearnerService(node, settings, description)
         node.spin()

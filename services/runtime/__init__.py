@@ -21,10 +21,11 @@ from rich.logging import RichHandler
 from services.runtime import zenoh_config
 from services.runtime.memory_bus import MemoryBroker, MemoryBus
 from services.runtime.node import Node, Publisher
-from services.runtime.settings import ServiceSettings
+from services.runtime.settings import BrainSettings, ServiceSettings
 from services.runtime.zenoh_bus import ZenohBus
 
 __all__ = [
+    "BrainSettings",
     "MemoryBroker",
     "MemoryBus",
     "Node",

@@ -22,6 +22,7 @@ from typing import Any, Generic, TypeVar
 from schemas import keys
 from schemas.base import Message
 from schemas.codec import DecodeError, decode, encode
+from schemas.commands import RobotDescription
 from schemas.health import ServiceHealth
 from services.runtime.bus import Bus
 
@@ -158,6 +159,10 @@ class Node:
                 break
             self.stop_event.wait(0.2)
         raise TimeoutError(f"nothing answered {key} within {deadline_s} s")
+
+    def robot_description(self, deadline_s: float = 30.0) -> RobotDescription:
+        """This robot's body as the sim describes it, the only way a brain knows it (contract 8)."""
+        return self.wait_for(keys.description(self.world, self.robot), RobotDescription, deadline_s)
 
     # -- health and life cycle ---------------------------------------------------------------
     def health(self) -> ServiceHealth:

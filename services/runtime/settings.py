@@ -20,3 +20,11 @@ class ServiceSettings(BaseSettings):
         description="Zenoh JSON5 config file; unset: $VM_ZENOH_CONFIG, else the loopback client.",
     )
     log_level: str = Field(default="INFO", description="Python logging level.")
+
+
+class BrainSettings(ServiceSettings):
+    """A robot's brain service: it learns its body from the sim's description at start."""
+
+    description_timeout_s: float = Field(
+        default=30.0, gt=0.0, description="How long to wait for the sim's robot description."
+    )

@@ -22,20 +22,19 @@ from schemas.cues import VisionCues
 from schemas.learning import ModelAnnouncement, ModuleRequest, SelectorDecision
 from services.learner.approach_maps import ApproachMaps
 from services.learner.approach_service import MAPS_MODEL
-from services.runtime import Node, ServiceSettings, open_node
+from services.runtime import BrainSettings, Node, open_node
 from services.runtime.model_store import ModelStore
 from services.selector.core import ApproachSelector, Out, SelectorConfig
 
 log = logging.getLogger("visuomotor.selector")
 
 
-class SelectorSettings(ServiceSettings, SelectorConfig):
+class SelectorSettings(BrainSettings, SelectorConfig):
     """The shared service fields plus the selector core's tuning, from ``VM_SELECTOR_*``."""
 
     model_config = SettingsConfigDict(env_prefix="VM_SELECTOR_", extra="forbid")
 
     store_dir: Path = Field(default=Path("models"), description="Root of the model store.")
-    description_timeout_s: float = Field(default=30.0, gt=0.0)
 
 
 class SelectorService:
@@ -89,10 +88,6 @@ def main(settings: SelectorSettings) -> None:
     """Wait for the description, then select primitives until SIGINT/SIGTERM."""
     torch.set_num_threads(1)
     with open_node("selector", settings) as node:
-        description = node.wait_for(
-            keys.description(settings.world, settings.robot),
-            RobotDescription,
-            settings.description_timeout_s,
-        )
+        description = node.robot_description(settings.description_timeout_s)
         SelectorService(node, settings, description)
         node.spin()

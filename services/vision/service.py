@@ -20,19 +20,16 @@ from schemas.cues import VisionCues
 from schemas.learning import ModelAnnouncement
 from schemas.sensors import CameraImage
 from services.learner.approach_service import STATIC_FLOW_MODEL, static_flow_from_bytes
-from services.runtime import Node, ServiceSettings, open_node
+from services.runtime import BrainSettings, Node, open_node
 from services.runtime.model_store import ModelStore
 from services.vision.core import VisionConfig, VisionCore
 
 
-class VisionSettings(ServiceSettings, VisionConfig):
+class VisionSettings(BrainSettings, VisionConfig):
     """The shared service fields plus the vision core's tuning, from ``VM_VISION_*``."""
 
     model_config = SettingsConfigDict(env_prefix="VM_VISION_", extra="forbid")
 
-    description_timeout_s: float = Field(
-        default=30.0, gt=0.0, description="How long to wait for the sim's robot description."
-    )
     store_dir: Path = Field(
         default=Path("models"), description="Model store the learner announces static flows in."
     )
@@ -62,11 +59,7 @@ def main(settings: VisionSettings | None = None) -> None:
     """Wait for the robot's description, then process its frames until SIGINT/SIGTERM."""
     settings = settings or VisionSettings()
     with open_node("vision", settings) as node:
-        description = node.wait_for(
-            keys.description(settings.world, settings.robot),
-            RobotDescription,
-            settings.description_timeout_s,
-        )
+        description = node.robot_description(settings.description_timeout_s)
         attach(node, settings, description)
         node.spin()
 
