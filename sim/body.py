@@ -33,39 +33,46 @@ def rpy_matrix(rpy_rad: tuple[float, float, float]) -> np.ndarray:
 
 
 class Camera:
-    """A camera of a spec: renders a pinhole view with pybullet and warps it to the lens."""
+    """A camera of a spec: renders pinhole views with pybullet and warps them to the lens."""
 
     def __init__(self, spec: CameraSpec) -> None:
         self.spec = spec
         self.lens = Lens(spec.lens, spec.fov_deg, spec.width_px, spec.height_px)
-        self.warp = Warp(self.lens, spec.render_scale)
-        r = self.warp.render
-        self._projection = pb.computeProjectionMatrixFOV(
-            r.fov_y_deg, r.aspect, spec.near_m, spec.far_m
-        )
+        self.warp = Warp(self.lens, spec.render_scale, spec.render_views)
+        self._projections = [
+            pb.computeProjectionMatrix(*view.frustum(spec.near_m), spec.near_m, spec.far_m)
+            for view in self.warp.views
+        ]
 
     def render(
         self, client: int, eye_in_world_m: np.ndarray, world_from_camera: np.ndarray
     ) -> np.ndarray:
         """H×W×3 uint8 image seen from ``eye`` with axes x forward, y left, z up (columns)."""
-        forward = world_from_camera[:, 0]
-        up = world_from_camera[:, 2]
-        view = pb.computeViewMatrix(
-            eye_in_world_m.tolist(), (eye_in_world_m + forward).tolist(), up.tolist()
+        # The lens's frame (x right, y down, z forward) in the world.
+        world_from_lens = np.column_stack(
+            [-world_from_camera[:, 1], -world_from_camera[:, 2], world_from_camera[:, 0]]
         )
-        r = self.warp.render
-        _, _, rgba, _, _ = pb.getCameraImage(
-            r.width_px,
-            r.height_px,
-            view,
-            self._projection,
-            renderer=pb.ER_TINY_RENDERER,
-            flags=pb.ER_NO_SEGMENTATION_MASK,
-            shadow=0,
-            physicsClientId=client,
-        )
-        image = np.asarray(rgba, dtype=np.uint8).reshape(r.height_px, r.width_px, 4)[..., :3]
-        return np.ascontiguousarray(self.warp.apply(image))
+        renders = []
+        for view, projection in zip(self.warp.views, self._projections, strict=True):
+            world_from_view = world_from_lens @ view.camera_from_view
+            forward, up = world_from_view[:, 2], -world_from_view[:, 1]
+            view_matrix = pb.computeViewMatrix(
+                eye_in_world_m.tolist(), (eye_in_world_m + forward).tolist(), up.tolist()
+            )
+            _, _, rgba, _, _ = pb.getCameraImage(
+                view.width_px,
+                view.height_px,
+                view_matrix,
+                projection,
+                renderer=pb.ER_TINY_RENDERER,
+                flags=pb.ER_NO_SEGMENTATION_MASK,
+                shadow=0,
+                physicsClientId=client,
+            )
+            renders.append(
+                np.asarray(rgba, dtype=np.uint8).reshape(view.height_px, view.width_px, 4)
+            )
+        return self.warp.apply(renders)
 
 
 class Body:

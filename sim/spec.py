@@ -166,6 +166,13 @@ class CameraSpec(_Strict):
         description="Focal length of the intermediate pinhole render relative to the lens's "
         "centre focal length (fish-eye lenses only; lower is faster and blurrier).",
     )
+    render_views: int = Field(
+        default=1,
+        ge=1,
+        le=5,
+        description="Pinhole renders turned side by side across the horizontal field "
+        "(fish-eye lenses only): a wide field needs fewer pixels in several narrower renders.",
+    )
 
     @model_validator(mode="after")
     def _lens_field(self) -> CameraSpec:

@@ -45,13 +45,23 @@ def test_fisheye_field_exceeds_semi_fisheye_at_the_same_focal_length() -> None:
 
 
 @pytest.mark.parametrize(
-    ("model", "fov"), [("pinhole", 80.0), ("equidistant", 150.0), ("stereographic", 120.0)]
+    ("model", "fov", "views"),
+    [
+        ("pinhole", 80.0, 1),
+        ("equidistant", 150.0, 1),
+        ("stereographic", 120.0, 1),
+        ("equidistant", 150.0, 3),
+        ("stereographic", 120.0, 3),
+    ],
 )
-def test_a_rendered_point_lands_where_the_model_says(model: str, fov: float) -> None:
-    """A small red sphere on the white background, at several places in view: centroid ±1 px."""
+def test_a_rendered_point_lands_where_the_model_says(model: str, fov: float, views: int) -> None:
+    """A small red sphere on the white background, at several places in view (in side views
+    and across their seams too): centroid ±1 px."""
     client = pb.connect(pb.DIRECT)
     try:
-        camera = Camera(CameraSpec(link="x", lens=model, fov_deg=fov, render_scale=1.5))
+        spec = CameraSpec(link="x", lens=model, fov_deg=fov, render_scale=1.5, render_views=views)
+        camera = Camera(spec)
+        assert len(camera.warp.views) == views
         radius = 0.01
         shape = pb.createVisualShape(
             pb.GEOM_SPHERE, radius=radius, rgbaColor=(1, 0, 0, 1), physicsClientId=client
@@ -60,7 +70,9 @@ def test_a_rendered_point_lands_where_the_model_says(model: str, fov: float) -> 
         eye = np.zeros(3)
         world_from_camera = np.eye(3)  # looks along world +x, up +z
         half = math.radians(fov) / 2 * 0.8
-        for angle_x, angle_y in [(0.0, 0.0), (half, 0.0), (-half * 0.7, half * 0.5)]:
+        seam = math.radians(fov) / 6  # between the centre view and a side one (3 views)
+        places = [(0.0, 0.0), (half, 0.0), (-half * 0.7, half * 0.5), (seam, 0.0), (-seam, -0.3)]
+        for angle_x, angle_y in places:
             # camera frame: x right (world −y), y down (world −z), z forward (world +x)
             direction_cam = np.array(
                 [math.sin(angle_x), math.sin(angle_y) * math.cos(angle_x), 0.0]
