@@ -171,6 +171,10 @@ def run_pass(actions: int, seed: int) -> dict[str, object]:
     service = SimService(sim_node, core)
     thread = threading.Thread(target=service.run, daemon=True)
     finished: set[str] = set()
+    lock = threading.Lock()
+    all_finished = threading.Event()
+    # Each brain answers in its own thread, as separate brain processes would.
+    brain_threads = [threading.Thread(target=b.spin, daemon=True) for b in brains.values()]
     try:
         walkers = {
             r: _Walker(core, brains[r], settings.world, r, seed + i) for i, r in enumerate(robots)
@@ -181,28 +185,33 @@ def run_pass(actions: int, seed: int) -> dict[str, object]:
             if status.state == "fallen":
                 walker.falls += 1
             if status.state in ("done", "timeout", "fallen", "refused"):
-                if walker.sent > actions:
-                    finished.add(status.robot)
+                with lock:
+                    if walker.sent > actions:
+                        finished.add(status.robot)
+                    if len(finished) == len(walkers):
+                        all_finished.set()
+                        return
                 # Keep every robot busy until all are done: the lockstep waits for an idle one.
-                if len(finished) < len(walkers):
-                    walker.send()
+                walker.send()
 
         for r, brain in brains.items():
             brain.subscribe(keys.primitive_status(settings.world, r), PrimitiveStatus, on_status)
         time.sleep(0.5)  # let the subscriptions meet
         thread.start()
-        wall_start = time.perf_counter()
+        wall_start, cpu_start = time.perf_counter(), time.process_time()
         sim_start, steps_start = core.sim_time_s, core.physics_steps
+        for brain_thread in brain_threads:
+            brain_thread.start()
         for walker in walkers.values():
             walker.send()
-        while len(finished) < len(robots):
-            for brain in brains.values():
-                brain.spin_once(timeout_s=0.01)
+        all_finished.wait()
         wall_s = time.perf_counter() - wall_start
+        cpu_s = time.process_time() - cpu_start
         sim_s = core.sim_time_s - sim_start
         return {
             "scenario": "pass",
             "sim_s_per_wall_s": round(sim_s / wall_s, 2),
+            "sim_s_per_cpu_s": round(sim_s / cpu_s, 2),
             "render_ms": {r: round(1000.0 * float(np.mean(render_s[r])), 2) for r in robots},
             "physics_steps_per_s": round((core.physics_steps - steps_start) / wall_s),
             "falls": sum(w.falls for w in walkers.values()),
@@ -214,6 +223,11 @@ def run_pass(actions: int, seed: int) -> dict[str, object]:
     finally:
         sim_node.stop()
         thread.join(timeout=5.0)
+        for brain in brains.values():
+            brain.stop()
+        for brain_thread in brain_threads:
+            if brain_thread.is_alive():
+                brain_thread.join(timeout=1.0)
         for brain in brains.values():
             brain.close()
         sim_node.close()
