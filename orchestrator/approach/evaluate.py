@@ -133,6 +133,7 @@ def run(
                 row |= {
                     "ball_xy_m": t.placement.ball_xy_m,
                     "partner_xy_m": t.placement.partner_xy_m,
+                    "trace": t.trace,
                 }
                 handle.write(json.dumps(row) + "\n")
 

@@ -107,6 +107,8 @@ class Trial:
     ball_track_px: list[Point] = field(default_factory=list)
     receiver_track_px: list[Point] = field(default_factory=list)
     decisions: list[SelectorDecision] = field(default_factory=list)
+    trace: list[dict[str, object]] = field(default_factory=list)
+    """After each primitive: what was chosen (and why) and the referee's verdict."""
 
 
 Point = tuple[float, float]
@@ -272,7 +274,8 @@ def approach_trial(rig: Rig, module: str, placement: Placement, max_primitives: 
             lambda s=statuses, d=decisions: len(rig.statuses) > s or len(rig.decisions) > d,
             "the selector",
         )
-        stopped = next((d for d in rig.decisions[decisions:] if not d.chosen), None)
+        new = rig.decisions[decisions:]
+        stopped = next((d for d in new if not d.chosen), None)
         decisions = len(rig.decisions)
         for status in rig.statuses[statuses:]:
             trial.primitives += status.primitive in WALKING
@@ -282,6 +285,10 @@ def approach_trial(rig: Rig, module: str, placement: Placement, max_primitives: 
         poses = rig.poses
         trial.success, trial.verdict = judge(poses[rig.robot], poses["ball"], poses[PARTNER])
         trial.success &= not trial.fell
+        trial.trace += [
+            {"chosen": d.chosen, "params": d.params, "reason": d.reason} for d in new if d.chosen
+        ]
+        trial.trace.append({"verdict": trial.verdict, "primitives": trial.primitives})
         if trial.fell:
             trial.ended = "fell"
         elif trial.success:

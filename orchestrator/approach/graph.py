@@ -1,7 +1,11 @@
 """The approach graph in one process on the in-memory bus: sim, vision, learner, selector.
 
 The same service adapters as the compose graph, stepped in turn by one thread, so the
-experiment runs deterministically and with no zenoh (tests; ``--in-process``).
+experiment runs deterministically and with no zenoh (tests; ``--in-process``). The sim's
+lockstep clock is the count of rounds, not the wall clock: a brain busy for one long round
+(the learner training its maps: 9 s on an idle core, more under load, against the sim's 10 s
+silent timeout) is not silent, so whether a safe hold comes in between no longer depends on
+how loaded the machine is; with the wall clock the same seed gave baselines 0.05–0.1 apart.
 """
 
 from __future__ import annotations
@@ -20,6 +24,8 @@ from sim.service import SimService, SimSettings, build_core
 
 WORLD = "pass"
 LAYOUT = "approach"
+ROUND_S = 0.001
+"""One round on the sim's lockstep clock (its 10 s silent timeout: 10 k rounds)."""
 
 
 class InProcessGraph:
@@ -38,7 +44,8 @@ class InProcessGraph:
         sim_settings = SimSettings(
             world=WORLD, layout=LAYOUT, robots=[f"{robot}={robot}"], seed=seed
         )
-        self.core = build_core(sim_settings)
+        self.rounds = 0
+        self.core = build_core(sim_settings, wall_clock_s=lambda: self.rounds * ROUND_S)
         self.sim = SimService(node("sim"), self.core)
         description = self.core.description(robot)
         attach(
@@ -56,6 +63,7 @@ class InProcessGraph:
 
     def pump(self) -> None:
         """One round: the sim ticks once if it may, then every service handles what arrived."""
+        self.rounds += 1
         self.sim.run_once(wait_s=0.0)
         for node in self.nodes[1:]:
             node.drain()
