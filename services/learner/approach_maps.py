@@ -33,7 +33,13 @@ SOM_SIDE = 15
 #: Quantile of the experienced ball flow lengths taken as Δr_max: the plain maximum would be one
 #: vision glitch (a blob swapped for another), so the top 2 % are left out.
 DR_MAX_QUANTILE = 0.98
-HIDDEN = 32
+HIDDEN = 16
+#: Weight decay and Huber scale (in units of the flow scale) of the nets' training: a primitive
+#: has 60–110 samples, many of a distant ball whose flow is a pixel or two of blob noise, and
+#: a few vision glitches (a blob cut by the feet); plain squared error on 32 hidden units fit
+#: that noise and did worse on held-out forward walks than predicting their mean flow.
+WEIGHT_DECAY = 0.1
+HUBER_DELTA = 1.0
 #: A blob that moved less than this over a walking primitive stayed put.
 STATIC_PX = 1.5
 #: Cell size of the own-body map; a receiver blob this near an own cell is the robot itself.
@@ -44,6 +50,8 @@ DR_MAX_NEIGHBOURS = 30
 DR_MAX_LOCAL_QUANTILE = 0.9
 #: Floor of the local Δr_max: where no sample moved the ball the right way, n_step stays finite.
 MIN_DR_MAX_PX = 0.5
+#: Most steps :meth:`ApproachMaps.steps_to` counts (far more than an approach's 30).
+MAX_STEPS = 200
 #: An own cell is sighted after this share of the walking primitives at least: own knees are in
 #: view after every one, a partner standing still far ahead only in a few episodes.
 OWN_MIN_SHARE = 0.2
@@ -155,13 +163,14 @@ def _mlp() -> nn.Sequential:
 
 
 def _fit(net: nn.Module, x: np.ndarray, y: np.ndarray, steps: int) -> None:
-    """Full-batch backprop (Adam on the squared error): the data sets are a few hundred rows."""
+    """Full-batch backprop (AdamW on a Huber loss, robust to the odd glitch): the data sets are
+    a few hundred rows."""
     xt, yt = torch.as_tensor(x, dtype=torch.float32), torch.as_tensor(y, dtype=torch.float32)
-    optimiser = torch.optim.Adam(net.parameters(), lr=1e-2)
+    optimiser = torch.optim.AdamW(net.parameters(), lr=1e-2, weight_decay=WEIGHT_DECAY)
     schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, steps)
     for _ in range(steps):
         optimiser.zero_grad()
-        loss = ((net(xt) - yt) ** 2).mean()
+        loss = nn.functional.huber_loss(net(xt), yt, delta=HUBER_DELTA)
         loss.backward()
         optimiser.step()
         schedule.step()
@@ -223,6 +232,23 @@ class ApproachMaps:
         along = self.ball_dr_px[nearest] @ (np.asarray(toward).ravel() / length)
         local = float(np.quantile(along, DR_MAX_LOCAL_QUANTILE))
         return float(np.clip(local, MIN_DR_MAX_PX, self.dr_max_px))
+
+    def steps_to(self, r_px: np.ndarray, target_px: np.ndarray) -> float:
+        """n_step of eq. 8 through the local Δr_max field: steps of :meth:`dr_max_at` from
+        ``r_px`` straight to ``target_px`` in the image, the last one fractional. A far ball
+        moves a pixel a stride and one at the feet several, so ‖s_ball‖ over the Δr_max at the
+        ball counted twice the steps a walk takes, and eq. 12's receiver term (n_step times the
+        receiver's flow) then forbade every turn on the way."""
+        r = np.asarray(r_px, dtype=np.float64).ravel()[:2]
+        target = np.asarray(target_px, dtype=np.float64).ravel()[:2]
+        for steps in range(MAX_STEPS):
+            toward = target - r
+            distance = float(np.linalg.norm(toward))
+            step = self.dr_max_at(r, toward)
+            if distance <= step:
+                return steps + distance / step
+            r = r + toward * (step / distance)
+        return float(MAX_STEPS)
 
     def node(self, r_px: np.ndarray, dr_px: np.ndarray) -> tuple[int, int]:
         """The SOM node whose representational vector is nearest to (r, Δr)."""
@@ -312,7 +338,7 @@ def train_maps(
     kick_targets_px: np.ndarray,
     seed: int = 0,
     own_px: np.ndarray | None = None,
-    steps: int = 1500,
+    steps: int = 500,
     som_iterations: int = 10_000,
     held_out: float = 0.2,
 ) -> ApproachMaps:

@@ -56,7 +56,7 @@ class HumanoidLearnerService:
         world: str,
         description: RobotDescription,
         store_dir: Path,
-        train_steps: int = 1500,
+        train_steps: int = 500,
     ) -> None:
         torch.set_num_threads(1)
         robot = description.robot

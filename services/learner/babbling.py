@@ -113,7 +113,7 @@ class ApproachBabbler:
         description: RobotDescription,
         dataset: Dataset,
         receiver_labels: Sequence[str] = RECEIVER_LABELS,
-        train_steps: int = 1500,
+        train_steps: int = 500,
     ) -> None:
         self.specs: dict[str, PrimitiveSpec] = {
             p.name: p for p in description.primitives if p.module == "approach"

@@ -61,6 +61,10 @@ class SelectorConfig(BaseModel):
         ge=0,
         description="Eq. 12 also scores every primitive at this many values per parameter.",
     )
+    receiver_per_step: bool = Field(
+        default=True,
+        description="Eq. 12's receiver term per step, k/n_step ‖s_re − n_step f‖ (else literal).",
+    )
     grid_within_steps: float = Field(
         default=2.0, ge=1.0, description="n_step up to which eq. 12 scores the grid too."
     )
@@ -96,6 +100,7 @@ def evaluate(
     som_radius: int = 0,
     grid: np.ndarray | None = None,
     grid_within_steps: float = 0.0,
+    per_step: bool = False,
 ) -> tuple[dict[str, np.ndarray], dict[str, float], float]:
     """Eqs. 8–12: per candidate its best parameters a^i (in [0, 1]), V(m_i) there; and n_step.
 
@@ -108,7 +113,7 @@ def evaluate(
     With the receiver out of view (still far to one side, or hidden behind the ball), eq. 12
     keeps only its ball term: the robot walks on to the ball, which turns the receiver in."""
     s_ball = target_px - r_ball
-    n_step = max(1.0, float(np.linalg.norm(s_ball)) / maps.dr_max_at(r_ball, s_ball))
+    n_step = max(1.0, maps.steps_to(r_ball, target_px))
     desired = s_ball / n_step
     extra = grid if grid is not None and n_step <= grid_within_steps else np.zeros((0, 2))
     params: dict[str, np.ndarray] = {}
@@ -122,7 +127,8 @@ def evaluate(
             s_re = np.array([maps.image_size_px[0] / 2.0 - r_re[0], 0.0])
             at_re = np.repeat(np.atleast_2d(r_re), len(tried), axis=0)
             re_error = s_re - n_step * maps.predict_flow_px(primitive, at_re, tried)
-            value = value + k * np.linalg.norm(re_error, axis=1)
+            weight = k / n_step if per_step else k
+            value = value + weight * np.linalg.norm(re_error, axis=1)
         best = int(np.argmin(value))
         params[primitive] = tried[best]
         values[primitive] = float(value[best])
@@ -233,6 +239,7 @@ class ApproachSelector:
             cfg.som_radius,
             grid,
             cfg.grid_within_steps,
+            cfg.receiver_per_step,
         )
         if not values:
             return [self._stop("search: no primitive in the maps for this flow")]

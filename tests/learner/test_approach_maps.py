@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import torch
 
 from services.learner.approach_maps import (
@@ -107,6 +108,21 @@ def test_dr_max_is_the_flow_a_step_gave_near_the_ball_along_the_way_it_must_go()
     )
     few_maps = train_maps(few, ["a"], SIZE, np.zeros((0, 2)), steps=10)
     assert few_maps.dr_max_at(np.array([80.0, 20.0]), down) == few_maps.dr_max_px  # the image's
+
+
+def test_n_step_counts_the_steps_through_the_local_dr_max_field() -> None:
+    """A stride brings the ball 1 px closer above row 50 and 5 px below it: from row 30 to the
+    target at row 100 that is 20 + 10 steps, not the 70 that row 30's Δr_max alone gives."""
+    rows = np.arange(0.0, 120.0, 0.1)
+    r = np.stack([np.full_like(rows, 80.0), rows], axis=1)
+    flows = np.stack([np.zeros_like(rows), np.where(rows < 50.0, 1.0, 5.0)], axis=1)
+    n = len(rows)
+    samples = Samples(np.array(["a"] * n), np.full((n, 2), 0.5), r, flows, np.ones(n, bool))
+    maps = train_maps(samples, ["a"], SIZE, np.zeros((0, 2)), steps=5)
+    assert maps.steps_to(np.array([80.0, 30.0]), np.array([80.0, 100.0])) == pytest.approx(
+        30.0, abs=1.0
+    )
+    assert maps.steps_to(np.array([80.0, 97.5]), np.array([80.0, 100.0])) == pytest.approx(0.5)
 
 
 def test_blobs_that_never_move_are_the_robots_own_body() -> None:

@@ -67,8 +67,8 @@ def finish(selector: ApproachSelector, ball, knee) -> list:  # type: ignore[no-u
 def test_picks_the_primitive_whose_forward_model_fits_eq_12_best() -> None:
     """s_ball = (0, 40), n_step = 4, s̃ = (0, 10); s_re = (0, 0) (receiver centred).
 
-    forward: a = (0, 1) realises s̃; the receiver moves 4·(0, 10) → V = 0 + k·40.
-    side step: a = (0, 10) clamps to (0, 1) → f = (0, 1) → V = 9 + k·4.
+    forward: a = (0, 1) realises s̃; the receiver moves 4·(0, 10) → V = 0 + k/4·40.
+    side step: a = (0, 10) clamps to (0, 1) → f = (0, 1) → V = 9 + k/4·4.
     """
     maps = fake_maps(MATRICES)
     config = SelectorConfig(k_receiver=0.1)
@@ -76,7 +76,7 @@ def test_picks_the_primitive_whose_forward_model_fits_eq_12_best() -> None:
     assert isinstance(decision, SelectorDecision) and isinstance(command, PrimitiveCommand)
     assert decision.chosen == command.primitive == "forward_walk_left"
     assert decision.values == pytest.approx(
-        {"forward_walk_left": 4.0, "side_step_left": 9.4}, abs=1e-3
+        {"forward_walk_left": 1.0, "side_step_left": 9.1}, abs=1e-3
     )
     assert command.params == pytest.approx({"p1": 0.0, "p2": 1.0}, abs=1e-5)
     _, _, n_step = evaluate(
@@ -86,13 +86,31 @@ def test_picks_the_primitive_whose_forward_model_fits_eq_12_best() -> None:
 
 
 def test_the_receiver_term_weighs_with_k() -> None:
-    """With k = 1 the receiver's predicted drift (40 px against 4) outweighs the ball's 9 px."""
-    config = SelectorConfig(k_receiver=1.0)
+    """With k = 2 the receiver's predicted drift (4·10 px a step against 1) outweighs the
+    ball's 9 px."""
+    config = SelectorConfig(k_receiver=2.0)
     decision, _ = finish(started(fake_maps(MATRICES), config), ball=(80.0, 60.0), knee=(80.0, 30.0))
     assert decision.chosen == "side_step_left"
     assert decision.values == pytest.approx(
-        {"forward_walk_left": 40.0, "side_step_left": 13.0}, abs=1e-3
+        {"forward_walk_left": 20.0, "side_step_left": 11.0}, abs=1e-3
     )
+
+
+def test_the_literal_receiver_term_grows_with_n_step() -> None:
+    """k ‖s_re − n_step f‖ taken literally: at k = 0.5 the 40 px of drift over 4 steps outweigh
+    the ball's 9 px, where the per-step term (10 px a step) does not."""
+    literal = SelectorConfig(k_receiver=0.5, receiver_per_step=False)
+    selector = started(fake_maps(MATRICES), literal)
+    decision, _ = finish(selector, ball=(80.0, 60.0), knee=(80.0, 30.0))
+    assert decision.chosen == "side_step_left"
+    assert decision.values == pytest.approx(
+        {"forward_walk_left": 20.0, "side_step_left": 11.0}, abs=1e-3
+    )
+    per_step = SelectorConfig(k_receiver=0.5)
+    decision, _ = finish(
+        started(fake_maps(MATRICES), per_step), ball=(80.0, 60.0), knee=(80.0, 30.0)
+    )
+    assert decision.chosen == "forward_walk_left"
 
 
 def test_parameters_are_clamped_to_their_range() -> None:
