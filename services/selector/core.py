@@ -3,14 +3,21 @@
 Pure core, no I/O. For ``approach``, on the cues of the last frame of the finished primitive:
 
 * s_ball = kicking position − r_ball; s_re = (image centre column − r_re,x, 0)   (desired flows)
-* n_step = ‖s_ball‖ / Δr_max(r_ball) (eq. 8), s̃_ball = s_ball / n_step (eq. 9); Δr_max is the
-  longest flow experienced near r_ball along s_ball, not over the whole image
+* n_step = ‖s_ball‖ / Δr_max (eq. 8), counted step by step along the image path from r_ball
+  to the kicking position with the Δr_max experienced near each point (a far ball moves a pixel
+  a stride, one at the feet several), s̃_ball = s_ball / n_step (eq. 9)
 * the SOM node nearest to (r_ball, s̃_ball) and its map neighbours give the candidates m_ij
   (g_m, eq. 10)
 * a^i = g_p^i(r_ball, s̃_ball), clamped to the parameter ranges (eq. 11)
-* V(m_i) = ‖s̃_ball − f^i(r_ball, a^i)‖ + k ‖s_re − n_step f^i(r_re, a^i)‖, P = argmin V (eq. 12),
-  V scored at g_p^i's a^i and, near the ball (n_step ≤ 2), at a 3×3 grid of parameters too,
-  the lowest kept
+* V(m_i) = ‖s̃_ball − f^i(r_ball, a^i)‖ + k/n_step ‖s_re − n_step f^i(r_re, a^i)‖,
+  P = argmin V (eq. 12), V scored at g_p^i's a^i and, near the ball (n_step ≤ 2), at a 3×3 grid
+  of parameters too, the lowest kept
+
+Eq. 12's receiver term is divided by n_step (``receiver_per_step``; the literal term is an
+option): both terms are then pixels per step. Taken literally, n_step times any predicted
+receiver drift (20 steps out, 0.5 px a step is 10 px) outweighed the ball term, so far from the
+ball every turn and every long stride lost to a short side step; near the ball (n_step ≈ 1) the
+two readings agree.
 
 One reading of eq. 9 is ours: n_step is a number of steps, so it is at least 1. Taken
 literally, a ball closer than Δr_max would be asked to move Δr_max — past the kicking position
@@ -104,12 +111,13 @@ def evaluate(
 ) -> tuple[dict[str, np.ndarray], dict[str, float], float]:
     """Eqs. 8–12: per candidate its best parameters a^i (in [0, 1]), V(m_i) there; and n_step.
 
-    Δr_max is the one near r_ball along s_ball (:meth:`ApproachMaps.dr_max_at`), so s̃_ball asks
-    for a flow a step can give there. V is scored at the inverse net's (clamped) a^i and, once
-    n_step is within ``grid_within_steps``, at every row of ``grid`` too, the lowest kept: near
-    the ball g_p^i answers the last few pixels with a small step, too little turn to bring the
-    receiver round, while f^i can tell a larger one is better. Farther out the receiver term's
-    n_step times any drift outweighs the ball term, and the grid's standing still would win.
+    n_step counts steps through the local Δr_max field (:meth:`ApproachMaps.steps_to`): the
+    walk's length, not the far ball's pixel a stride stretched over the whole way. V is scored
+    at the inverse net's (clamped) a^i and, once n_step is within ``grid_within_steps``, at
+    every row of ``grid`` too, the lowest kept: near the ball g_p^i answers the last few pixels
+    with a small step, too little turn to bring the receiver round, while f^i can tell a larger
+    one is better. Farther out the grid's standing still or side steps would win on the forward
+    nets' pixel or two of noise (hoap1: 17 of 20 with the grid everywhere, 19 with it near).
     With the receiver out of view (still far to one side, or hidden behind the ball), eq. 12
     keeps only its ball term: the robot walks on to the ball, which turns the receiver in."""
     s_ball = target_px - r_ball
