@@ -241,16 +241,14 @@ class Body:
                 continue
             origin, world_from_foot = self.link_frame(link)
             points = np.array(foot.sensors_xy_m)
-            x0, x1 = points[:, 0].min(), points[:, 0].max()
-            y0, y1 = points[:, 1].min(), points[:, 1].max()
-            for contact in contacts:
-                local = world_from_foot.T @ (np.array(contact[5]) - origin)
-                s = float(np.clip((local[0] - x0) / (x1 - x0), 0.0, 1.0))
-                t = float(np.clip((local[1] - y0) / (y1 - y0), 0.0, 1.0))
-                for i, (px, py) in enumerate(points):
-                    wx = s if px == x1 else 1.0 - s
-                    wy = t if py == y1 else 1.0 - t
-                    forces[k, i] += contact[9] * wx * wy
+            low, high = points.min(axis=0), points.max(axis=0)
+            at = np.array([c[5] for c in contacts])
+            normal_n = np.array([c[9] for c in contacts])
+            # Bilinear shares of each contact (rows) among the 4 sensors (columns).
+            local = ((at - origin) @ world_from_foot)[:, :2]
+            st = np.clip((local - low) / (high - low), 0.0, 1.0)
+            share = np.where(points[None, :, :] == high, st[:, None, :], 1.0 - st[:, None, :])
+            forces[k] = normal_n @ share.prod(axis=2)
             total = forces[k].sum()
             if total > 1e-9:
                 cops[k] = forces[k] @ points / total

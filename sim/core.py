@@ -43,7 +43,9 @@ PHYSICS_HZ = 240
 CONTROL_HZ = 120
 PHYSICS_DT_S = 1.0 / PHYSICS_HZ
 CONTROL_DT_S = 1.0 / CONTROL_HZ
-SOLVER_ITERATIONS = 50
+#: 40 instead of pybullet's 50: 6 % cheaper steps; strides 2 % shorter, turns unchanged (60 random
+#: primitives per humanoid compared), no falls.
+SOLVER_ITERATIONS = 40
 _EPS_S = 1e-9
 
 Outgoing = list[tuple[str, Message]]
