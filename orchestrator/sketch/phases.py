@@ -1,9 +1,10 @@
 """Stages 1–4 of the motion sketch as experiment phases, and their evaluation.
 
 Learning starts are drawn from ``seed``; evaluation starts from a different stream
-(``seed + 10_007``), so no evaluated start was seen while learning. Pursuit is learned from
-easy missions first (Asada et al.'s "learning from easy missions"): the start distance and
-heading error grow with the episode index until they span the evaluation's range.
+(``seed + 10_007``), so no evaluated start was seen while learning. Pursuit and obstacle
+tracking are learned from easy missions first (Asada et al.'s "learning from easy missions"):
+the start distance and heading error grow with the episode index until they span the
+evaluation's range, and so does an episode's time limit.
 """
 
 from __future__ import annotations
@@ -41,7 +42,8 @@ class Budget:
     pursuit_min_s: float = 10.0
     """An easy mission's time limit; it grows with the difficulty up to ``pursuit_max_s``."""
     pursuit_max_s: float = 30.0
-    tracking_episodes: int = 20
+    tracking_episodes: int = 30
+    tracking_min_s: float = 5.0
     tracking_max_s: float = 15.0
     eval_episodes: int = 10
     pursuit_eval_s: float = 60.0
@@ -251,10 +253,16 @@ def run_sketch(
     with _timed(results, "stage3"):
         advance = progress("stage 3: learn obstacle tracking", budget.tracking_episodes)
         for i in range(budget.tracking_episodes):
-            start = obstacle_start(rng, moving=i % 4 == 3, distance=(0.5, 1.4))
+            # Easy missions first here too: the obstacle fills half the view from 0.4 m.
+            difficulty = min(1.0, i / (0.8 * budget.tracking_episodes))
+            far = 0.55 + 0.85 * difficulty
+            start = obstacle_start(rng, moving=i % 4 == 3, distance=(0.45, far))
             epsilon = max(0.05, 0.3 * (1.0 - i / budget.tracking_episodes))
+            max_s = budget.tracking_min_s + (budget.tracking_max_s - budget.tracking_min_s) * (
+                difficulty
+            )
             results.tracking_learning.append(
-                ex.episode("track_obstacle", start, budget.tracking_max_s, True, epsilon, seed + i)
+                ex.episode("track_obstacle", start, max_s, True, epsilon, seed + i)
             )
             advance(1)
     ex.save_models()

@@ -3,7 +3,8 @@
 Task requests pick the behaviour: ``pursue`` (stage 2) and ``track_obstacle`` (stage 3, the
 obstacle as the thing to reach) learn or run their own Q-table; ``avoid`` is §4.3's avoidance
 from the obstacle-tracking table; ``coordinate`` is stage 4; ``random`` is the baseline. The
-reward is what the robot perceives: 1 when the thing pursued fills its view (a touch).
+reward is what the robot perceives: 1 when the thing pursued fills its view (a touch), plus
+our extension, a small reward for perceived progress towards it (:class:`Shaping`).
 """
 
 from __future__ import annotations
@@ -22,9 +23,11 @@ from services.qlearner.core import (
     PerceptConfig,
     QTable,
     Quantiser,
+    Shaping,
     action_categories,
     avoidance_action,
     coordinate,
+    detour_action,
     obstacle_percept,
     target_percept,
 )
@@ -32,6 +35,16 @@ from services.runtime.action_driver import ActionDriver, Finished
 
 #: Q-tables by behaviour, as stored and announced.
 TABLES = ("pursue", "track_obstacle")
+#: Progress shaping per behaviour, and whether its percept's size is an area (obstacle windows).
+SHAPING = {
+    "pursue": (Shaping(), False),
+    # The obstacle flickers out of view while the robot turns (its flow is then the floor's):
+    # a low cap and low costs of losing it keep that from costing much.
+    "track_obstacle": (
+        Shaping(distance_k=0.35, cap=1.5, lost_cost=0.1, search_cost=0.02),
+        True,
+    ),
+}
 
 
 @dataclass(frozen=True)
@@ -50,7 +63,7 @@ class SketchAgent:
         description: RobotDescription,
         config: PerceptConfig | None = None,
         arbitration: Arbitration | None = None,
-        replay_sweeps: int = 5,
+        replay_sweeps: int = 60,
     ) -> None:
         self.robot = description.robot
         self.width_px = description.camera.width_px
@@ -69,9 +82,10 @@ class SketchAgent:
         self.obstacle: Percept | None = None
         self.rng = np.random.default_rng(0)
         self.previous: tuple[int, int] | None = None
+        self.percept_before: Percept | None = None
         self.taken = 0
         self.reward = 0.0
-        self.modes = {"pursue": 0, "avoid": 0}
+        self.modes = {"pursue": 0, "detour": 0, "avoid": 0}
 
     # -- models --------------------------------------------------------------------------------
     def set_basis(self, basis: MotionBasis) -> None:
@@ -94,7 +108,7 @@ class SketchAgent:
         self.obstacle_q.reset()
         self.obstacle, self.previous = None, None
         self.taken, self.reward = 0, 0.0
-        self.modes = {"pursue": 0, "avoid": 0}
+        self.modes = {"pursue": 0, "detour": 0, "avoid": 0}
         if self.request is None:
             return Output()
         return Output(command=self.driver.command(self.actions[int(self.rng.integers(25))]))
@@ -136,8 +150,11 @@ class SketchAgent:
             touched = percept is not None and percept.touching
             if request.learn:
                 table, s = self.tables[request.task], states[request.task]
+                shaping, area = SHAPING[request.task]
                 if self.previous is not None:
-                    table.learn(*self.previous, float(touched), s, touched)
+                    progress = shaping.progress(self.percept_before, percept, area)
+                    table.learn(*self.previous, float(touched) + progress, s, touched)
+                self.percept_before = percept
                 if touched:
                     self.reward += 1.0
                     return Output(report=self._finish("touch"))
@@ -153,12 +170,19 @@ class SketchAgent:
                 if request.task == "avoid"
                 else coordinate(target, obstacle, self.arbitration)
             )
-            if mode == "avoid" and obstacle is not None and self.categories is not None:
-                values = self.tables["track_obstacle"].values(states["track_obstacle"])
-                action = avoidance_action(values, self.categories, self.rng)
-            else:
+            categories = self.categories
+            if obstacle is None or categories is None:
                 mode = "pursue"
                 action = self.tables["pursue"].greedy(states["pursue"], self.rng)
+            else:
+                track = self.tables["track_obstacle"].values(states["track_obstacle"])
+                if mode == "avoid":
+                    action = avoidance_action(track, categories, self.rng)
+                elif mode == "detour":
+                    pursue = self.tables["pursue"].values(states["pursue"])
+                    action = detour_action(pursue, track, categories, self.rng)
+                else:
+                    action = self.tables["pursue"].greedy(states["pursue"], self.rng)
             self.modes[mode] += 1
         if request.max_actions and self.taken >= request.max_actions:
             return Output(report=self._finish("max_actions"))

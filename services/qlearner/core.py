@@ -8,10 +8,12 @@
   group of such windows nearest the one followed before is the obstacle.
 * :class:`Quantiser` maps percepts to the seed's states: 3 positions × 3 sizes × 3 position
   changes × 3 size changes, plus lost-left and lost-right, times the 25 last actions.
+* :class:`Shaping` is this project's extension of the seed's reward: a small reward for
+  perceived progress (the thing pursued looks nearer and more central).
 * :class:`QTable` is one-step Q-learning (eq. 3) with ε-greedy choice, optionally replaying its
-  recorded transitions (experience replay) to propagate the sparse reward faster.
-* :func:`action_categories`, :func:`avoidance_action` and :func:`coordinate` are §4.3's
-  avoidance by categories of (a1, a2) and this project's stage 4 arbitration.
+  recorded transitions (experience replay, batch sweeps) to propagate the reward faster.
+* :func:`action_categories`, :func:`avoidance_action` are §4.3's avoidance by categories of
+  (a1, a2); :func:`coordinate` and :func:`detour_action` are this project's stage 4.
 """
 
 from __future__ import annotations
@@ -30,6 +32,15 @@ GROWTH = ("shrink", "none", "enlarge")
 #: The seed's 81 seen sub-states and 2 lost ones.
 VISUAL_STATES = len(POSITIONS) * len(SIZES) * len(MOVES) * len(GROWTH) + 2
 LOST_LEFT, LOST_RIGHT = VISUAL_STATES - 2, VISUAL_STATES - 1
+#: Position × size, and the two lost states: the views the coarse table tells apart.
+COARSE_STATES = len(POSITIONS) * len(SIZES) + 2
+
+
+def coarse_state(visual: int) -> int:
+    """The visual sub-state without its changes (and without the last action)."""
+    if visual >= LOST_LEFT:
+        return COARSE_STATES - 2 + (visual - LOST_LEFT)
+    return visual // (len(MOVES) * len(GROWTH))
 
 
 @dataclass(frozen=True)
@@ -51,9 +62,10 @@ class PerceptConfig:
     """Target side (sqrt of area) below this fraction of the width is small (far, > ~1.4 m)."""
     large_from: float = 0.25
     """… from this fraction on it is large (near, < ~0.5 m)."""
-    touch_area: float = 0.35
-    """The target covering this fraction of the image is being touched (≤ 0.1 m ahead; any
-    closer and the renderer's near plane cuts it away, as a real lens would blur it)."""
+    touch_area: float = 0.55
+    """The target covering this fraction of the image is being touched: the camera cannot see
+    the contact itself, and 0.55 is ≤ 5 cm before it (0.93 facing it at contact, 0.62 at
+    0.3 rad off; at 0.35 the robot stopped learning 0.1 m short and never learned the rest)."""
     obstacle_small_below: float = 4 / 49
     obstacle_large_from: float = 12 / 49
     """Obstacle sizes as fractions of the flow windows it covers."""
@@ -173,6 +185,47 @@ def obstacle_percept(
     )
 
 
+@dataclass(frozen=True)
+class Shaping:
+    """Our extension of the seed's reward (1 at a touch): ``weight · (Φ(now) − Φ(before))``
+    between two consecutive sightings, ``−lost_cost`` when it leaves the view, ``−search_cost``
+    for each action it stays out of view, nothing when it comes back.
+
+    Why: with γ = 0.9 a touch 40 actions away is worth 0.9⁴⁰ ≈ 0.015, less than the noise of
+    the coarse states, so far from the target the sparse reward alone ranks no action above
+    another. Φ is minus the apparent distance (``distance_k`` / apparent side, capped) minus how
+    far off-centre the thing is: every term is what the camera sees, none is ground truth.
+    Losing it costs and finding it earns nothing: a reward for finding it made losing it pay,
+    and with neither the robot learned to turn the target out of view and back, since the two
+    lost states also stand for the many times it is lost right in front of the target. The
+    search cost makes a quick turn find it sooner than a slow one (without it the two lost
+    states valued every action alike and the robot searched at the slowest turn).
+    """
+
+    weight: float = 0.5
+    distance_k: float = 0.2
+    """Apparent side × distance: the target's side is ≈ 0.2 of the width at 1 m."""
+    cap: float = 3.0
+    centre_weight: float = 0.5
+    lost_cost: float = 0.3
+    search_cost: float = 0.05
+
+    def progress(self, before: Percept | None, now: Percept | None, area: bool = False) -> float:
+        """The shaping reward of one step; ``area`` when sizes are area fractions (windows)."""
+        if now is None:
+            return -self.search_cost if before is None else -self.lost_cost
+        if before is None:
+            return 0.0
+        return self.weight * (potential(now, self, area) - potential(before, self, area))
+
+
+def potential(percept: Percept, shaping: Shaping, area: bool = False) -> float:
+    """Φ of a percept: minus its apparent distance and its offset from the image centre."""
+    side = float(np.sqrt(percept.size_frac)) if area else percept.size_frac
+    distance = min(shaping.distance_k / max(side, 1e-6), shaping.cap)
+    return -distance - shaping.centre_weight * abs(percept.x_frac - 0.5)
+
+
 class Quantiser:
     """Percepts → the seed's visual sub-state (0 … 82); remembers the previous percept."""
 
@@ -227,28 +280,56 @@ def describe_visual_state(visual: int) -> str:
 
 @dataclass
 class QTable:
-    """Tabular one-step Q-learning over (visual sub-state, last action) × action."""
+    """Tabular one-step Q-learning over (visual sub-state, last action) × action.
+
+    A coarse table over position × size alone (:func:`coarse_state`) learns from the same
+    transitions; an action tried fewer than ``min_visits`` times in the full state takes its
+    coarse value. Why: the changes and the last action multiply the views by 9 × 25, so the
+    few thousand actions of a 10-minute budget try most full states' actions a few times or
+    never. On one learned table, acting on full-state values from 30 tries on reached the
+    target in 14 of 20 unseen starts, acting on the coarse table in 19 of 20; so the full
+    values take over only where a longer learning has tried an action ``min_visits`` times.
+    """
 
     actions: int
     gamma: float = 0.9
     alpha: float = 0.5
+    min_visits: int = 200
     q: np.ndarray = field(init=False)
     visits: np.ndarray = field(init=False)
+    coarse_q: np.ndarray = field(init=False)
+    coarse_visits: np.ndarray = field(init=False)
     transitions: list[tuple[int, int, float, int, bool]] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         self.q = np.zeros((VISUAL_STATES * self.actions, self.actions))
         self.visits = np.zeros_like(self.q, dtype=np.int64)
+        self.coarse_q = np.zeros((COARSE_STATES, self.actions))
+        self.coarse_visits = np.zeros_like(self.coarse_q, dtype=np.int64)
+        self._coarse = np.array([coarse_state(v) for v in range(VISUAL_STATES)])
+
+    def coarse(self, s: np.ndarray | int) -> np.ndarray:
+        """The coarse state of full states."""
+        return self._coarse[np.asarray(s) // self.actions]
 
     def state(self, visual: int, last_action: int) -> int:
         """The full state: the seed adds the last action to fight perceptual aliasing."""
         return visual * self.actions + last_action
 
+    def _apply(self, s: int, a: int, reward: float, s_next: int, terminal: bool) -> None:
+        """Eq. (3): Q(s,a) ← (1−α) Q(s,a) + α (r + γ max_a' Q(s',a')); no bootstrap at the end;
+        the same on the coarse table."""
+        for q, here, there in (
+            (self.q, s, s_next),
+            (self.coarse_q, int(self.coarse(s)), int(self.coarse(s_next))),
+        ):
+            target = reward if terminal else reward + self.gamma * float(q[there].max())
+            q[here, a] += self.alpha * (target - q[here, a])
+
     def update(self, s: int, a: int, reward: float, s_next: int, terminal: bool) -> None:
-        """Eq. (3): Q(s,a) ← (1−α) Q(s,a) + α (r + γ max_a' Q(s',a')); no bootstrap at the end."""
-        target = reward if terminal else reward + self.gamma * float(self.q[s_next].max())
-        self.q[s, a] += self.alpha * (target - self.q[s, a])
+        self._apply(s, a, reward, s_next, terminal)
         self.visits[s, a] += 1
+        self.coarse_visits[self.coarse(s), a] += 1
 
     def learn(self, s: int, a: int, reward: float, s_next: int, terminal: bool) -> None:
         """Update and remember the transition for replay."""
@@ -256,21 +337,30 @@ class QTable:
         self.transitions.append((s, a, reward, s_next, terminal))
 
     def replay(self, sweeps: int) -> None:
-        """Re-apply the recorded transitions, newest first, so a reward flows back quickly."""
-        for _ in range(sweeps):
-            for s, a, reward, s_next, terminal in reversed(self.transitions):
-                target = reward if terminal else reward + self.gamma * float(self.q[s_next].max())
-                self.q[s, a] += self.alpha * (target - self.q[s, a])
+        """Batch sweeps over every recorded transition (experience replay): each visited
+        (s, a) becomes the mean of its samples' r + γ max_a' Q(s', a'), one bootstrap step
+        per sweep. Why a mean: α = 0.5 applied sample by sample leaves each value to its
+        last two or three samples, so replaying in any order forgets most of the experience.
+        """
+        if not self.transitions:
+            return
+        s, a, reward, s_next, terminal = (np.array(c) for c in zip(*self.transitions, strict=True))
+        for q, here, there in (
+            (self.q, s, s_next),
+            (self.coarse_q, self.coarse(s), self.coarse(s_next)),
+        ):
+            flat = here * self.actions + a
+            count = np.bincount(flat, minlength=q.size)
+            seen = count > 0
+            for _ in range(sweeps):
+                target = reward + self.gamma * np.where(terminal, 0.0, q[there].max(axis=1))
+                total = np.bincount(flat, weights=target, minlength=q.size)
+                q.flat[seen] = total[seen] / count[seen]
 
     def values(self, s: int) -> np.ndarray:
-        """Q(s, ·); for a state never tried, the visit-weighted mean over the same visual
-        sub-state with other last actions (a back-off, so sparse data still gives a policy)."""
-        if self.visits[s].any():
-            return self.q[s]
-        visual = s // self.actions
-        block = slice(visual * self.actions, (visual + 1) * self.actions)
-        tried = self.visits[block].sum(axis=1) > 0
-        return self.q[block][tried].mean(axis=0) if tried.any() else self.q[s]
+        """Q(s, ·), each action's coarse value where the full state has too few tries of it."""
+        coarse = self.coarse_q[self.coarse(s)]
+        return np.where(self.visits[s] >= self.min_visits, self.q[s], coarse)
 
     def greedy(self, s: int, rng: np.random.Generator) -> int:
         """Eq. (4), ties broken at random."""
@@ -286,16 +376,30 @@ class QTable:
 
     def to_bytes(self) -> bytes:
         buffer = io.BytesIO()
-        np.savez(buffer, q=self.q, visits=self.visits, gamma=self.gamma, alpha=self.alpha)
+        np.savez(
+            buffer,
+            q=self.q,
+            visits=self.visits,
+            coarse_q=self.coarse_q,
+            coarse_visits=self.coarse_visits,
+            gamma=self.gamma,
+            alpha=self.alpha,
+            min_visits=self.min_visits,
+        )
         return buffer.getvalue()
 
     @classmethod
     def from_bytes(cls, payload: bytes) -> QTable:
         with np.load(io.BytesIO(payload), allow_pickle=False) as data:
             table = cls(
-                actions=data["q"].shape[1], gamma=float(data["gamma"]), alpha=float(data["alpha"])
+                actions=data["q"].shape[1],
+                gamma=float(data["gamma"]),
+                alpha=float(data["alpha"]),
+                min_visits=int(data["min_visits"]),
             )
             table.q, table.visits = data["q"].copy(), data["visits"].copy()
+            table.coarse_q = data["coarse_q"].copy()
+            table.coarse_visits = data["coarse_visits"].copy()
         return table
 
 
@@ -339,26 +443,40 @@ def avoidance_action(
     return int(rng.choice(lowest))
 
 
+def detour_action(
+    pursue_values: np.ndarray,
+    track_values: np.ndarray,
+    categories: np.ndarray,
+    rng: np.random.Generator,
+) -> int:
+    """Stage 4's detour: §4.3's category Ct of the obstacle-tracking action is barred, and
+    pursuit picks its best action among the other categories (ties at random)."""
+    track = np.asarray(track_values)
+    tracking = int(rng.choice(np.flatnonzero(track >= track.max() - 1e-12)))
+    allowed = np.flatnonzero(categories != categories[tracking])
+    values = np.asarray(pursue_values)[allowed]
+    return int(rng.choice(allowed[values >= values.max() - 1e-12]))
+
+
 @dataclass(frozen=True)
 class Arbitration:
     """Stage 4: when the obstacle in view matters more than the target."""
 
     near_size: float = 8 / 49
-    """An obstacle covering this fraction of the windows …"""
+    """An obstacle covering this fraction of the windows (≈ 0.6 m away) …"""
     centre_band: float = 0.25
     """… within this distance of the image centre (fraction of the width) is in the way."""
     touch_size: float = 20 / 49
-    """An obstacle this large is in the way wherever it is."""
+    """An obstacle this large (≈ 0.4 m away) is in the way wherever it is."""
 
 
 def coordinate(target: Percept | None, obstacle: Percept | None, rule: Arbitration) -> str:
-    """ "avoid" when an obstacle is near and ahead (or very near anywhere), else "pursue".
-
-    A target about to be touched wins: the last approach is not interrupted.
+    """ "avoid" (§4.3) when an obstacle is very near, "detour" when it is near and ahead,
+    else "pursue". A target about to be touched wins: the last approach is not interrupted.
     """
     if obstacle is None or (target is not None and target.touching):
         return "pursue"
-    ahead = abs(obstacle.x_frac - 0.5) <= rule.centre_band
-    if obstacle.size_frac >= rule.touch_size or (ahead and obstacle.size_frac >= rule.near_size):
+    if obstacle.size_frac >= rule.touch_size:
         return "avoid"
-    return "pursue"
+    ahead = abs(obstacle.x_frac - 0.5) <= rule.centre_band
+    return "detour" if ahead and obstacle.size_frac >= rule.near_size else "pursue"

@@ -36,7 +36,7 @@ class QLearnerSettings(BrainSettings):
     model_config = SettingsConfigDict(env_prefix="VM_QLEARNER_", extra="forbid")
 
     store_dir: Path = Field(default=Path("models"), description="Root of the model store.")
-    replay_sweeps: int = Field(default=5, ge=0, description="Replays per learning episode.")
+    replay_sweeps: int = Field(default=60, ge=0, description="Replay sweeps per learning episode.")
 
 
 def q_model(task: str) -> str:

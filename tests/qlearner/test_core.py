@@ -13,11 +13,15 @@ from services.qlearner.core import (
     PerceptConfig,
     QTable,
     Quantiser,
+    Shaping,
     action_categories,
     avoidance_action,
+    coarse_state,
     coordinate,
     describe_visual_state,
+    detour_action,
     obstacle_percept,
+    potential,
     target_percept,
 )
 
@@ -69,8 +73,44 @@ def test_unvisited_states_back_off_to_the_same_view_with_other_last_actions() ->
     replayed.learn(0, 1, 0.0, 3, False)
     replayed.learn(3, 2, 1.0, 3, True)
     replayed.q[:] = 0.0
-    replayed.replay(sweeps=1)  # newest first: the reward reaches the first step in one sweep
-    assert replayed.q[0, 1] > 0.0
+    replayed.replay(sweeps=1)  # one bootstrap step per sweep
+    assert replayed.q[0, 1] == 0.0 and replayed.q[3, 2] == 1.0
+    replayed.replay(sweeps=1)
+    assert replayed.q[0, 1] == 0.9
+    noisy = QTable(actions=2)
+    for reward in (0.0, 1.0, 0.0, 1.0):  # replay weighs every sample, not the last ones
+        noisy.learn(0, 0, reward, 0, True)
+    noisy.replay(sweeps=3)
+    assert noisy.q[0, 0] == 0.5
+
+
+def test_the_coarse_table_answers_for_actions_the_full_state_has_not_tried() -> None:
+    table = QTable(actions=3, min_visits=2)
+    for visual in (9, 10, 11):  # left/medium, three different changes: action 1 always pays
+        table.update(table.state(visual, 0), 1, 1.0, table.state(visual, 0), True)
+    fresh = table.state(12, 2)  # left/medium too, with other changes and last action
+    assert coarse_state(12) == 1 and table.coarse_visits[1, 1] == 3
+    np.testing.assert_allclose(table.values(fresh), table.coarse_q[1])
+    assert table.greedy(fresh, np.random.default_rng(0)) == 1
+    assert coarse_state(LOST_RIGHT) == 10
+    table.update(fresh, 0, 0.2, fresh, True)
+    table.update(fresh, 0, 0.2, fresh, True)  # tried twice: its own value now
+    assert table.values(fresh)[0] == table.q[fresh, 0]
+    restored = QTable.from_bytes(table.to_bytes())
+    np.testing.assert_array_equal(restored.coarse_q, table.coarse_q)
+    np.testing.assert_array_equal(restored.values(fresh), table.values(fresh))
+
+
+def test_progress_pays_for_a_nearer_more_central_sighting_and_losing_it_costs() -> None:
+    shaping = Shaping()
+    far, near = Percept(0.5, 0.09), Percept(0.5, 0.3)
+    assert shaping.progress(far, near) > 0.0 > shaping.progress(near, far)
+    assert shaping.progress(Percept(0.1, 0.09), far) > 0.0  # centring it
+    assert shaping.progress(None, near) == 0.0 > shaping.progress(None, None)
+    assert shaping.progress(None, None) > shaping.progress(near, None)
+    assert potential(Percept(0.5, 12 / 49), shaping, area=True) > potential(
+        Percept(0.5, 3 / 49), shaping, area=True
+    )
 
 
 def test_hand_made_tracker_outputs_map_to_the_documented_states() -> None:
@@ -92,7 +132,7 @@ def test_hand_made_tracker_outputs_map_to_the_documented_states() -> None:
     quantiser.visual_state(target_percept(left, 160, 120, CONFIG))
     assert quantiser.visual_state(None) == LOST_LEFT  # it left the view on the left
     blob = Blob(
-        label="target", center_px=(80, 60), area_px=0.5 * 160 * 120, bbox_px=(0, 0, 160, 120)
+        label="target", center_px=(80, 60), area_px=0.6 * 160 * 120, bbox_px=(0, 0, 160, 120)
     )
     close = target_percept(_cues(blobs=[blob]), 160, 120, CONFIG)
     assert close is not None and close.touching and close.size_frac > CONFIG.large_from
@@ -133,11 +173,18 @@ def test_avoidance_leaves_the_tracking_category() -> None:
     assert values[chosen] == values[others].min()
 
 
+def test_a_detour_bars_the_tracking_category_and_lets_pursuit_choose() -> None:
+    categories = np.array([0, 0, 1, 1, 2, 2, 3, 3])
+    track = np.array([0.0, 0.1, 0.9, 0.2, 0.0, 0.0, 0.1, 0.0])  # heading at it: category 1
+    pursue = np.array([0.1, 0.2, 1.0, 0.8, 0.3, 0.0, 0.5, 0.4])  # pursuit would go there too
+    assert detour_action(pursue, track, categories, np.random.default_rng(0)) == 6
+
+
 def test_arbitration_avoids_only_what_is_near_and_ahead() -> None:
     rule = Arbitration()
     target = Percept(0.5, 0.2)
     assert coordinate(target, None, rule) == "pursue"
-    assert coordinate(target, Percept(0.5, 10 / 49), rule) == "avoid"
+    assert coordinate(target, Percept(0.5, 10 / 49), rule) == "detour"
     assert coordinate(target, Percept(0.95, 10 / 49), rule) == "pursue"
     assert coordinate(target, Percept(0.95, 25 / 49), rule) == "avoid"
     assert coordinate(Percept(0.5, 0.5, touching=True), Percept(0.5, 25 / 49), rule) == "pursue"

@@ -1,7 +1,7 @@
 """End to end over the real compose graph: stage 1, then pursuit from easy starts reaches the
 target at least once. A learning episode ends when the robot perceives the touch (the target
-filling 35 % of its view, ~0.1 m before contact), so the referee's contact is rare here and the
-robot's own end of an episode (its perceived touch) also counts."""
+filling 55 % of its view, a few cm before contact), so the robot's own end of an episode (its
+perceived touch) counts as well as the referee's contact."""
 
 from __future__ import annotations
 
