@@ -43,6 +43,11 @@ ZONE_HALF_Y_M = 0.035
 """The kicking zone of a foot: ball centre this far ahead of the root, and this close sideways
 to the foot's centre line."""
 PARTNER_BEARING_RAD = math.radians(10.0)
+BABBLE_BALL_RANGE_M = (0.15, 1.6)
+BABBLE_BEARING_RAD = math.radians(45.0)
+"""Where the ball is put while babbling: the trials' 0.3–1.5 m and ±45° and a little beyond, so
+the nets have seen the ball wherever an approach starts or ends (a ball at the feet is 0.13 m
+ahead); with 0.2–1.3 m, ±40°, a far start asked them to extrapolate."""
 WALKING = frozenset(
     f"{kind}_{side}"
     for kind in ("forward_walk", "curve_walk", "side_step")
@@ -239,7 +244,7 @@ def learn(rig: Rig, primitives: int, seed: int, per_episode: int = 8) -> tuple[i
         rig.task("calibrate", episode)
     done, episode = 0, 2
     while done < primitives:
-        rig.place(random_placement(rng, ball_range_m=(0.2, 1.3), bearing_rad=math.radians(40.0)))
+        rig.place(random_placement(rng, BABBLE_BALL_RANGE_M, BABBLE_BEARING_RAD))
         report = rig.task("babble", episode, min(per_episode, primitives - done), seed)
         done += report.actions
         episode += 1
@@ -286,7 +291,9 @@ def approach_trial(rig: Rig, module: str, placement: Placement, max_primitives: 
         trial.success, trial.verdict = judge(poses[rig.robot], poses["ball"], poses[PARTNER])
         trial.success &= not trial.fell
         trial.trace += [
-            {"chosen": d.chosen, "params": d.params, "reason": d.reason} for d in new if d.chosen
+            {"chosen": d.chosen, "params": d.params, "values": d.values, "reason": d.reason}
+            for d in new
+            if d.chosen
         ]
         trial.trace.append({"verdict": trial.verdict, "primitives": trial.primitives})
         if trial.fell:
