@@ -189,7 +189,9 @@ class Experimenter:
         touched_at = [math.inf]
 
         def over() -> bool:
-            pose = self.poses.get(self.robot)
+            # Poses from the first status on: the referee's state of the placement can come
+            # after the fixture's ack, so the pose before it may still be the last episode's.
+            pose = self.poses.get(self.robot) if self.statuses else None
             if pose is not None and (not trajectory or trajectory[-1] != (pose.x_m, pose.y_m)):
                 trajectory.append((pose.x_m, pose.y_m))
             mine = [e for e in self.events if e.robot == self.robot]

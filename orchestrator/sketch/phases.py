@@ -43,7 +43,7 @@ class Budget:
     """An easy mission's time limit; it grows with the difficulty up to ``pursuit_max_s``."""
     pursuit_max_s: float = 30.0
     tracking_episodes: int = 30
-    tracking_min_s: float = 5.0
+    tracking_min_s: float = 8.0
     tracking_max_s: float = 15.0
     eval_episodes: int = 10
     pursuit_eval_s: float = 60.0

@@ -41,7 +41,7 @@ SHAPING = {
     # The obstacle flickers out of view while the robot turns (its flow is then the floor's):
     # a low cap and low costs of losing it keep that from costing much.
     "track_obstacle": (
-        Shaping(distance_k=0.35, cap=1.5, lost_cost=0.1, search_cost=0.02),
+        Shaping(distance_k=0.35, cap=1.5, lost_cost=0.1),
         True,
     ),
 }
@@ -159,7 +159,7 @@ class SketchAgent:
                     self.reward += 1.0
                     return Output(report=self._finish("touch"))
             action = self.tables[request.task].choose(
-                states[request.task], request.epsilon, self.rng
+                states[request.task], request.epsilon, self.rng, coarse_only=not request.learn
             )
             self.previous = (states[request.task], action)
         elif request.task == "random":
@@ -173,16 +173,14 @@ class SketchAgent:
             categories = self.categories
             if obstacle is None or categories is None:
                 mode = "pursue"
-                action = self.tables["pursue"].greedy(states["pursue"], self.rng)
+            track = self.tables["track_obstacle"].values(states["track_obstacle"], True)
+            pursue = self.tables["pursue"].values(states["pursue"], True)
+            if mode == "avoid" and categories is not None:
+                action = avoidance_action(track, categories, self.rng)
+            elif mode == "detour" and categories is not None:
+                action = detour_action(pursue, track, categories, self.rng)
             else:
-                track = self.tables["track_obstacle"].values(states["track_obstacle"])
-                if mode == "avoid":
-                    action = avoidance_action(track, categories, self.rng)
-                elif mode == "detour":
-                    pursue = self.tables["pursue"].values(states["pursue"])
-                    action = detour_action(pursue, track, categories, self.rng)
-                else:
-                    action = self.tables["pursue"].greedy(states["pursue"], self.rng)
+                action = self.tables["pursue"].greedy(states["pursue"], self.rng, True)
             self.modes[mode] += 1
         if request.max_actions and self.taken >= request.max_actions:
             return Output(report=self._finish("max_actions"))

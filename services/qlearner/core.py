@@ -188,8 +188,8 @@ def obstacle_percept(
 @dataclass(frozen=True)
 class Shaping:
     """Our extension of the seed's reward (1 at a touch): ``weight · (Φ(now) − Φ(before))``
-    between two consecutive sightings, ``−lost_cost`` when it leaves the view, ``−search_cost``
-    for each action it stays out of view, nothing when it comes back.
+    between two consecutive sightings, ``−lost_cost`` when it leaves the view, nothing while
+    it stays out of view or when it comes back.
 
     Why: with γ = 0.9 a touch 40 actions away is worth 0.9⁴⁰ ≈ 0.015, less than the noise of
     the coarse states, so far from the target the sparse reward alone ranks no action above
@@ -197,9 +197,7 @@ class Shaping:
     far off-centre the thing is: every term is what the camera sees, none is ground truth.
     Losing it costs and finding it earns nothing: a reward for finding it made losing it pay,
     and with neither the robot learned to turn the target out of view and back, since the two
-    lost states also stand for the many times it is lost right in front of the target. The
-    search cost makes a quick turn find it sooner than a slow one (without it the two lost
-    states valued every action alike and the robot searched at the slowest turn).
+    lost states also stand for the many times it is lost right in front of the target.
     """
 
     weight: float = 0.5
@@ -208,14 +206,13 @@ class Shaping:
     cap: float = 3.0
     centre_weight: float = 0.5
     lost_cost: float = 0.3
-    search_cost: float = 0.05
 
     def progress(self, before: Percept | None, now: Percept | None, area: bool = False) -> float:
         """The shaping reward of one step; ``area`` when sizes are area fractions (windows)."""
-        if now is None:
-            return -self.search_cost if before is None else -self.lost_cost
         if before is None:
             return 0.0
+        if now is None:
+            return -self.lost_cost
         return self.weight * (potential(now, self, area) - potential(before, self, area))
 
 
@@ -285,16 +282,17 @@ class QTable:
     A coarse table over position × size alone (:func:`coarse_state`) learns from the same
     transitions; an action tried fewer than ``min_visits`` times in the full state takes its
     coarse value. Why: the changes and the last action multiply the views by 9 × 25, so the
-    few thousand actions of a 10-minute budget try most full states' actions a few times or
-    never. On one learned table, acting on full-state values from 30 tries on reached the
-    target in 14 of 20 unseen starts, acting on the coarse table in 19 of 20; so the full
-    values take over only where a longer learning has tried an action ``min_visits`` times.
+    few thousand actions of a 10-minute budget try most full states' actions a few times at
+    most. The agent learns with ``min_visits`` 5 (the last action in the state keeps a search
+    turning one way) and runs the learned policy on the coarse table alone: on one learned
+    table the full values reached the target from 14 of 20 unseen starts, the coarse table
+    from 19 of 20; acting on the coarse table while learning gave a table that reached 12.
     """
 
     actions: int
     gamma: float = 0.9
     alpha: float = 0.5
-    min_visits: int = 200
+    min_visits: int = 5
     q: np.ndarray = field(init=False)
     visits: np.ndarray = field(init=False)
     coarse_q: np.ndarray = field(init=False)
@@ -357,22 +355,27 @@ class QTable:
                 total = np.bincount(flat, weights=target, minlength=q.size)
                 q.flat[seen] = total[seen] / count[seen]
 
-    def values(self, s: int) -> np.ndarray:
-        """Q(s, ·), each action's coarse value where the full state has too few tries of it."""
+    def values(self, s: int, coarse_only: bool = False) -> np.ndarray:
+        """Q(s, ·), each action's coarse value where the full state has too few tries of it
+        (or everywhere when ``coarse_only``)."""
         coarse = self.coarse_q[self.coarse(s)]
+        if coarse_only:
+            return coarse
         return np.where(self.visits[s] >= self.min_visits, self.q[s], coarse)
 
-    def greedy(self, s: int, rng: np.random.Generator) -> int:
+    def greedy(self, s: int, rng: np.random.Generator, coarse_only: bool = False) -> int:
         """Eq. (4), ties broken at random."""
-        values = self.values(s)
+        values = self.values(s, coarse_only)
         best = np.flatnonzero(values >= values.max() - 1e-12)
         return int(rng.choice(best))
 
-    def choose(self, s: int, epsilon: float, rng: np.random.Generator) -> int:
+    def choose(
+        self, s: int, epsilon: float, rng: np.random.Generator, coarse_only: bool = False
+    ) -> int:
         """ε-greedy."""
         if rng.random() < epsilon:
             return int(rng.integers(self.actions))
-        return self.greedy(s, rng)
+        return self.greedy(s, rng, coarse_only)
 
     def to_bytes(self) -> bytes:
         buffer = io.BytesIO()

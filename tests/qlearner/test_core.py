@@ -96,6 +96,7 @@ def test_the_coarse_table_answers_for_actions_the_full_state_has_not_tried() -> 
     table.update(fresh, 0, 0.2, fresh, True)
     table.update(fresh, 0, 0.2, fresh, True)  # tried twice: its own value now
     assert table.values(fresh)[0] == table.q[fresh, 0]
+    np.testing.assert_allclose(table.values(fresh, coarse_only=True), table.coarse_q[1])
     restored = QTable.from_bytes(table.to_bytes())
     np.testing.assert_array_equal(restored.coarse_q, table.coarse_q)
     np.testing.assert_array_equal(restored.values(fresh), table.values(fresh))
@@ -106,8 +107,8 @@ def test_progress_pays_for_a_nearer_more_central_sighting_and_losing_it_costs() 
     far, near = Percept(0.5, 0.09), Percept(0.5, 0.3)
     assert shaping.progress(far, near) > 0.0 > shaping.progress(near, far)
     assert shaping.progress(Percept(0.1, 0.09), far) > 0.0  # centring it
-    assert shaping.progress(None, near) == 0.0 > shaping.progress(None, None)
-    assert shaping.progress(None, None) > shaping.progress(near, None)
+    assert shaping.progress(None, near) == shaping.progress(None, None) == 0.0
+    assert shaping.progress(near, None) < 0.0
     assert potential(Percept(0.5, 12 / 49), shaping, area=True) > potential(
         Percept(0.5, 3 / 49), shaping, area=True
     )
