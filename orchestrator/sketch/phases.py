@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from orchestrator.sketch.experiment import Episode, Experimenter, Start
+from schemas.tasks import Task
 from services.learner.motion_basis import MotionBasis
 from services.learner.service import BASIS_MODEL
 from services.runtime.model_store import ModelStore
@@ -270,7 +271,7 @@ def run_sketch(
 
     eval_rng = np.random.default_rng(seed + EVAL_SALT)
     n = budget.eval_episodes
-    plans: list[tuple[str, str, Callable[[int], Start], float]] = [
+    plans: list[tuple[str, Task, Callable[[int], Start], float]] = [
         ("pursuit", "pursue", lambda i: pursuit_start(eval_rng, 1.0), budget.pursuit_eval_s),
         (
             "avoidance",
@@ -308,7 +309,7 @@ def run_sketch(
                         task,
                         make_start(i),
                         max_s,
-                        seed=seed + EVAL_SALT + i,  # type: ignore[arg-type]
+                        seed=seed + EVAL_SALT + i,
                         stop_on_collision=False,
                     )
                 )

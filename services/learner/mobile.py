@@ -66,6 +66,8 @@ class WanderLearner:
 
     def basis(self) -> MotionBasis:
         """LMedS mean per action, then the SVD; an action never tried has zero flow."""
+        if self.centers_px is None:
+            raise RuntimeError("no cues yet: the basis needs at least one finished action")
         shape = next(iter(self.samples.values()))[0].shape
         means = [
             lmeds_mean(np.array(self.samples[a])) if self.samples[a] else np.zeros(shape)

@@ -353,7 +353,7 @@ class QTable:
             for _ in range(sweeps):
                 target = reward + self.gamma * np.where(terminal, 0.0, q[there].max(axis=1))
                 total = np.bincount(flat, weights=target, minlength=q.size)
-                q.flat[seen] = total[seen] / count[seen]
+                q.reshape(-1)[seen] = total[seen] / count[seen]  # a view: q is contiguous
 
     def values(self, s: int, coarse_only: bool = False) -> np.ndarray:
         """Q(s, ·), each action's coarse value where the full state has too few tries of it
