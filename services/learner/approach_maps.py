@@ -33,6 +33,8 @@ SOM_SIDE = 15
 #: Quantile of the experienced ball flow lengths taken as Δr_max: the plain maximum would be one
 #: vision glitch (a blob swapped for another), so the top 2 % are left out.
 DR_MAX_QUANTILE = 0.98
+#: Flows longer than this times that quantile are vision glitches, left out of training.
+GLITCH_FACTOR = 2.0
 HIDDEN = 16
 #: Weight decay and Huber scale (in units of the flow scale) of the nets' training: a primitive
 #: has 60–110 samples, many of a distant ball whose flow is a pixel or two of blob noise, and
@@ -331,6 +333,24 @@ def label_som(
     return m
 
 
+def without_glitches(samples: Samples) -> Samples:
+    """The samples less those whose flow is longer than GLITCH_FACTOR times the 98 % quantile:
+    a blob swapped for another (the partner far ahead for the robot's own knee at the bottom
+    of the view) jumps 75 px, where a step moves anything 20 px at most, and a few such rows
+    made a forward net worse than the mean flow (9 px held-out error)."""
+    if not len(samples):
+        return samples
+    lengths = np.linalg.norm(samples.dr_px, axis=1)
+    keep = lengths <= GLITCH_FACTOR * np.quantile(lengths, DR_MAX_QUANTILE)
+    return Samples(
+        samples.primitive[keep],
+        samples.params[keep],
+        samples.r_px[keep],
+        samples.dr_px[keep],
+        samples.is_ball[keep],
+    )
+
+
 def train_maps(
     samples: Samples,
     primitives: list[str],
@@ -348,6 +368,7 @@ def train_maps(
     """
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
+    samples = without_glitches(samples)
     ball_lengths = np.linalg.norm(samples.dr_px[samples.is_ball], axis=1)
     lengths = ball_lengths if len(ball_lengths) else np.linalg.norm(samples.dr_px, axis=1)
     dr_max_px = float(np.quantile(lengths, DR_MAX_QUANTILE)) if len(lengths) else 1.0

@@ -13,6 +13,7 @@ from services.learner.approach_maps import (
     own_body_px,
     static_blobs_px,
     train_maps,
+    without_glitches,
 )
 from tests.learner.approach_fakes import linear_samples
 
@@ -123,6 +124,14 @@ def test_n_step_counts_the_steps_through_the_local_dr_max_field() -> None:
         30.0, abs=1.0
     )
     assert maps.steps_to(np.array([80.0, 97.5]), np.array([80.0, 100.0])) == pytest.approx(0.5)
+
+
+def test_a_blob_swap_is_left_out_of_training() -> None:
+    samples = linear_samples(["walk"], {"walk": np.eye(2) * 5.0}, 100)
+    samples.dr_px[:3] = [[0.0, 75.0], [0.0, -75.0], [60.0, -55.0]]  # partner ↔ own knee
+    kept = without_glitches(samples)
+    assert len(kept) == len(samples) - 3
+    assert np.linalg.norm(kept.dr_px, axis=1).max() < 10.0
 
 
 def test_blobs_that_never_move_are_the_robots_own_body() -> None:
