@@ -127,7 +127,7 @@ def test_n_step_counts_the_steps_through_the_local_dr_max_field() -> None:
 
 
 def test_a_blob_swap_is_left_out_of_training() -> None:
-    samples = linear_samples(["walk"], {"walk": np.eye(2) * 5.0}, 100)
+    samples = linear_samples(["walk"], {"walk": np.eye(2) * 5.0}, 300)
     samples.dr_px[:3] = [[0.0, 75.0], [0.0, -75.0], [60.0, -55.0]]  # partner ↔ own knee
     kept = without_glitches(samples)
     assert len(kept) == len(samples) - 3
