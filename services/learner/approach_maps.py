@@ -148,7 +148,10 @@ class Samples:
 
     def of(self, primitive: str) -> Samples:
         """Only the rows of one primitive."""
-        keep = self.primitive == primitive
+        return self.where(self.primitive == primitive)
+
+    def where(self, keep: np.ndarray) -> Samples:
+        """Only the rows where ``keep`` is true."""
         return Samples(
             self.primitive[keep],
             self.params[keep],
@@ -341,14 +344,7 @@ def without_glitches(samples: Samples) -> Samples:
     if not len(samples):
         return samples
     lengths = np.linalg.norm(samples.dr_px, axis=1)
-    keep = lengths <= GLITCH_FACTOR * np.quantile(lengths, DR_MAX_QUANTILE)
-    return Samples(
-        samples.primitive[keep],
-        samples.params[keep],
-        samples.r_px[keep],
-        samples.dr_px[keep],
-        samples.is_ball[keep],
-    )
+    return samples.where(lengths <= GLITCH_FACTOR * np.quantile(lengths, DR_MAX_QUANTILE))
 
 
 def train_maps(
