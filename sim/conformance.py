@@ -42,7 +42,7 @@ class Outcome:
 
 class Bench:
     """One body alone on a large floor, stepped as the sim steps it (240 Hz physics, 120 Hz
-    control, 50 solver iterations), with an optional ball."""
+    control, the sim's solver iterations), with an optional ball."""
 
     def __init__(self, spec: spec_mod.RobotSpec, ball: bool = False, seed: int = 0) -> None:
         self.client = pb.connect(pb.DIRECT)
