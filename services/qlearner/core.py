@@ -1,7 +1,8 @@
 """Stages 2–4 of the motion sketch (seed 001 §4) as plain numpy: percepts, states, Q-learning.
 
 * :func:`target_percept` reads the target's position and size from the vision cues (the
-  five-window tracker while it tracks, else the colour blob that (re)starts it).
+  five-window tracker while it tracks, else the colour blob that (re)starts it), and only
+  while its colour blob is in view.
 * :func:`obstacle_percept` finds obstacle candidates as the seed does: windows whose observed
   flow differs from the floor flow expected for the action just run (its reconstruction from
   the principal components), or that could not be matched at all (a flat face); the connected
@@ -82,18 +83,23 @@ class PerceptConfig:
 def target_percept(
     cues: VisionCues, width_px: int, height_px: int, config: PerceptConfig, label: str = "target"
 ) -> Percept | None:
-    """The target from the tracker when it tracks, else from its blob; None when unseen."""
+    """The target from the tracker when it tracks, else from its blob; None when no blob of
+    its colour is in view.
+
+    Why the blob is required: once the target has left the view, the tracker's whole-image
+    search can re-find its grey template in the floor's texture. Trusting it, three runs from
+    scratch learned on phantom sightings (their lost states got 1–9 visits in ~7000 actions,
+    582 in the run that reached the target from 17 of 20 starts) and dithered far away.
+    """
     blob = cues.blob(label)
-    tracked = next((t for t in cues.targets if t.label == label and not t.lost), None)
-    area_frac = blob.area_px / (width_px * height_px) if blob else 0.0
-    if tracked is not None:
-        x, side = tracked.center_px[0], tracked.size_px
-    elif blob is not None:
-        x, side = blob.center_px[0], float(np.sqrt(blob.area_px))
-    else:
+    if blob is None:
         return None
-    if blob is not None:
-        side = max(side, float(np.sqrt(blob.area_px)))
+    tracked = next((t for t in cues.targets if t.label == label and not t.lost), None)
+    side = float(np.sqrt(blob.area_px))
+    x = blob.center_px[0]
+    if tracked is not None:
+        x, side = tracked.center_px[0], max(side, tracked.size_px)
+    area_frac = blob.area_px / (width_px * height_px)
     return Percept(x / width_px, side / width_px, area_frac >= config.touch_area)
 
 

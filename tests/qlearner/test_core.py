@@ -114,29 +114,36 @@ def test_progress_pays_for_a_nearer_more_central_sighting_and_losing_it_costs() 
     )
 
 
+def _seen(x: float, y: float, size: float) -> VisionCues:
+    """The tracker on the target, and the target's smaller colour blob."""
+    blob = Blob(label="target", center_px=(x, y), area_px=(0.6 * size) ** 2, bbox_px=(0, 0, 1, 1))
+    tracked = TrackedTarget(label="target", lost=False, center_px=(x, y), size_px=size)
+    return _cues(targets=[tracked], blobs=[blob])
+
+
 def test_hand_made_tracker_outputs_map_to_the_documented_states() -> None:
     quantiser = Quantiser.for_target(CONFIG)
-    far_left = _cues(
-        targets=[TrackedTarget(label="target", lost=False, center_px=(20, 30), size_px=8)]
-    )
-    percept = target_percept(far_left, 160, 120, CONFIG)
+    percept = target_percept(_seen(20, 30, 8), 160, 120, CONFIG)
     assert describe_visual_state(quantiser.visual_state(percept)) == "left/small/move-none/none"
-    nearer = _cues(
-        targets=[TrackedTarget(label="target", lost=False, center_px=(80, 40), size_px=30)]
-    )
-    state = quantiser.visual_state(target_percept(nearer, 160, 120, CONFIG))
+    state = quantiser.visual_state(target_percept(_seen(80, 40, 30), 160, 120, CONFIG))
     assert describe_visual_state(state) == "centre/medium/move-right/enlarge"
     assert quantiser.visual_state(target_percept(_cues(), 160, 120, CONFIG)) == LOST_RIGHT
-    left = _cues(
-        targets=[TrackedTarget(label="target", lost=False, center_px=(30, 40), size_px=30)]
-    )
-    quantiser.visual_state(target_percept(left, 160, 120, CONFIG))
+    quantiser.visual_state(target_percept(_seen(30, 40, 30), 160, 120, CONFIG))
     assert quantiser.visual_state(None) == LOST_LEFT  # it left the view on the left
     blob = Blob(
         label="target", center_px=(80, 60), area_px=0.6 * 160 * 120, bbox_px=(0, 0, 160, 120)
     )
     close = target_percept(_cues(blobs=[blob]), 160, 120, CONFIG)
     assert close is not None and close.touching and close.size_frac > CONFIG.large_from
+
+
+def test_a_tracker_report_without_the_colour_blob_is_no_sighting() -> None:
+    """Out of view, the tracker's whole-image search can lock onto floor texture."""
+    phantom = TrackedTarget(label="target", lost=False, center_px=(40, 90), size_px=12)
+    quantiser = Quantiser.for_target(CONFIG)
+    quantiser.visual_state(target_percept(_seen(30, 40, 30), 160, 120, CONFIG))
+    assert target_percept(_cues(targets=[phantom]), 160, 120, CONFIG) is None
+    assert quantiser.visual_state(None) == LOST_LEFT
 
 
 def test_a_region_moving_unlike_the_floor_is_the_obstacle() -> None:
