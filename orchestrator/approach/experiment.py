@@ -43,11 +43,12 @@ ZONE_HALF_Y_M = 0.035
 """The kicking zone of a foot: ball centre this far ahead of the root, and this close sideways
 to the foot's centre line."""
 PARTNER_BEARING_RAD = math.radians(10.0)
-BABBLE_BALL_RANGE_M = (0.15, 1.6)
-BABBLE_BEARING_RAD = math.radians(45.0)
-"""Where the ball is put while babbling: the trials' 0.3–1.5 m and ±45° and a little beyond, so
-the nets have seen the ball wherever an approach starts or ends (a ball at the feet is 0.13 m
-ahead); with 0.2–1.3 m, ±40°, a far start asked them to extrapolate."""
+BABBLE_BALL_RANGE_M = (0.2, 1.3)
+BABBLE_BEARING_RAD = math.radians(40.0)
+"""Where the ball is put while babbling: a little inside the trials' 0.3–1.5 m, ±45°. Babbling
+over the trials' whole range and beyond (0.15–1.6 m, ±45°, on a 6 m wide field) spread the
+same 480 primitives thinner where approaches end: hoap1 0.60 (seed 0, 20 trials), and still
+0.70 with the sim's old 0.5 render scale; this range gives 0.90 with the 0.4 render scale."""
 WALKING = frozenset(
     f"{kind}_{side}"
     for kind in ("forward_walk", "curve_walk", "side_step")
