@@ -200,13 +200,21 @@ class VisionCore:
         )
 
     def _track(self, label: str, gray: np.ndarray, blobs: list[Blob]) -> TrackedTarget | None:
-        """Follow ``label``; (re)start from its colour blob when not yet started or lost."""
+        """Follow ``label``; (re)start from its colour blob when not yet started, lost, or
+        following something else.
+
+        Why the last: the target is known by its colour, and a tracker that matched its grey
+        template on floor texture (after the robot turned away, or was placed elsewhere) goes
+        on "tracking" the floor and never fails. After stage 1's 400 random actions it was
+        off the target's blob in every one of 304 frames where both were in view, and pursuit
+        learned from those positions reached the target from 3 of 20 starts instead of 18.
+        """
         tracker = self._trackers[label]
+        seen = [b for b in blobs if b.label == label]
         if tracker.started and not tracker.lost:
             found = tracker.update(gray)
-            if not found.lost:
+            if not found.lost and (not seen or any(_covers(b, found.center_px) for b in seen)):
                 return found
-        seen = [b for b in blobs if b.label == label]
         if seen:
             blob = max(seen, key=lambda b: b.area_px)
             try:
@@ -217,3 +225,12 @@ class VisionCore:
         if tracker.started and tracker.lost:
             return tracker.update(gray)  # whole-image search for the template
         return tracker.report() if tracker.started else None
+
+
+def _covers(blob: Blob, point_px: tuple[float, float], margin_px: float = 2.0) -> bool:
+    """Whether ``point_px`` lies on the blob's bounding box (give or take ``margin_px``)."""
+    x, y, w, h = blob.bbox_px
+    return (
+        x - margin_px <= point_px[0] <= x + w + margin_px
+        and y - margin_px <= point_px[1] <= y + h + margin_px
+    )

@@ -94,6 +94,29 @@ def test_target_is_tracked_from_its_blob(rng: np.random.Generator) -> None:
     assert target.center_px == pytest.approx((58 - 0.5, 49.5), abs=1.5)
 
 
+def test_tracker_off_the_target_restarts_from_its_blob(rng: np.random.Generator) -> None:
+    """A tracker that follows something of the target's grey but not its colour while the
+    target's blob is elsewhere in view is restarted on the blob (after stage 1 it had locked
+    onto the floor's texture and never let go)."""
+    core = VisionCore(_description())
+    floor = np.repeat(texture(rng, 120, 160)[:, :, None], 3, 2)
+    shade = 0.6 + 0.4 * texture(rng, 20, 20)[:, :, None] / 255.0
+    patch = (shade * np.array([0, 60, 220])).astype(np.uint8)  # a textured target
+    rgb = floor.copy()
+    rgb[40:60, 40:60] = patch
+    core.on_image(_frame(np.ascontiguousarray(rgb), 0))
+    rgb = floor.copy()
+    # The template's look without the colour: the tracker follows it, there is no blob.
+    rgb[40:60, 40:60] = cv2.cvtColor(patch, cv2.COLOR_RGB2GRAY)[:, :, None]
+    cues = core.on_image(_frame(np.ascontiguousarray(rgb), 1))
+    assert [t.lost for t in cues.targets] == [False]
+    rgb[70:90, 120:140] = (0, 60, 220)  # the target itself, far from what the tracker follows
+    cues = core.on_image(_frame(np.ascontiguousarray(rgb), 2))
+    (target,) = cues.targets
+    assert not target.lost
+    assert target.center_px == pytest.approx((129.5, 79.5), abs=2.0)
+
+
 def test_bad_frames_are_refused_and_counted(rng: np.random.Generator) -> None:
     core = VisionCore(_description())
     good = _scene(rng, 0, 0, (60, 50))
