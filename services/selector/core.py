@@ -12,6 +12,19 @@ Pure core, no I/O. For ``approach``, on the cues of the last frame of the finish
 * V(m_i) = ‖s̃_ball − f^i(r_ball, a^i)‖ + k/n_step ‖s_re − n_step f^i(r_re, a^i)‖,
   P = argmin V (eq. 12), V scored at g_p^i's a^i and, near the ball (n_step ≤ 2), at a 3×3 grid
   of parameters too, the lowest kept
+* farther out (n_step > 2), eq. 12 counts steps instead of pixels, each term in units of
+  ‖s̃_ball‖ (the pixels a step of the plan gives): the ball's steps left after the primitive
+  (eq. 8 from r_ball + f^i(r_ball, a^i)) plus one, less n_step, and k_far times the steps of
+  Δr_max the receiver's misalignment grows by (it shrinks for a turn toward it); scored at g_p^i's
+  a^i and the grid
+
+Why the steps far out: far from the ball a stride brings it a pixel or two down the image and a
+turn sweeps it ten to fifteen pixels sideways, so s̃_ball (the straight image path cut into
+n_step equal pieces) asks for a pixel of sideways flow a step. A turn toward a ball 35° off then
+scored a dozen pixels of "error" in both terms, g_p^i answered the compromise (a 0.6 stride with
+a 0.1 turn), and the robot walked a long slow curve: far balls took 28–30 primitives, where the
+proportional baseline turns first and needs about 22. Counted in steps, a turn that puts the ball
+where the walk is quick, and the receiver ahead, wins.
 
 Eq. 12's receiver term is divided by n_step (``receiver_per_step``; the literal term is an
 option): both terms are then pixels per step. Taken literally, n_step times any predicted
@@ -75,6 +88,17 @@ class SelectorConfig(BaseModel):
     grid_within_steps: float = Field(
         default=2.0, ge=1.0, description="n_step up to which eq. 12 scores the grid too."
     )
+    steps_beyond: float = Field(
+        default=2.0,
+        ge=0.0,
+        description="n_step beyond which eq. 12 counts steps left instead of pixels (0: never).",
+    )
+    k_far: float = Field(
+        default=2.0, ge=0.0, description="k of eq. 12 where it counts steps (the receiver's)."
+    )
+    """Of 1 and 2 (seed 0's maps, 20 placements; checked on 30 of another seed), 2: at 1 the
+    ball's steps outweighed the receiver's and hoap1 twice reached the ball with the partner
+    17–34° off."""
     look_s: float = Field(default=0.2, gt=0.0, description="Length of the look on a new request.")
     look_first: bool = Field(default=True, description="Look before the first decision.")
     receiver_labels: list[str] = Field(
@@ -108,6 +132,8 @@ def evaluate(
     grid: np.ndarray | None = None,
     grid_within_steps: float = 0.0,
     per_step: bool = False,
+    steps_beyond: float = 0.0,
+    k_far: float = 0.0,
 ) -> tuple[dict[str, np.ndarray], dict[str, float], float]:
     """Eqs. 8–12: per candidate its best parameters a^i (in [0, 1]), V(m_i) there; and n_step.
 
@@ -119,24 +145,45 @@ def evaluate(
     one is better. Farther out the grid's standing still or side steps would win on the forward
     nets' pixel or two of noise (hoap1: 17 of 20 with the grid everywhere, 19 with it near).
     With the receiver out of view (still far to one side, or hidden behind the ball), eq. 12
-    keeps only its ball term: the robot walks on to the ball, which turns the receiver in."""
+    keeps only its ball term: the robot walks on to the ball, which turns the receiver in.
+
+    Beyond ``steps_beyond`` (when > 0) both terms count steps, in units of ‖s̃_ball‖: the ball's
+    n_step after the primitive plus one less n_step now (0 for a step that keeps to the plan,
+    negative for one that puts the ball where the walk is quicker), and ``k_far`` times the
+    change of the receiver's misalignment in units of Δr_max (the longest flow: a full turn).
+    The grid is scored there too, so a full turn is on offer. The grid's all-zero row (a step
+    on the spot) is never scored: it moves nothing, yet the forward nets give it a pixel or two
+    of bias, and near the ball that pixel won again and again while nothing moved."""
     s_ball = target_px - r_ball
     n_step = max(1.0, maps.steps_to(r_ball, target_px))
     desired = s_ball / n_step
-    extra = grid if grid is not None and n_step <= grid_within_steps else np.zeros((0, 2))
+    by_steps = 0.0 < steps_beyond < n_step
+    scored = grid is not None and (n_step <= grid_within_steps or by_steps)
+    extra = grid[grid.any(axis=1)] if grid is not None and scored else np.zeros((0, 2))
+    step_px = float(np.linalg.norm(desired))
     params: dict[str, np.ndarray] = {}
     values: dict[str, float] = {}
     for primitive in maps.candidates(r_ball, desired, som_radius):
         inverse = np.clip(maps.params_for(primitive, r_ball, desired), 0.0, 1.0)
         tried = np.vstack([inverse, extra])
         at = np.repeat(np.atleast_2d(r_ball), len(tried), axis=0)
-        value = np.linalg.norm(desired - maps.predict_flow_px(primitive, at, tried), axis=1)
+        flow = maps.predict_flow_px(primitive, at, tried)
+        if by_steps:
+            left = np.array([maps.steps_to(r_ball + f, target_px) for f in flow])
+            value = step_px * (1.0 + left - n_step)
+        else:
+            value = np.linalg.norm(desired - flow, axis=1)
         if r_re is not None:
             s_re = np.array([maps.image_size_px[0] / 2.0 - r_re[0], 0.0])
             at_re = np.repeat(np.atleast_2d(r_re), len(tried), axis=0)
-            re_error = s_re - n_step * maps.predict_flow_px(primitive, at_re, tried)
-            weight = k / n_step if per_step else k
-            value = value + weight * np.linalg.norm(re_error, axis=1)
+            flow_re = maps.predict_flow_px(primitive, at_re, tried)
+            if by_steps:
+                grown = np.abs(s_re[0] - flow_re[:, 0]) - abs(s_re[0])
+                value = value + k_far * step_px * grown / maps.dr_max_px
+            else:
+                re_error = s_re - n_step * flow_re
+                weight = k / n_step if per_step else k
+                value = value + weight * np.linalg.norm(re_error, axis=1)
         best = int(np.argmin(value))
         params[primitive] = tried[best]
         values[primitive] = float(value[best])
@@ -248,6 +295,8 @@ class ApproachSelector:
             grid,
             cfg.grid_within_steps,
             cfg.receiver_per_step,
+            cfg.steps_beyond,
+            cfg.k_far,
         )
         if not values:
             return [self._stop("search: no primitive in the maps for this flow")]

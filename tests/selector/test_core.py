@@ -50,7 +50,9 @@ MATRICES = {
 
 
 def started(maps: ApproachMaps, config: SelectorConfig | None = None) -> ApproachSelector:
-    selector = ApproachSelector(description(), config)
+    """A selector past its look; eq. 12 in pixels unless ``config`` says otherwise (the tests'
+    balls are 4 steps out, where the default counts steps)."""
+    selector = ApproachSelector(description(), config or SelectorConfig(steps_beyond=0.0))
     selector.set_maps(maps)
     look = selector.on_request(ModuleRequest(robot="hoap1", module="approach"))
     assert isinstance(look[0], PrimitiveCommand) and look[0].primitive == "idle"
@@ -71,7 +73,7 @@ def test_picks_the_primitive_whose_forward_model_fits_eq_12_best() -> None:
     side step: a = (0, 10) clamps to (0, 1) → f = (0, 1) → V = 9 + k/4·4.
     """
     maps = fake_maps(MATRICES)
-    config = SelectorConfig(k_receiver=0.1)
+    config = SelectorConfig(k_receiver=0.1, steps_beyond=0.0)
     decision, command = finish(started(maps, config), ball=(80.0, 60.0), knee=(80.0, 30.0))
     assert isinstance(decision, SelectorDecision) and isinstance(command, PrimitiveCommand)
     assert decision.chosen == command.primitive == "forward_walk_left"
@@ -88,7 +90,7 @@ def test_picks_the_primitive_whose_forward_model_fits_eq_12_best() -> None:
 def test_the_receiver_term_weighs_with_k() -> None:
     """With k = 2 the receiver's predicted drift (4·10 px a step against 1) outweighs the
     ball's 9 px."""
-    config = SelectorConfig(k_receiver=2.0)
+    config = SelectorConfig(k_receiver=2.0, steps_beyond=0.0)
     decision, _ = finish(started(fake_maps(MATRICES), config), ball=(80.0, 60.0), knee=(80.0, 30.0))
     assert decision.chosen == "side_step_left"
     assert decision.values == pytest.approx(
@@ -99,14 +101,14 @@ def test_the_receiver_term_weighs_with_k() -> None:
 def test_the_literal_receiver_term_grows_with_n_step() -> None:
     """k ‖s_re − n_step f‖ taken literally: at k = 0.5 the 40 px of drift over 4 steps outweigh
     the ball's 9 px, where the per-step term (10 px a step) does not."""
-    literal = SelectorConfig(k_receiver=0.5, receiver_per_step=False)
+    literal = SelectorConfig(k_receiver=0.5, receiver_per_step=False, steps_beyond=0.0)
     selector = started(fake_maps(MATRICES), literal)
     decision, _ = finish(selector, ball=(80.0, 60.0), knee=(80.0, 30.0))
     assert decision.chosen == "side_step_left"
     assert decision.values == pytest.approx(
         {"forward_walk_left": 20.0, "side_step_left": 11.0}, abs=1e-3
     )
-    per_step = SelectorConfig(k_receiver=0.5)
+    per_step = SelectorConfig(k_receiver=0.5, steps_beyond=0.0)
     decision, _ = finish(
         started(fake_maps(MATRICES), per_step), ball=(80.0, 60.0), knee=(80.0, 30.0)
     )
@@ -130,7 +132,7 @@ def test_a_missing_ball_asks_for_a_search_instead_of_acting() -> None:
 
 def test_a_receiver_out_of_view_leaves_only_the_ball_term() -> None:
     unseen, _ = finish(started(fake_maps(MATRICES)), ball=(80.0, 60.0), knee=None)
-    config = SelectorConfig(k_receiver=0.0)
+    config = SelectorConfig(k_receiver=0.0, steps_beyond=0.0)
     ball_only, _ = finish(
         started(fake_maps(MATRICES), config), ball=(80.0, 60.0), knee=(80.0, 30.0)
     )
@@ -142,7 +144,9 @@ def test_the_robots_own_knees_are_not_the_receiver() -> None:
     maps.own_px = np.array([[80.0, 30.0]])
     seen_self, _ = finish(started(maps), ball=(80.0, 60.0), knee=(80.5, 29.0))
     ball_only, _ = finish(
-        started(fake_maps(MATRICES), SelectorConfig(k_receiver=0.0)), ball=(80.0, 60.0), knee=None
+        started(fake_maps(MATRICES), SelectorConfig(k_receiver=0.0, steps_beyond=0.0)),
+        ball=(80.0, 60.0),
+        knee=None,
     )
     assert seen_self.values == pytest.approx(ball_only.values)
 
@@ -204,3 +208,36 @@ def test_parameter_grid_spans_the_unit_square() -> None:
     grid = parameter_grid(3)
     assert grid.shape == (9, 2) and {tuple(row) for row in grid} >= {(0.0, 0.0), (1.0, 0.5)}
     assert parameter_grid(0).shape == (0, 2)
+
+
+def test_far_out_eq_12_counts_steps_and_turns_toward_ball_and_receiver() -> None:
+    """Ball at (40, 40), target (80, 100): s_ball = (40, 60), n_step = 72.1 / 10 = 7.2 > 2,
+    s̃ = (5.5, 8.3), ‖s̃‖ = 10 px a step; the receiver sits 20 px left of centre.
+
+    In pixels (the grid is not scored this far out) g_p answers a = (0.28, 1): a fifth of a
+    turn. Counting steps, the full turn with the full stride, a = (1, 1), flows (20, 2): the ball
+    is then ‖(20, 58)‖ / 10 = 6.1 steps out, 1 + 6.1 − 7.2 = −0.1 step, and the receiver's
+    20 px of misalignment (2 steps of Δr_max) are gone: V = 10 · (−0.1 − 2) at k_far = 1."""
+    maps, ball, knee = fake_maps(CURVE), np.array([40.0, 40.0]), np.array([60.0, 30.0])
+    target, grid = np.array(TARGET_PX), parameter_grid(3)
+    pixels = evaluate(maps, ball, knee, target, 1.0, 0, grid, 2.0, per_step=True)
+    assert pixels[0]["curve_walk_left"] == pytest.approx([20.0 / 72.11, 1.0], abs=1e-3)
+    steps = evaluate(maps, ball, knee, target, 1.0, 0, grid, 2.0, True, steps_beyond=2.0, k_far=1.0)
+    assert steps[0]["curve_walk_left"] == pytest.approx([1.0, 1.0])
+    n_step, after = np.hypot(40.0, 60.0) / 10.0, np.hypot(20.0, 58.0) / 10.0
+    assert steps[1]["curve_walk_left"] == pytest.approx(10.0 * (1.0 + after - n_step - 2.0))
+
+
+def test_a_step_on_the_spot_is_never_scored() -> None:
+    """The grid's all-zero row moves nothing. A curve walk's forward net biased by 2 px down
+    the image would make it fit s_ball = (0, 2) exactly (V = 0); the grid's (0, ½) is next,
+    2 + 1 px (V = 1), ahead of g_p's (0, 1) at 2 + 2 px (V = 2)."""
+    maps = fake_maps(CURVE)
+    biased = linear_net(CURVE["curve_walk_left"] / SCALE_PX, 2)
+    with torch.no_grad():
+        biased.bias.copy_(torch.tensor([0.0, 2.0 / SCALE_PX]))
+    maps.forward["curve_walk_left"] = biased
+    ball, target = np.array([80.0, 98.0]), np.array(TARGET_PX)
+    params, values, _ = evaluate(maps, ball, None, target, 1.0, 0, parameter_grid(3), 2.0)
+    assert params["curve_walk_left"] == pytest.approx([0.0, 0.5])
+    assert values["curve_walk_left"] == pytest.approx(1.0, abs=1e-4)
