@@ -23,11 +23,13 @@ from services.qlearner.core import (
     PerceptConfig,
     QTable,
     Quantiser,
+    Search,
     Shaping,
     action_categories,
     avoidance_action,
     coordinate,
     detour_action,
+    forward_action,
     obstacle_percept,
     target_percept,
 )
@@ -68,6 +70,7 @@ class SketchAgent:
         self.robot = description.robot
         self.width_px = description.camera.width_px
         self.height_px = description.camera.height_px
+        self.period_s = description.camera.period_s
         self.actions = [p.name for p in description.primitives if p.module == "drive"]
         self.config = config or PerceptConfig()
         self.arbitration = arbitration or Arbitration()
@@ -75,6 +78,8 @@ class SketchAgent:
         self.tables = {name: QTable(len(self.actions)) for name in TABLES}
         self.basis: MotionBasis | None = None
         self.categories: np.ndarray | None = None
+        self.forward: int | None = None
+        self.search = Search()
         self.driver = ActionDriver(self.robot)
         self.request: TaskRequest | None = None
         self.target_q = Quantiser.for_target(self.config)
@@ -85,7 +90,7 @@ class SketchAgent:
         self.percept_before: Percept | None = None
         self.taken = 0
         self.reward = 0.0
-        self.modes = {"pursue": 0, "detour": 0, "avoid": 0}
+        self.modes = {"pursue": 0, "detour": 0, "avoid": 0, "search": 0}
 
     # -- models --------------------------------------------------------------------------------
     def set_basis(self, basis: MotionBasis) -> None:
@@ -93,6 +98,7 @@ class SketchAgent:
         order = [basis.actions.index(a) for a in self.actions]
         self.basis = basis
         self.categories = action_categories(basis.coefficients[order, :2])
+        self.forward = forward_action(basis, self.actions)
 
     def expected_flow_px(self, action: str) -> np.ndarray | None:
         return None if self.basis is None else self.basis.expected_flow_px(action)
@@ -108,7 +114,8 @@ class SketchAgent:
         self.obstacle_q.reset()
         self.obstacle, self.previous = None, None
         self.taken, self.reward = 0, 0.0
-        self.modes = {"pursue": 0, "detour": 0, "avoid": 0}
+        self.modes = {"pursue": 0, "detour": 0, "avoid": 0, "search": 0}
+        self.search = Search()
         if self.request is None:
             return Output()
         return Output(command=self.driver.command(self.actions[int(self.rng.integers(25))]))
@@ -127,8 +134,9 @@ class SketchAgent:
         target = target_percept(cues, self.width_px, self.height_px, self.config)
         expected = self.expected_flow_px(finished.primitive)
         if expected is not None:
+            frames = finished.status.duration_s / self.period_s if self.period_s > 0 else 1.0
             self.obstacle = obstacle_percept(
-                cues, expected, self.width_px, self.config, self.obstacle
+                cues, expected, self.width_px, self.config, self.obstacle, frames=frames
             )
         return target, self.obstacle
 
@@ -173,12 +181,17 @@ class SketchAgent:
             categories = self.categories
             if obstacle is None or categories is None:
                 mode = "pursue"
+            searching = self.search.step(target is not None) == "drive"
+            if request.task == "coordinate" and mode == "pursue" and searching:
+                mode = "search"
             track = self.tables["track_obstacle"].values(states["track_obstacle"], True)
             pursue = self.tables["pursue"].values(states["pursue"], True)
             if mode == "avoid" and categories is not None:
                 action = avoidance_action(track, categories, self.rng)
             elif mode == "detour" and categories is not None:
                 action = detour_action(pursue, track, categories, self.rng)
+            elif mode == "search" and self.forward is not None:
+                action = self.forward
             else:
                 action = self.tables["pursue"].greedy(states["pursue"], self.rng, True)
             self.modes[mode] += 1

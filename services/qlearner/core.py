@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from schemas.cues import VisionCues
+from services.learner.motion_basis import MotionBasis
 
 POSITIONS = ("left", "centre", "right")
 SIZES = ("small", "medium", "large")
@@ -53,6 +54,8 @@ class Percept:
     touching: bool = False
     cells: frozenset[int] = frozenset()
     """Flow windows it covers (obstacles only)."""
+    unseen_for: int = 0
+    """Decisions since its windows last stood out (obstacles followed by their flow only)."""
 
 
 @dataclass(frozen=True)
@@ -72,6 +75,8 @@ class PerceptConfig:
     """Obstacle sizes as fractions of the flow windows it covers."""
     obstacle_touch: float = 0.5
     min_obstacle_cells: int = 3
+    obstacle_hold: int = 4
+    """Decisions an obstacle whose windows no longer stand out is followed by their flow."""
     residual_px: float = 1.5
     residual_ratio: float = 0.35
     """A window is a candidate when |observed − expected| > max(residual_px, ratio·|expected|)."""
@@ -154,10 +159,15 @@ def obstacle_percept(
     config: PerceptConfig,
     previous: Percept | None = None,
     target_label: str = "target",
+    frames: float = 1.0,
 ) -> Percept | None:
     """The obstacle candidate region followed from ``previous`` (else the largest), or None.
 
-    Windows on the target's blob are not obstacles: the target is known by its colour.
+    Windows on the target's blob are not obstacles: the target is known by its colour. When no
+    window stands out, ``previous`` is followed by its windows' flow (``frames`` frame pairs of
+    the action) for up to ``obstacle_hold`` decisions, as the seed tracks a detected region
+    "until it disappears from the image": a static obstacle's flow differs from the floor's
+    only while the robot drives, so it vanished whenever the robot turned.
     """
     centers = np.asarray(cues.flow_centers_px)
     excluded = np.zeros(len(centers), dtype=bool)
@@ -176,7 +186,7 @@ def obstacle_percept(
         g for g in _components(mask.reshape(rows, cols)) if len(g) >= config.min_obstacle_cells
     ]
     if not groups:
-        return None
+        return None if previous is None else _followed(previous, cues, width_px, frames, config)
     if previous is not None and any(previous.cells & g for g in groups):
         chosen = max(groups, key=lambda g: (len(previous.cells & g), len(g)))
     else:
@@ -188,6 +198,35 @@ def obstacle_percept(
         fraction,
         fraction >= config.obstacle_touch,
         frozenset(cells),
+    )
+
+
+def _followed(
+    previous: Percept, cues: VisionCues, width_px: int, frames: float, config: PerceptConfig
+) -> Percept | None:
+    """``previous`` moved by the median flow of its windows; None once it left the image."""
+    if previous.unseen_for >= config.obstacle_hold:
+        return None
+    centers = np.asarray(cues.flow_centers_px)
+    cells = sorted(previous.cells)
+    flow = np.asarray(cues.flow_px)[cells]
+    flow = flow[np.isfinite(flow).all(axis=1)]
+    shift = frames * np.median(flow, axis=0) if len(flow) else np.zeros(2)
+    moved = centers[cells] + shift
+    rows, cols = _grid_shape(centers)
+    half_cell = (centers.max(axis=0) - centers.min(axis=0)) / (2 * np.array([cols - 1, rows - 1]))
+    inside = (
+        (moved >= centers.min(axis=0) - half_cell) & (moved <= centers.max(axis=0) + half_cell)
+    ).all(axis=1)
+    if not inside.any():
+        return None
+    nearest = np.argmin(((moved[inside, None] - centers[None]) ** 2).sum(axis=2), axis=1)
+    return Percept(
+        float(moved[inside, 0].mean()) / width_px,
+        previous.size_frac,
+        previous.touching,
+        frozenset(int(c) for c in nearest),
+        previous.unseen_for + 1,
     )
 
 
@@ -477,6 +516,38 @@ class Arbitration:
     """… within this distance of the image centre (fraction of the width) is in the way."""
     touch_size: float = 20 / 49
     """An obstacle this large (≈ 0.4 m away) is in the way wherever it is."""
+
+
+def forward_action(basis: MotionBasis, actions: list[str]) -> int:
+    """The action that drives straight ahead, from its expected floor flow alone: the camera
+    looks forward and down, so driving forward moves the floor down the image and turning
+    moves it sideways (largest mean downward flow less the mean sideways flow)."""
+    scores = []
+    for action in actions:
+        flow = basis.expected_flow_px(action)
+        scores.append(float(flow[:, 1].mean()) - abs(float(flow[:, 0].mean())))
+    return int(np.argmax(scores))
+
+
+@dataclass
+class Search:
+    """Stage 4's search for a target out of view: pursuit's own lost-state actions (a turn
+    towards where it was last seen) for ``turn_actions`` decisions, then ``drive_actions``
+    straight ahead, and again. Why: a target hidden behind an obstacle stays hidden however
+    long the robot turns; only a new viewpoint shows it (pursuit alone reached 0 of 20 such
+    starts)."""
+
+    turn_actions: int = 16
+    drive_actions: int = 6
+    lost_for: int = 0
+
+    def step(self, seen: bool) -> str:
+        """ "pursue" while the target is seen, else "turn" or "drive"."""
+        if seen:
+            self.lost_for = 0
+            return "pursue"
+        self.lost_for = self.lost_for % (self.turn_actions + self.drive_actions) + 1
+        return "turn" if self.lost_for <= self.turn_actions else "drive"
 
 
 def coordinate(target: Percept | None, obstacle: Percept | None, rule: Arbitration) -> str:

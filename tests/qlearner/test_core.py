@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from schemas.cues import Blob, TrackedTarget, VisionCues
+from services.learner.motion_basis import fit_basis
 from services.qlearner.core import (
     LOST_LEFT,
     LOST_RIGHT,
@@ -13,6 +14,7 @@ from services.qlearner.core import (
     PerceptConfig,
     QTable,
     Quantiser,
+    Search,
     Shaping,
     action_categories,
     avoidance_action,
@@ -20,6 +22,7 @@ from services.qlearner.core import (
     coordinate,
     describe_visual_state,
     detour_action,
+    forward_action,
     obstacle_percept,
     potential,
     target_percept,
@@ -157,6 +160,47 @@ def test_a_region_moving_unlike_the_floor_is_the_obstacle() -> None:
     assert percept.cells == frozenset(region)
     assert 0.55 < percept.x_frac < 0.85
     assert obstacle_percept(_cues(expected.copy()), expected, 160, CONFIG) is None
+
+
+def test_an_obstacle_that_stops_standing_out_is_followed_by_its_flow_then_dropped() -> None:
+    """While the robot turns a static obstacle flows like the floor: it is followed by its
+    windows' flow (two frame pairs an action) for ``obstacle_hold`` decisions, then forgotten."""
+    expected = np.tile([0.0, 3.0], (49, 1))
+    observed = expected.copy()
+    region = [r * 7 + c for r in (3, 4) for c in (2, 3)]
+    observed[region] = [0.0, 8.0]  # nearer than the floor: it flows faster
+    seen = obstacle_percept(_cues(observed), expected, 160, CONFIG)
+    assert seen is not None and seen.unseen_for == 0
+    turning = np.tile([11.3, 0.0], (49, 1))  # a turn moves everything 22.7 px (one column)
+    followed = obstacle_percept(_cues(turning), turning, 160, CONFIG, seen, frames=2.0)
+    assert followed is not None and followed.unseen_for == 1
+    assert followed.cells == frozenset(c + 1 for c in region)
+    assert abs(followed.x_frac - seen.x_frac - 22.6 / 160) < 1e-6
+    still, held = np.zeros((49, 2)), followed
+    for _ in range(CONFIG.obstacle_hold - 1):
+        held = obstacle_percept(_cues(still), still, 160, CONFIG, held)
+        assert held is not None
+    assert obstacle_percept(_cues(still), still, 160, CONFIG, held) is None
+    leaving = np.tile([60.0, 0.0], (49, 1))  # turned out of the image: gone at once
+    assert obstacle_percept(_cues(leaving), leaving, 160, CONFIG, seen, frames=2.0) is None
+
+
+def test_search_turns_then_drives_then_turns_again() -> None:
+    search = Search(turn_actions=3, drive_actions=2)
+    steps = [search.step(False) for _ in range(7)]
+    assert steps == ["turn", "turn", "turn", "drive", "drive", "turn", "turn"]
+    assert search.step(True) == "pursue"
+    assert search.step(False) == "turn"
+
+
+def test_forward_is_the_action_that_moves_the_floor_down_the_image() -> None:
+    """Synthetic basis: a turn flows sideways, driving flows down (forward) or up (back)."""
+    actions = ["left", "back", "forward", "right"]
+    down = np.tile([0.0, 1.0], (49, 1)) * (1 + CENTERS[:, 1:] / 100)
+    side = np.tile([1.0, 0.0], (49, 1))
+    flows = np.stack([-2 * side, -1.5 * down, 1.5 * down, 2 * side])
+    basis = fit_basis(actions, flows, CENTERS)
+    assert actions[forward_action(basis, actions)] == "forward"
 
 
 def test_the_target_blob_is_not_an_obstacle() -> None:
