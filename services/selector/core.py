@@ -96,9 +96,9 @@ class SelectorConfig(BaseModel):
     k_far: float = Field(
         default=2.0, ge=0.0, description="k of eq. 12 where it counts steps (the receiver's)."
     )
-    """Of 1 and 2 (seed 0's maps, 20 placements; checked on 30 of another seed), 2: at 1 the
-    ball's steps outweighed the receiver's and hoap1 twice reached the ball with the partner
-    17–34° off."""
+    """Of 1 and 2, 2: at 1 the ball's steps outweighed the receiver's and hoap1 reached the ball
+    with the partner 17° and 34° off (seed 0's maps, its 20 placements); on 30 placements of
+    another seed (7) 1 gave hoap1 0.93 and hoap2 0.90, 2 gave 0.97 and 0.97."""
     look_s: float = Field(default=0.2, gt=0.0, description="Length of the look on a new request.")
     look_first: bool = Field(default=True, description="Look before the first decision.")
     receiver_labels: list[str] = Field(
