@@ -151,9 +151,11 @@ def evaluate(
     n_step after the primitive plus one less n_step now (0 for a step that keeps to the plan,
     negative for one that puts the ball where the walk is quicker), and ``k_far`` times the
     change of the receiver's misalignment in units of Δr_max (the longest flow: a full turn).
-    The grid is scored there too, so a full turn is on offer. The grid's all-zero row (a step
-    on the spot) is never scored: it moves nothing, yet the forward nets give it a pixel or two
-    of bias, and near the ball that pixel won again and again while nothing moved."""
+    The grid is scored there too, so a full turn is on offer. A step on the spot (all
+    parameters 0: the grid's first row, or g_p^i's answer clamped there) is never scored: it
+    moves nothing, yet the forward nets give it a pixel or two of bias, and near the ball that
+    pixel won again and again while nothing moved (a primitive left with nothing to score is
+    no candidate)."""
     s_ball = target_px - r_ball
     n_step = max(1.0, maps.steps_to(r_ball, target_px))
     desired = s_ball / n_step
@@ -166,6 +168,9 @@ def evaluate(
     for primitive in maps.candidates(r_ball, desired, som_radius):
         inverse = np.clip(maps.params_for(primitive, r_ball, desired), 0.0, 1.0)
         tried = np.vstack([inverse, extra])
+        tried = tried[tried.any(axis=1)]
+        if not len(tried):
+            continue
         at = np.repeat(np.atleast_2d(r_ball), len(tried), axis=0)
         flow = maps.predict_flow_px(primitive, at, tried)
         if by_steps:

@@ -241,3 +241,14 @@ def test_a_step_on_the_spot_is_never_scored() -> None:
     params, values, _ = evaluate(maps, ball, None, target, 1.0, 0, parameter_grid(3), 2.0)
     assert params["curve_walk_left"] == pytest.approx([0.0, 0.5])
     assert values["curve_walk_left"] == pytest.approx(1.0, abs=1e-4)
+
+
+def test_g_p_clamped_to_a_step_on_the_spot_is_no_candidate() -> None:
+    """A ball past the kicking position asks the forward walk for a negative stride: g_p^i's
+    answer clamps to (0, 0), a step on the spot, and with no grid nothing else is scored."""
+    maps = fake_maps(MATRICES)
+    ball, target = np.array([80.0, 104.0]), np.array(TARGET_PX)
+    params, values, _ = evaluate(maps, ball, None, target, 1.0)
+    assert "forward_walk_left" not in values and "side_step_left" not in values
+    params, values, _ = evaluate(maps, ball, None, target, 1.0, 0, parameter_grid(3), 2.0)
+    assert all(p.any() for p in params.values()) and set(values) == set(MATRICES)
