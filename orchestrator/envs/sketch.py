@@ -23,7 +23,13 @@ from schemas.cues import VisionCues
 from schemas.referee import RefereeEvent
 from schemas.sensors import CameraImage
 from services.learner.motion_basis import MotionBasis
-from services.qlearner.core import Percept, PerceptConfig, obstacle_percept, target_percept
+from services.qlearner.core import (
+    Percept,
+    PerceptConfig,
+    obstacle_percept,
+    pinhole_focal_px,
+    target_percept,
+)
 from services.vision.core import VisionConfig, VisionCore
 from sim.core import SimCore
 from sim.world import load_world
@@ -96,7 +102,13 @@ class SketchEnv(gymnasium.Env[np.ndarray, int]):
     def _observe(self, cues: VisionCues | None, action: str) -> np.ndarray:
         if cues is None:
             return np.array(_features(None) * 2, dtype=np.float32)
-        target = target_percept(cues, self.vision.width_px, self.vision.height_px, self.config)
+        target = target_percept(
+            cues,
+            self.vision.width_px,
+            self.vision.height_px,
+            self.config,
+            focal_px=pinhole_focal_px(self.description.camera),
+        )
         if self.basis is not None:
             expected = self.basis.expected_flow_px(action)
             self._obstacle = obstacle_percept(

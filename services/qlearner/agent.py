@@ -31,6 +31,7 @@ from services.qlearner.core import (
     detour_action,
     forward_action,
     obstacle_percept,
+    pinhole_focal_px,
     target_percept,
 )
 from services.runtime.action_driver import ActionDriver, Finished
@@ -71,6 +72,7 @@ class SketchAgent:
         self.width_px = description.camera.width_px
         self.height_px = description.camera.height_px
         self.period_s = description.camera.period_s
+        self.focal_px = pinhole_focal_px(description.camera)
         self.actions = [p.name for p in description.primitives if p.module == "drive"]
         self.config = config or PerceptConfig()
         self.arbitration = arbitration or Arbitration()
@@ -131,7 +133,9 @@ class SketchAgent:
         cues = finished.cues
         if cues is None:
             return None, None
-        target = target_percept(cues, self.width_px, self.height_px, self.config)
+        target = target_percept(
+            cues, self.width_px, self.height_px, self.config, focal_px=self.focal_px
+        )
         expected = self.expected_flow_px(finished.primitive)
         if expected is not None:
             frames = finished.status.duration_s / self.period_s if self.period_s > 0 else 1.0

@@ -20,10 +20,12 @@
 from __future__ import annotations
 
 import io
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from schemas.commands import CameraInfo
 from schemas.cues import VisionCues
 from services.learner.motion_basis import MotionBasis
 
@@ -85,8 +87,20 @@ class PerceptConfig:
     """Changes smaller than these (x in width fractions, relative size) are "no change"."""
 
 
+def pinhole_focal_px(camera: CameraInfo) -> float:
+    """The focal length in pixels of a pinhole camera, 0 for other lenses."""
+    if not camera.lens_id.startswith("pinhole"):
+        return 0.0
+    return camera.width_px / 2.0 / math.tan(math.radians(camera.fov_deg) / 2.0)
+
+
 def target_percept(
-    cues: VisionCues, width_px: int, height_px: int, config: PerceptConfig, label: str = "target"
+    cues: VisionCues,
+    width_px: int,
+    height_px: int,
+    config: PerceptConfig,
+    label: str = "target",
+    focal_px: float = 0.0,
 ) -> Percept | None:
     """The target from the tracker when it tracks, else from its blob; None when no blob of
     its colour is in view.
@@ -95,6 +109,11 @@ def target_percept(
     search can re-find its grey template in the floor's texture. Trusting it, three runs from
     scratch learned on phantom sightings (their lost states got 1–9 visits in ~7000 actions,
     582 in the run that reached the target from 17 of 20 starts) and dithered far away.
+
+    With a pinhole's ``focal_px`` the size is the one the target would have at the centre of
+    the view: a pinhole stretches things towards its edges (an area ∝ 1/cos³ of the bearing,
+    ×2.8 at 45°), so turning a far target to the edge made it look nearer, and a learned table
+    turned it to the edge and back for a whole episode, paid by the progress reward.
     """
     blob = cues.blob(label)
     if blob is None:
@@ -105,6 +124,8 @@ def target_percept(
     if tracked is not None:
         x, side = tracked.center_px[0], max(side, tracked.size_px)
     area_frac = blob.area_px / (width_px * height_px)
+    if focal_px > 0.0:
+        side *= math.cos(math.atan((x - width_px / 2.0) / focal_px)) ** 1.5
     return Percept(x / width_px, side / width_px, area_frac >= config.touch_area)
 
 

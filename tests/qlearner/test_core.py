@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from schemas.commands import CameraInfo
 from schemas.cues import Blob, TrackedTarget, VisionCues
 from services.learner.motion_basis import fit_basis
 from services.qlearner.core import (
@@ -24,6 +25,7 @@ from services.qlearner.core import (
     detour_action,
     forward_action,
     obstacle_percept,
+    pinhole_focal_px,
     potential,
     target_percept,
 )
@@ -138,6 +140,21 @@ def test_hand_made_tracker_outputs_map_to_the_documented_states() -> None:
     )
     close = target_percept(_cues(blobs=[blob]), 160, 120, CONFIG)
     assert close is not None and close.touching and close.size_frac > CONFIG.large_from
+
+
+def test_a_pinhole_target_looks_as_big_at_the_edge_as_at_the_centre() -> None:
+    """A pinhole stretches an area by 1/cos³ of the bearing: the percept undoes it."""
+    camera = CameraInfo(width_px=160, height_px=120, lens_id="pinhole-90", fov_deg=90, period_s=0.1)
+    focal = pinhole_focal_px(camera)
+    assert abs(focal - 80.0) < 1e-9
+    centre = Blob(label="target", center_px=(80, 60), area_px=400.0, bbox_px=(70, 50, 20, 20))
+    edge = Blob(label="target", center_px=(140, 60), area_px=400.0 / 0.8**3, bbox_px=(0, 0, 1, 1))
+    at_centre = target_percept(_cues(blobs=[centre]), 160, 120, CONFIG, focal_px=focal)
+    at_edge = target_percept(_cues(blobs=[edge]), 160, 120, CONFIG, focal_px=focal)
+    raw_edge = target_percept(_cues(blobs=[edge]), 160, 120, CONFIG)
+    assert at_centre is not None and at_edge is not None and raw_edge is not None
+    assert abs(at_edge.size_frac - at_centre.size_frac) < 1e-9
+    assert raw_edge.size_frac > 1.3 * at_centre.size_frac
 
 
 def test_a_tracker_report_without_the_colour_blob_is_no_sighting() -> None:
