@@ -131,6 +131,13 @@ class Experimenter:
         self.reports.clear()
         self.request("wander", max_actions=actions, seed=seed)
         done = lambda: any(r.task == "wander" and r.finished for r in self.reports)  # noqa: E731
+        # The first request of a run can reach the router before the learner's subscription
+        # does (its liveliness token may come first); once, under load, the robot then never
+        # moved and the run waited out its timeout. Ask again until the robot starts.
+        for _ in range(5):
+            if self.spin_until(lambda: bool(self.statuses) or done(), 10.0):
+                break
+            self.request("wander", max_actions=actions, seed=seed)
         last = [0]
 
         def progress() -> bool:
