@@ -14,7 +14,8 @@
 * :class:`QTable` is one-step Q-learning (eq. 3) with ε-greedy choice, optionally replaying its
   recorded transitions (experience replay, batch sweeps) to propagate the reward faster.
 * :func:`action_categories`, :func:`avoidance_action` are §4.3's avoidance by categories of
-  (a1, a2); :func:`coordinate` and :func:`detour_action` are this project's stage 4.
+  (a1, a2); :func:`coordinate`, :func:`detour_action`, :class:`Search` and
+  :func:`forward_action` are this project's stage 4.
 """
 
 from __future__ import annotations
