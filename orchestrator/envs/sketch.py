@@ -67,6 +67,7 @@ class SketchEnv(gymnasium.Env[np.ndarray, int]):
         self.basis, self.obstacles, self.max_actions = basis, obstacles, max_actions
         self.render_mode = render_mode
         self.config = PerceptConfig()
+        self.focal_px = pinhole_focal_px(self.description.camera)
         self.vision = VisionCore(self.description, MOBILE_VISION)
         self._seq = 0
         self._taken = 0
@@ -103,11 +104,7 @@ class SketchEnv(gymnasium.Env[np.ndarray, int]):
         if cues is None:
             return np.array(_features(None) * 2, dtype=np.float32)
         target = target_percept(
-            cues,
-            self.vision.width_px,
-            self.vision.height_px,
-            self.config,
-            focal_px=pinhole_focal_px(self.description.camera),
+            cues, self.vision.width_px, self.vision.height_px, self.config, focal_px=self.focal_px
         )
         if self.basis is not None:
             expected = self.basis.expected_flow_px(action)

@@ -138,7 +138,7 @@ class SketchAgent:
         )
         expected = self.expected_flow_px(finished.primitive)
         if expected is not None:
-            frames = finished.status.duration_s / self.period_s if self.period_s > 0 else 1.0
+            frames = finished.status.duration_s / self.period_s
             self.obstacle = obstacle_percept(
                 cues, expected, self.width_px, self.config, self.obstacle, frames=frames
             )
@@ -185,9 +185,8 @@ class SketchAgent:
             categories = self.categories
             if obstacle is None or categories is None:
                 mode = "pursue"
-            searching = self.search.step(target is not None) == "drive"
-            if request.task == "coordinate" and mode == "pursue" and searching:
-                mode = "search"
+            if request.task == "coordinate" and self.search.step(target is not None) == "drive":
+                mode = "search" if mode == "pursue" else mode
             track = self.tables["track_obstacle"].values(states["track_obstacle"], True)
             pursue = self.tables["pursue"].values(states["pursue"], True)
             if mode == "avoid" and categories is not None:
