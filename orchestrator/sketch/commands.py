@@ -22,16 +22,23 @@ eval_app = typer.Typer(
 SeedOpt = Annotated[int, typer.Option(help="One seed gives one run (world texture, starts).")]
 EpisodesOpt = Annotated[int, typer.Option(help="Evaluation episodes per behaviour.")]
 ComposeOpt = Annotated[Path, typer.Option("--file", "-f", help="Compose file.")]
+InProcessOpt = Annotated[
+    bool,
+    typer.Option(
+        "--in-process",
+        help="Run the services in this process on the in-memory bus (one seed, one result).",
+    ),
+]
 
 
 def _sketch(
-    seed: int, episodes: int, file: Path, runs: Path, console: Console
+    seed: int, episodes: int, file: Path, runs: Path, console: Console, in_process: bool
 ) -> dict[str, object]:
     from orchestrator.sketch import report
     from orchestrator.sketch.run import execute
 
     run_dir = runs / f"sketch-{time.strftime('%Y%m%d-%H%M%S')}-s{seed}"
-    results = execute(file, run_dir, seed, Budget(eval_episodes=episodes), console)
+    results = execute(file, run_dir, seed, Budget(eval_episodes=episodes), console, in_process)
     summary = report.write(results, run_dir, seed, " ".join(["visuomotor", *sys.argv[1:]]))
     console.print(f"report: {run_dir / 'report.md'}")
     return summary
@@ -43,9 +50,10 @@ def run_sketch(
     episodes: EpisodesOpt = 20,
     file: ComposeOpt = DEFAULT_COMPOSE,
     runs: Annotated[Path, typer.Option(help="Folder of runs.")] = Path("runs"),
+    in_process: InProcessOpt = False,
 ) -> None:
     """Motion sketch (seed 001), stages 1–4 on the mobile robot; writes runs/<id>/report.md."""
-    summary = _sketch(seed, episodes, file, runs, Console())
+    summary = _sketch(seed, episodes, file, runs, Console(), in_process)
     Console().print_json(json.dumps(summary))
 
 
@@ -56,10 +64,11 @@ def eval_sketch(
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object last.")] = False,
     file: ComposeOpt = DEFAULT_COMPOSE,
     runs: Annotated[Path, typer.Option(help="Folder of runs.")] = Path("runs"),
+    in_process: InProcessOpt = False,
 ) -> None:
     """Learn stages 1–3 from scratch, evaluate from unseen random starts, print the metrics."""
     console = Console(stderr=as_json)
-    summary = _sketch(seed, episodes, file, runs, console)
+    summary = _sketch(seed, episodes, file, runs, console, in_process)
     if as_json:
         print(json.dumps(summary), flush=True)
     else:

@@ -56,8 +56,18 @@ class Episode:
 class Experimenter:
     """Drives one robot's experiment over the bus; handlers run in this thread via spin."""
 
-    def __init__(self, node: Node, world: str, robot: str, log: Path | None = None) -> None:
+    def __init__(
+        self,
+        node: Node,
+        world: str,
+        robot: str,
+        log: Path | None = None,
+        pump: Callable[[], None] | None = None,
+    ) -> None:
+        """``pump`` runs one round of an in-process graph (which runs this node's handlers
+        too); without it the handlers wait on the bus."""
         self.node, self.world, self.robot = node, world, robot
+        self.pump = pump
         self.log = log
         self.poses: dict[str, BodyPose] = {}
         self.sim_s = 0.0
@@ -92,7 +102,10 @@ class Experimenter:
         while not done():
             if time.monotonic() > end:
                 return False
-            self.node.spin_once(0.02)
+            if self.pump is None:
+                self.node.spin_once(0.02)
+            else:
+                self.pump()
         return True
 
     # -- fixtures and tasks --------------------------------------------------------------------

@@ -32,6 +32,8 @@ MARGIN_M = 0.35
 EVAL_SALT = 10_007
 #: The shuttle's back-and-forth travel (sim/worlds/sketch.toml).
 SHUTTLE_TRAVEL_M = 1.2
+#: The least distance from the shuttle's line to the target in coordination starts.
+SHUTTLE_CLEAR_M = 0.6
 
 
 @dataclass(frozen=True)
@@ -119,9 +121,14 @@ def coordination_start(rng: np.random.Generator) -> Start:
         if distance < 1.4:
             continue
         yaw = _bearing(base.robot_xy_m, TARGET_XY_M)
-        box = _ahead(base.robot_xy_m, yaw, distance * rng.uniform(0.4, 0.6), rng.uniform(-0.1, 0.1))
-        cross = _ahead(base.robot_xy_m, yaw, distance * 0.8, -0.6)
-        if all(_inside(p) for p in (box, cross, _ahead(base.robot_xy_m, yaw, distance * 0.8, 0.6))):
+        # The shuttle crosses at least 0.6 m before the target: a robot touching the target
+        # reaches 0.34 m back from its axis, and the shuttle's 0.2 m body must not sweep it;
+        # the box stands at least 0.35 m before the shuttle's line, out of its way.
+        along = min(distance * 0.8, distance - SHUTTLE_CLEAR_M)
+        box_along = min(distance * rng.uniform(0.4, 0.6), along - 0.35)
+        box = _ahead(base.robot_xy_m, yaw, box_along, rng.uniform(-0.1, 0.1))
+        cross = _ahead(base.robot_xy_m, yaw, along, -0.6)
+        if all(_inside(p) for p in (box, cross, _ahead(base.robot_xy_m, yaw, along, 0.6))):
             heading = yaw + rng.uniform(-0.8, 0.8)
             obstacles = {"box": (*box, 0.0, 0.0), "shuttle": (*cross, 0.15, yaw + math.pi / 2)}
             return Start(base.robot_xy_m, heading, obstacles)

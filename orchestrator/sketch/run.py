@@ -2,7 +2,9 @@
 
 The compose graph's mobile-robot processes are started by the launcher (in a thread of this
 process, each service its own process) on a zenoh router at a free loopback port, so a run
-never meets another run's bus; the model store is the run's own ``models/`` folder.
+never meets another run's bus; the model store is the run's own ``models/`` folder. With
+``--in-process`` the same services run in this process on the in-memory bus: one seed then
+gives one result (over zenoh, message timing differs from run to run).
 """
 
 from __future__ import annotations
@@ -20,12 +22,17 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from orchestrator import compose
+from orchestrator.in_process import InProcessGraph
 from orchestrator.launcher import Launcher
 from orchestrator.sketch.experiment import Experimenter
 from orchestrator.sketch.phases import Budget, SketchResults, run_sketch
 from schemas import keys
+from services.learner.service import LearnerSettings, MobileLearnerService
+from services.qlearner.service import QLearnerService, QLearnerSettings
 from services.runtime import Node, ZenohBus, zenoh_config
 from services.runtime.model_store import ModelStore
+from services.vision.service import VisionSettings, attach
+from sim.service import SimSettings
 
 WORLD, ROBOT = "sketch", "mobile"
 DEFAULT_COMPOSE = Path(__file__).resolve().parents[2] / "compose" / "process-compose.yaml"
@@ -81,8 +88,48 @@ def graph(compose_file: Path, run_dir: Path, seed: int) -> Iterator[Node]:
         log.close()
 
 
+class SketchGraph(InProcessGraph):
+    """The mobile robot's services on the in-memory bus, with compose's settings."""
+
+    def __init__(self, run_dir: Path, seed: int) -> None:
+        super().__init__(SimSettings(world=WORLD, layout="sketch", seed=seed))
+        description = self.core.description(ROBOT)
+        store = run_dir / "models"
+        vision = VisionSettings(
+            world=WORLD, robot=ROBOT, search_px=48, min_contrast_per_px=0.5, store_dir=store
+        )
+        attach(self.node("vision", ROBOT), vision, description)
+        learner = LearnerSettings(world=WORLD, robot=ROBOT, store_dir=store)
+        MobileLearnerService(self.node("learner", ROBOT), learner, description)
+        qlearner = QLearnerSettings(world=WORLD, robot=ROBOT, store_dir=store)
+        self.qlearner = QLearnerService(self.node("qlearner", ROBOT), qlearner, description)
+        self.orchestrator = self.node("orchestrator", ROBOT)
+
+
+@contextmanager
+def experimenter(
+    compose_file: Path, run_dir: Path, seed: int, in_process: bool
+) -> Iterator[Experimenter]:
+    """The experimenter on the compose graph's processes, or on the in-process graph."""
+    log = run_dir / "episodes.jsonl"
+    if not in_process:
+        with graph(compose_file, run_dir, seed) as node:
+            yield Experimenter(node, WORLD, ROBOT, log=log)
+        return
+    local = SketchGraph(run_dir, seed)
+    try:
+        yield Experimenter(local.orchestrator, WORLD, ROBOT, log=log, pump=local.pump)
+    finally:
+        local.close()
+
+
 def execute(
-    compose_file: Path, run_dir: Path, seed: int, budget: Budget, console: Console
+    compose_file: Path,
+    run_dir: Path,
+    seed: int,
+    budget: Budget,
+    console: Console,
+    in_process: bool = False,
 ) -> SketchResults:
     """The whole experiment with progress bars."""
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -92,11 +139,13 @@ def execute(
         MofNCompleteColumn(),
         TimeElapsedColumn(),
     )
-    with Progress(*columns, console=console) as bars, graph(compose_file, run_dir, seed) as node:
+    with (
+        Progress(*columns, console=console) as bars,
+        experimenter(compose_file, run_dir, seed, in_process) as ex,
+    ):
 
         def progress(name: str, total: int) -> Callable[[int], None]:
             task = bars.add_task(name, total=total)
             return lambda n: bars.advance(task, n)
 
-        experimenter = Experimenter(node, WORLD, ROBOT, log=run_dir / "episodes.jsonl")
-        return run_sketch(experimenter, ModelStore(run_dir / "models"), seed, budget, progress)
+        return run_sketch(ex, ModelStore(run_dir / "models"), seed, budget, progress)

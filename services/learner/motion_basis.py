@@ -75,6 +75,10 @@ class MotionBasis:
     k: int
     centers_px: np.ndarray
     """N×2 window centres (x, y) the flows were measured at (for figures)."""
+    noise_px: np.ndarray | None = None
+    """Per window, how far the wander's own flows strayed from the expected flow (a high
+    quantile; inf where the window often failed to match): the floor's noise, with no
+    obstacle in the arena (:func:`noise_floor_px`)."""
 
     @property
     def delta_error_px(self) -> np.ndarray:
@@ -104,6 +108,7 @@ class MotionBasis:
             error_px=self.error_px,
             k=np.array(self.k),
             centers_px=self.centers_px,
+            **({} if self.noise_px is None else {"noise_px": self.noise_px}),
         )
         return buffer.getvalue()
 
@@ -120,6 +125,7 @@ class MotionBasis:
                 error_px=data["error_px"],
                 k=int(data["k"]),
                 centers_px=data["centers_px"],
+                noise_px=data["noise_px"] if "noise_px" in data.files else None,
             )
 
 
@@ -153,3 +159,27 @@ def fit_basis(actions: list[str], mean_flows_px: np.ndarray, centers_px: np.ndar
     return MotionBasis(
         tuple(actions), p, s, et, coefficients, errors, k, np.asarray(centers_px, float)
     )
+
+
+def noise_floor_px(
+    basis: MotionBasis, samples: dict[str, list[np.ndarray]], quantile: float = 0.9
+) -> np.ndarray:
+    """Per window, the ``quantile`` of |sample − expected flow| over every sample of every
+    action (an unmatched window counts as infinitely far).
+
+    Why: stage 1 wanders an arena with no obstacles, so whatever its windows show there is the
+    floor's own noise. Windows on the far walls at the top of the view, or at an edge where
+    the matcher's search leaves the image, stood out in 30–80 % of all frames later on, and
+    their phantom obstacles hid the real ones; an obstacle must stand out beyond this floor.
+    """
+    residuals = [
+        np.nan_to_num(
+            np.linalg.norm(np.asarray(sample) - basis.expected_flow_px(action), axis=1),
+            nan=np.inf,
+        )
+        for action, flows in samples.items()
+        for sample in flows
+    ]
+    if not residuals:
+        return np.zeros(len(basis.centers_px))
+    return np.quantile(np.array(residuals), quantile, axis=0, method="higher")

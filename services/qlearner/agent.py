@@ -17,19 +17,15 @@ from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription
 from schemas.cues import VisionCues
 from schemas.tasks import TaskReport, TaskRequest
 from services.learner.motion_basis import MotionBasis
+from services.qlearner.coordination import CoordinationConfig, Coordinator
 from services.qlearner.core import (
-    Arbitration,
     Percept,
     PerceptConfig,
     QTable,
     Quantiser,
-    Search,
     Shaping,
     action_categories,
     avoidance_action,
-    coordinate,
-    detour_action,
-    forward_action,
     obstacle_percept,
     pinhole_focal_px,
     target_percept,
@@ -65,7 +61,7 @@ class SketchAgent:
         self,
         description: RobotDescription,
         config: PerceptConfig | None = None,
-        arbitration: Arbitration | None = None,
+        coordination: CoordinationConfig | None = None,
         replay_sweeps: int = 60,
     ) -> None:
         self.robot = description.robot
@@ -75,13 +71,12 @@ class SketchAgent:
         self.focal_px = pinhole_focal_px(description.camera)
         self.actions = [p.name for p in description.primitives if p.module == "drive"]
         self.config = config or PerceptConfig()
-        self.arbitration = arbitration or Arbitration()
+        self.coordination = coordination or CoordinationConfig()
         self.replay_sweeps = replay_sweeps
         self.tables = {name: QTable(len(self.actions)) for name in TABLES}
         self.basis: MotionBasis | None = None
         self.categories: np.ndarray | None = None
-        self.forward: int | None = None
-        self.search = Search()
+        self.coordinator: Coordinator | None = None
         self.driver = ActionDriver(self.robot)
         self.request: TaskRequest | None = None
         self.target_q = Quantiser.for_target(self.config)
@@ -92,7 +87,7 @@ class SketchAgent:
         self.percept_before: Percept | None = None
         self.taken = 0
         self.reward = 0.0
-        self.modes = {"pursue": 0, "detour": 0, "avoid": 0, "search": 0}
+        self.modes = {"pursue": 0, "avoid": 0, "pass": 0, "search": 0}
 
     # -- models --------------------------------------------------------------------------------
     def set_basis(self, basis: MotionBasis) -> None:
@@ -100,7 +95,7 @@ class SketchAgent:
         order = [basis.actions.index(a) for a in self.actions]
         self.basis = basis
         self.categories = action_categories(basis.coefficients[order, :2])
-        self.forward = forward_action(basis, self.actions)
+        self.coordinator = Coordinator.from_basis(basis, self.actions, self.coordination)
 
     def expected_flow_px(self, action: str) -> np.ndarray | None:
         return None if self.basis is None else self.basis.expected_flow_px(action)
@@ -116,8 +111,9 @@ class SketchAgent:
         self.obstacle_q.reset()
         self.obstacle, self.previous = None, None
         self.taken, self.reward = 0, 0.0
-        self.modes = {"pursue": 0, "detour": 0, "avoid": 0, "search": 0}
-        self.search = Search()
+        self.modes = {"pursue": 0, "avoid": 0, "pass": 0, "search": 0}
+        if self.coordinator is not None:
+            self.coordinator.reset()
         if self.request is None:
             return Output()
         return Output(command=self.driver.command(self.actions[int(self.rng.integers(25))]))
@@ -140,7 +136,13 @@ class SketchAgent:
         if expected is not None:
             frames = finished.status.duration_s / self.period_s
             self.obstacle = obstacle_percept(
-                cues, expected, self.width_px, self.config, self.obstacle, frames=frames
+                cues,
+                expected,
+                self.width_px,
+                self.config,
+                self.obstacle,
+                frames=frames,
+                noise_px=None if self.basis is None else self.basis.noise_px,
             )
         return target, self.obstacle
 
@@ -176,27 +178,15 @@ class SketchAgent:
             self.previous = (states[request.task], action)
         elif request.task == "random":
             action = int(self.rng.integers(len(self.actions)))
-        else:
-            mode = (
-                "avoid"
-                if request.task == "avoid"
-                else coordinate(target, obstacle, self.arbitration)
-            )
-            categories = self.categories
-            if obstacle is None or categories is None:
-                mode = "pursue"
-            if request.task == "coordinate" and self.search.step(target is not None) == "drive":
-                mode = "search" if mode == "pursue" else mode
+        elif request.task == "avoid" and self.categories is not None and obstacle is not None:
             track = self.tables["track_obstacle"].values(states["track_obstacle"], True)
-            pursue = self.tables["pursue"].values(states["pursue"], True)
-            if mode == "avoid" and categories is not None:
-                action = avoidance_action(track, categories, self.rng)
-            elif mode == "detour" and categories is not None:
-                action = detour_action(pursue, track, categories, self.rng)
-            elif mode == "search" and self.forward is not None:
-                action = self.forward
-            else:
-                action = self.tables["pursue"].greedy(states["pursue"], self.rng, True)
+            action = avoidance_action(track, self.categories, self.rng)
+            self.modes["avoid"] += 1
+        else:
+            action = self.tables["pursue"].greedy(states["pursue"], self.rng, True)
+            mode = "pursue"
+            if request.task == "coordinate" and self.coordinator is not None:
+                action, mode = self.coordinator.decide(target, obstacle, action)
             self.modes[mode] += 1
         if request.max_actions and self.taken >= request.max_actions:
             return Output(report=self._finish("max_actions"))

@@ -14,8 +14,7 @@
 * :class:`QTable` is one-step Q-learning (eq. 3) with ε-greedy choice, optionally replaying its
   recorded transitions (experience replay, batch sweeps) to propagate the reward faster.
 * :func:`action_categories`, :func:`avoidance_action` are §4.3's avoidance by categories of
-  (a1, a2); :func:`coordinate`, :func:`detour_action`, :class:`Search` and
-  :func:`forward_action` are this project's stage 4.
+  (a1, a2); stage 4 is in :mod:`services.qlearner.coordination`.
 """
 
 from __future__ import annotations
@@ -28,7 +27,6 @@ import numpy as np
 
 from schemas.commands import CameraInfo
 from schemas.cues import VisionCues
-from services.learner.motion_basis import MotionBasis
 
 POSITIONS = ("left", "centre", "right")
 SIZES = ("small", "medium", "large")
@@ -139,13 +137,18 @@ def candidate_cells(
     expected_px: np.ndarray,
     config: PerceptConfig,
     excluded: np.ndarray | None = None,
+    noise_px: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Boolean per window: flow unmatched or unlike the floor flow expected for the action."""
+    """Boolean per window: flow unmatched or unlike the floor flow expected for the action,
+    beyond the window's own noise floor from stage 1 where it is known (a window whose
+    floor is infinite failed too often on the bare floor to tell anything)."""
     residual = np.linalg.norm(flow_px - expected_px, axis=1)
     limit = np.maximum(
         config.residual_px, config.residual_ratio * np.linalg.norm(expected_px, axis=1)
     )
-    candidate = ~np.isfinite(residual) | (residual > limit)
+    if noise_px is not None:
+        limit = np.maximum(limit, noise_px)
+    candidate = (~np.isfinite(residual) | (residual > limit)) & np.isfinite(limit)
     if excluded is not None:
         candidate &= ~excluded
     return candidate
@@ -182,6 +185,7 @@ def obstacle_percept(
     previous: Percept | None = None,
     target_label: str = "target",
     frames: float = 1.0,
+    noise_px: np.ndarray | None = None,
 ) -> Percept | None:
     """The obstacle candidate region followed from ``previous`` (else the largest), or None.
 
@@ -202,7 +206,7 @@ def obstacle_percept(
             & (centers[:, 1] >= y)
             & (centers[:, 1] < y + h)
         )
-    mask = candidate_cells(np.asarray(cues.flow_px), expected_px, config, excluded)
+    mask = candidate_cells(np.asarray(cues.flow_px), expected_px, config, excluded, noise_px)
     rows, cols = _grid_shape(centers)
     groups = [
         g for g in _components(mask.reshape(rows, cols)) if len(g) >= config.min_obstacle_cells
@@ -511,74 +515,3 @@ def avoidance_action(
     others = np.flatnonzero(categories != categories[tracking])
     lowest = others[values[others] <= values[others].min() + 1e-12]
     return int(rng.choice(lowest))
-
-
-def detour_action(
-    pursue_values: np.ndarray,
-    track_values: np.ndarray,
-    categories: np.ndarray,
-    rng: np.random.Generator,
-) -> int:
-    """Stage 4's detour: §4.3's category Ct of the obstacle-tracking action is barred, and
-    pursuit picks its best action among the other categories (ties at random)."""
-    track = np.asarray(track_values)
-    tracking = int(rng.choice(np.flatnonzero(track >= track.max() - 1e-12)))
-    allowed = np.flatnonzero(categories != categories[tracking])
-    values = np.asarray(pursue_values)[allowed]
-    return int(rng.choice(allowed[values >= values.max() - 1e-12]))
-
-
-@dataclass(frozen=True)
-class Arbitration:
-    """Stage 4: when the obstacle in view matters more than the target."""
-
-    near_size: float = 8 / 49
-    """An obstacle covering this fraction of the windows (≈ 0.6 m away) …"""
-    centre_band: float = 0.25
-    """… within this distance of the image centre (fraction of the width) is in the way."""
-    touch_size: float = 20 / 49
-    """An obstacle this large (≈ 0.4 m away) is in the way wherever it is."""
-
-
-def forward_action(basis: MotionBasis, actions: list[str]) -> int:
-    """The action that drives straight ahead, from its expected floor flow alone: the camera
-    looks forward and down, so driving forward moves the floor down the image and turning
-    moves it sideways (largest mean downward flow less the mean sideways flow)."""
-    scores = []
-    for action in actions:
-        flow = basis.expected_flow_px(action)
-        scores.append(float(flow[:, 1].mean()) - abs(float(flow[:, 0].mean())))
-    return int(np.argmax(scores))
-
-
-@dataclass
-class Search:
-    """Stage 4's search for a target out of view: pursuit's own lost-state actions (a turn
-    towards where it was last seen) for ``turn_actions`` decisions, then ``drive_actions``
-    straight ahead, and again. Why: a target hidden behind an obstacle stays hidden however
-    long the robot turns; only a new viewpoint shows it (pursuit alone reached 0 of 20 such
-    starts)."""
-
-    turn_actions: int = 16
-    drive_actions: int = 6
-    lost_for: int = 0
-
-    def step(self, seen: bool) -> str:
-        """ "pursue" while the target is seen, else "turn" or "drive"."""
-        if seen:
-            self.lost_for = 0
-            return "pursue"
-        self.lost_for = self.lost_for % (self.turn_actions + self.drive_actions) + 1
-        return "turn" if self.lost_for <= self.turn_actions else "drive"
-
-
-def coordinate(target: Percept | None, obstacle: Percept | None, rule: Arbitration) -> str:
-    """ "avoid" (§4.3) when an obstacle is very near, "detour" when it is near and ahead,
-    else "pursue". A target about to be touched wins: the last approach is not interrupted.
-    """
-    if obstacle is None or (target is not None and target.touching):
-        return "pursue"
-    if obstacle.size_frac >= rule.touch_size:
-        return "avoid"
-    ahead = abs(obstacle.x_frac - 0.5) <= rule.centre_band
-    return "detour" if ahead and obstacle.size_frac >= rule.near_size else "pursue"

@@ -1,4 +1,4 @@
-"""Q-learning, state quantisation, obstacle candidates, categories and arbitration."""
+"""Q-learning, state quantisation, obstacle candidates and §4.3's avoidance categories."""
 
 from __future__ import annotations
 
@@ -6,24 +6,19 @@ import numpy as np
 
 from schemas.commands import CameraInfo
 from schemas.cues import Blob, TrackedTarget, VisionCues
-from services.learner.motion_basis import fit_basis
 from services.qlearner.core import (
     LOST_LEFT,
     LOST_RIGHT,
-    Arbitration,
     Percept,
     PerceptConfig,
     QTable,
     Quantiser,
-    Search,
     Shaping,
     action_categories,
     avoidance_action,
+    candidate_cells,
     coarse_state,
-    coordinate,
     describe_visual_state,
-    detour_action,
-    forward_action,
     obstacle_percept,
     pinhole_focal_px,
     potential,
@@ -202,22 +197,16 @@ def test_an_obstacle_that_stops_standing_out_is_followed_by_its_flow_then_droppe
     assert obstacle_percept(_cues(leaving), leaving, 160, CONFIG, seen, frames=2.0) is None
 
 
-def test_search_turns_then_drives_then_turns_again() -> None:
-    search = Search(turn_actions=3, drive_actions=2)
-    steps = [search.step(False) for _ in range(7)]
-    assert steps == ["turn", "turn", "turn", "drive", "drive", "turn", "turn"]
-    assert search.step(True) == "pursue"
-    assert search.step(False) == "turn"
-
-
-def test_forward_is_the_action_that_moves_the_floor_down_the_image() -> None:
-    """Synthetic basis: a turn flows sideways, driving flows down (forward) or up (back)."""
-    actions = ["left", "back", "forward", "right"]
-    down = np.tile([0.0, 1.0], (49, 1)) * (1 + CENTERS[:, 1:] / 100)
-    side = np.tile([1.0, 0.0], (49, 1))
-    flows = np.stack([-2 * side, -1.5 * down, 1.5 * down, 2 * side])
-    basis = fit_basis(actions, flows, CENTERS)
-    assert actions[forward_action(basis, actions)] == "forward"
+def test_a_window_stands_out_only_beyond_its_own_noise_floor() -> None:
+    expected = np.zeros((49, 2))
+    observed = np.tile([2.5, 0.0], (49, 1))  # 2.5 px everywhere: above the 1.5 px limit
+    observed[7] = np.nan
+    noise = np.zeros(49)
+    noise[3], noise[7] = 3.0, np.inf  # a noisy window and one that often failed in stage 1
+    plain = candidate_cells(observed, expected, CONFIG)
+    floored = candidate_cells(observed, expected, CONFIG, noise_px=noise)
+    assert plain.all()
+    assert not floored[3] and not floored[7] and floored.sum() == 47
 
 
 def test_the_target_blob_is_not_an_obstacle() -> None:
@@ -240,20 +229,3 @@ def test_avoidance_leaves_the_tracking_category() -> None:
     assert categories[chosen] != categories[15]
     others = np.flatnonzero(categories != categories[15])
     assert values[chosen] == values[others].min()
-
-
-def test_a_detour_bars_the_tracking_category_and_lets_pursuit_choose() -> None:
-    categories = np.array([0, 0, 1, 1, 2, 2, 3, 3])
-    track = np.array([0.0, 0.1, 0.9, 0.2, 0.0, 0.0, 0.1, 0.0])  # heading at it: category 1
-    pursue = np.array([0.1, 0.2, 1.0, 0.8, 0.3, 0.0, 0.5, 0.4])  # pursuit would go there too
-    assert detour_action(pursue, track, categories, np.random.default_rng(0)) == 6
-
-
-def test_arbitration_avoids_only_what_is_near_and_ahead() -> None:
-    rule = Arbitration()
-    target = Percept(0.5, 0.2)
-    assert coordinate(target, None, rule) == "pursue"
-    assert coordinate(target, Percept(0.5, 10 / 49), rule) == "detour"
-    assert coordinate(target, Percept(0.95, 10 / 49), rule) == "pursue"
-    assert coordinate(target, Percept(0.95, 25 / 49), rule) == "avoid"
-    assert coordinate(Percept(0.5, 0.5, touching=True), Percept(0.5, 25 / 49), rule) == "pursue"

@@ -1,0 +1,47 @@
+"""A scenario's services in one process on the in-memory bus, stepped in turn by one thread.
+
+The same service adapters as the compose graph, so an experiment runs deterministically and
+with no zenoh (tests; ``--in-process``). The sim's lockstep clock is the count of rounds, not
+the wall clock: a brain busy for one long round (the humanoid learner training its maps: 9 s
+on an idle core, more under load, against the sim's 10 s silent timeout) is not silent, so
+whether a safe hold comes in between no longer depends on how loaded the machine is; with the
+wall clock the same seed gave approach baselines 0.05–0.1 apart.
+"""
+
+from __future__ import annotations
+
+from services.runtime import MemoryBroker, MemoryBus, Node
+from sim.service import SimService, SimSettings, build_core
+
+ROUND_S = 0.001
+"""One round on the sim's lockstep clock (its 10 s silent timeout: 10 k rounds)."""
+
+
+class InProcessGraph:
+    """The sim of ``sim_settings`` on a fresh broker; a scenario adds its brains' nodes."""
+
+    def __init__(self, sim_settings: SimSettings) -> None:
+        self.broker = MemoryBroker()
+        self.world = sim_settings.world
+        self.nodes: list[Node] = []
+        self.rounds = 0
+        self.core = build_core(sim_settings, wall_clock_s=lambda: self.rounds * ROUND_S)
+        self.sim = SimService(self.node("sim", "all"), self.core)
+
+    def node(self, service: str, robot: str) -> Node:
+        """A new service instance on this graph's bus."""
+        made = Node(MemoryBus(self.broker), service, robot, self.world)
+        self.nodes.append(made)
+        return made
+
+    def pump(self) -> None:
+        """One round: the sim ticks once if it may, then every service handles what arrived."""
+        self.rounds += 1
+        self.sim.run_once(wait_s=0.0)
+        for node in self.nodes[1:]:
+            node.drain()
+
+    def close(self) -> None:
+        for node in self.nodes:
+            node.close()
+        self.core.close()
