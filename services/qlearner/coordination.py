@@ -71,6 +71,16 @@ class CoordinationConfig:
     box, so at any distance its path covers about one box width either side of the box."""
     pass_actions: int = 6
     """Actions straight ahead after an avoidance (≈ 0.3 m: past a 0.2 m box)."""
+    back_off_actions: int = 3
+    """Backing off from an obstacle that fills the view is tried this many times in a row,
+    then the robot turns: one pinned against a wall behind it sees the whole view stand out
+    (it expects the floor to move and nothing moves) and backed off for the rest of the
+    episode."""
+    clear_decisions: int = 2
+    """An avoidance goes on until the obstacle has been out of the way this many decisions in
+    a row, turning to the side it chose first: its windows flicker (a static box flows like
+    the floor while the robot turns), and deciding afresh each time turned the robot back
+    and forth in front of the box."""
     approach_weight: float = 2.0
     """How much an avoidance action is penalised per pixel it moves the obstacle down the
     image (towards the robot)."""
@@ -97,17 +107,22 @@ def in_the_way(percept: Percept | None, columns: int, config: CoordinationConfig
 
 
 def avoiding_action(
-    flows_px: np.ndarray, percept: Percept, columns: int, config: CoordinationConfig
+    flows_px: np.ndarray,
+    percept: Percept,
+    config: CoordinationConfig,
+    side: float = 0.0,
+    back_off: bool = True,
 ) -> int:
-    """The action whose expected flow moves the obstacle's windows outwards (away from the
-    centre column, on the obstacle's side) the most, less ``approach_weight`` per pixel it
-    moves them down the image; when the obstacle fills the view, the one moving it up most
-    (backing off). ``flows_px`` is (actions, windows, 2), from stage 1's basis."""
+    """The action whose expected flow moves the obstacle's windows outwards (towards
+    ``side``, +1 right, −1 left; 0: the side the obstacle is on) the most, less
+    ``approach_weight`` per pixel it moves them down the image; when the obstacle fills the
+    view (and ``back_off``), the one moving it up most (backing off). ``flows_px`` is
+    (actions, windows, 2), from stage 1's basis."""
     cells = sorted(percept.cells)
     mean = flows_px[:, cells].mean(axis=1)
-    if percept.touching or percept.size_frac >= config.back_off_from:
+    if back_off and (percept.touching or percept.size_frac >= config.back_off_from):
         return int(np.argmin(mean[:, 1]))
-    side = 1.0 if percept.x_frac >= 0.5 else -1.0
+    side = side or (1.0 if percept.x_frac >= 0.5 else -1.0)
     outward = np.minimum(side * mean[:, 0], config.outward_cap_px)
     score = outward - config.approach_weight * np.maximum(mean[:, 1], 0.0)
     best = np.flatnonzero(score >= score.max() - 1e-9)
@@ -127,6 +142,11 @@ class Coordinator:
     config: CoordinationConfig = field(default_factory=CoordinationConfig)
     search: Search = field(default_factory=Search)
     passing: int = 0
+    side: float = 0.0
+    """+1 / −1 while avoiding (the side the obstacle is pushed to), 0 otherwise."""
+    clear_for: int = 0
+    avoid_action: int = 0
+    backed_off: int = 0
 
     @classmethod
     def from_basis(
@@ -138,18 +158,35 @@ class Coordinator:
 
     def reset(self) -> None:
         """A new episode."""
-        self.search, self.passing = Search(), 0
+        self.search, self.passing, self.side, self.clear_for = Search(), 0, 0.0, 0
+        self.backed_off = 0
 
     def decide(
         self, target: Percept | None, obstacle: Percept | None, pursue: int
     ) -> tuple[int, str]:
         """``pursue`` is pursuit's greedy action for the target's state."""
         touching = target is not None and target.touching
-        if not touching and in_the_way(obstacle, self.columns, self.config):
+        if touching:
+            self.passing, self.side = 0, 0.0
+        elif in_the_way(obstacle, self.columns, self.config):
             assert obstacle is not None
-            self.passing = self.config.pass_actions
-            return avoiding_action(self.flows_px, obstacle, self.columns, self.config), "avoid"
-        if self.passing > 0 and not touching:
+            self.side = self.side or (1.0 if obstacle.x_frac >= 0.5 else -1.0)
+            self.clear_for, self.passing = 0, self.config.pass_actions
+            full = obstacle.touching or obstacle.size_frac >= self.config.back_off_from
+            self.backed_off = self.backed_off + 1 if full else 0
+            may_back_off = self.backed_off <= self.config.back_off_actions
+            self.avoid_action = avoiding_action(
+                self.flows_px, obstacle, self.config, self.side, may_back_off
+            )
+            if not may_back_off and self.backed_off >= 2 * self.config.back_off_actions:
+                self.backed_off = 0
+            return self.avoid_action, "avoid"
+        elif self.side:
+            self.clear_for += 1
+            if self.clear_for < self.config.clear_decisions:
+                return self.avoid_action, "avoid"
+            self.side = 0.0
+        if self.passing > 0:
             self.passing -= 1
             return self.forward, "pass"
         if self.search.step(target is not None) == "drive":

@@ -63,19 +63,30 @@ def test_avoidance_turns_away_from_the_obstacle_side_and_backs_off_at_contact() 
     left = _block(range(2, 5), range(2, 4))
     # Away from the right means moving its windows further right: a left turn, the slow one
     # (the spin moves them as far out within the cap, and faster).
-    assert ACTIONS[avoiding_action(FLOWS, right, 7, CONFIG)] == "left"
-    assert ACTIONS[avoiding_action(FLOWS, left, 7, CONFIG)] == "right"
+    assert ACTIONS[avoiding_action(FLOWS, right, CONFIG)] == "left"
+    assert ACTIONS[avoiding_action(FLOWS, left, CONFIG)] == "right"
+    assert ACTIONS[avoiding_action(FLOWS, left, CONFIG, side=1.0)] == "left"  # a side kept
     touching = _block(range(0, 7), range(0, 7), touching=True)
-    assert ACTIONS[avoiding_action(FLOWS, touching, 7, CONFIG)] == "back"
+    assert ACTIONS[avoiding_action(FLOWS, touching, CONFIG)] == "back"
 
 
 def test_the_coordinator_avoids_then_passes_then_pursues() -> None:
-    coordinator = Coordinator(FLOWS, 7, forward=2, config=CoordinationConfig(pass_actions=2))
+    config = CoordinationConfig(pass_actions=2, clear_decisions=2)
+    coordinator = Coordinator(FLOWS, 7, forward=2, config=config)
     target, pursue = Percept(0.5, 0.1), 0
-    ahead = _block(range(1, 4), range(3, 5))
-    modes = [coordinator.decide(target, ahead, pursue)[1]]
-    modes += [coordinator.decide(target, None, pursue)[1] for _ in range(3)]
-    assert modes == ["avoid", "pass", "pass", "pursue"]
+    ahead = _block(range(1, 4), range(3, 5))  # right of centre: pushed further right
+    left_of_centre = _block(range(1, 4), range(2, 4))
+    decided = [coordinator.decide(target, ahead, pursue)]
+    decided.append(coordinator.decide(target, left_of_centre, pursue))  # it keeps its side
+    decided += [coordinator.decide(target, None, pursue) for _ in range(4)]
+    assert [mode for _, mode in decided] == ["avoid", "avoid", "avoid", "pass", "pass", "pursue"]
+    assert {ACTIONS[action] for action, _ in decided[:3]} == {"left"}
+    # Pinned (the view stands out whatever it does), it backs off only so many times, then
+    # turns for as long again, then backs off again.
+    coordinator.reset()
+    full = _block(range(0, 7), range(0, 7), touching=True)
+    pinned = [ACTIONS[coordinator.decide(target, full, pursue)[0]] for _ in range(7)]
+    assert pinned[:3] == ["back"] * 3 and "back" not in pinned[3:6] and pinned[6] == "back"
     # A target about to be touched is not given up for an obstacle.
     near = Percept(0.5, 0.6, touching=True)
     assert coordinator.decide(near, ahead, pursue) == (pursue, "pursue")
