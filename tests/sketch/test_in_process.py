@@ -1,0 +1,36 @@
+"""The sketch's services in one process (``--in-process``): stage 1 runs over the in-memory
+bus, and one seed gives one result."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from orchestrator.sketch.experiment import Experimenter, Start
+from orchestrator.sketch.run import ROBOT, WORLD, SketchGraph
+from services.learner.motion_basis import MotionBasis
+from services.learner.service import BASIS_MODEL
+from services.runtime.model_store import ModelStore
+
+
+def _wander(run_dir: Path, seed: int) -> MotionBasis:
+    graph = SketchGraph(run_dir, seed)
+    try:
+        ex = Experimenter(graph.orchestrator, WORLD, ROBOT, pump=graph.pump)
+        ex.place(Start((-1.0, 0.0), 0.0))
+        report = ex.wander(50, seed, lambda _: None)
+        assert report.finished and report.metrics["K"] >= 1
+    finally:
+        graph.close()
+    payload = ModelStore(run_dir / "models").latest(ROBOT, BASIS_MODEL)
+    assert payload is not None
+    return MotionBasis.from_bytes(payload)
+
+
+def test_stage_one_in_process_is_the_same_for_the_same_seed(tmp_path: Path) -> None:
+    first = _wander(tmp_path / "a", 3)
+    again = _wander(tmp_path / "b", 3)
+    assert first.noise_px is not None and np.isfinite(first.noise_px).any()
+    np.testing.assert_array_equal(first.flows_px, again.flows_px)
+    np.testing.assert_array_equal(first.noise_px, again.noise_px)
