@@ -114,7 +114,7 @@ class SketchEnv(gymnasium.Env[np.ndarray, int]):
                 self.vision.width_px,
                 self.config,
                 self._obstacle,
-                noise_px=self.basis.noise_px,
+                noise_px=self.basis.noise_floor_px(action),
             )
         return np.array(_features(target) + _features(self._obstacle), dtype=np.float32)
 

@@ -142,7 +142,7 @@ class SketchAgent:
                 self.config,
                 self.obstacle,
                 frames=frames,
-                noise_px=None if self.basis is None else self.basis.noise_px,
+                noise_px=self.basis.noise_floor_px(finished.primitive),
             )
         return target, self.obstacle
 

@@ -73,9 +73,9 @@ class CoordinationConfig:
     """Actions straight ahead after an avoidance (≈ 0.3 m: past a 0.2 m box)."""
     back_off_actions: int = 3
     """Backing off from an obstacle that fills the view is tried this many times in a row,
-    then the robot turns: one pinned against a wall behind it sees the whole view stand out
-    (it expects the floor to move and nothing moves) and backed off for the rest of the
-    episode."""
+    then driving ahead as many, and again: a robot pinned against a wall behind it sees the
+    whole view stand out (it expects the floor to move and nothing moves), and backing off
+    or turning on the spot held it there for the rest of the episode."""
     clear_decisions: int = 2
     """An avoidance goes on until the obstacle has been out of the way this many decisions in
     a row, turning to the side it chose first: its windows flicker (a static box flows like
@@ -107,20 +107,16 @@ def in_the_way(percept: Percept | None, columns: int, config: CoordinationConfig
 
 
 def avoiding_action(
-    flows_px: np.ndarray,
-    percept: Percept,
-    config: CoordinationConfig,
-    side: float = 0.0,
-    back_off: bool = True,
+    flows_px: np.ndarray, percept: Percept, config: CoordinationConfig, side: float = 0.0
 ) -> int:
     """The action whose expected flow moves the obstacle's windows outwards (towards
     ``side``, +1 right, −1 left; 0: the side the obstacle is on) the most, less
     ``approach_weight`` per pixel it moves them down the image; when the obstacle fills the
-    view (and ``back_off``), the one moving it up most (backing off). ``flows_px`` is
-    (actions, windows, 2), from stage 1's basis."""
+    view, the one moving it up most (backing off). ``flows_px`` is (actions, windows, 2), from
+    stage 1's basis."""
     cells = sorted(percept.cells)
     mean = flows_px[:, cells].mean(axis=1)
-    if back_off and (percept.touching or percept.size_frac >= config.back_off_from):
+    if percept.touching or percept.size_frac >= config.back_off_from:
         return int(np.argmin(mean[:, 1]))
     side = side or (1.0 if percept.x_frac >= 0.5 else -1.0)
     outward = np.minimum(side * mean[:, 0], config.outward_cap_px)
@@ -173,13 +169,12 @@ class Coordinator:
             self.side = self.side or (1.0 if obstacle.x_frac >= 0.5 else -1.0)
             self.clear_for, self.passing = 0, self.config.pass_actions
             full = obstacle.touching or obstacle.size_frac >= self.config.back_off_from
-            self.backed_off = self.backed_off + 1 if full else 0
-            may_back_off = self.backed_off <= self.config.back_off_actions
-            self.avoid_action = avoiding_action(
-                self.flows_px, obstacle, self.config, self.side, may_back_off
+            self.backed_off = (
+                self.backed_off % (2 * self.config.back_off_actions) + 1 if full else 0
             )
-            if not may_back_off and self.backed_off >= 2 * self.config.back_off_actions:
-                self.backed_off = 0
+            if self.backed_off > self.config.back_off_actions:
+                return self.forward, "avoid"
+            self.avoid_action = avoiding_action(self.flows_px, obstacle, self.config, self.side)
             return self.avoid_action, "avoid"
         elif self.side:
             self.clear_for += 1

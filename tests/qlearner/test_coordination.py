@@ -82,11 +82,11 @@ def test_the_coordinator_avoids_then_passes_then_pursues() -> None:
     assert [mode for _, mode in decided] == ["avoid", "avoid", "avoid", "pass", "pass", "pursue"]
     assert {ACTIONS[action] for action, _ in decided[:3]} == {"left"}
     # Pinned (the view stands out whatever it does), it backs off only so many times, then
-    # turns for as long again, then backs off again.
+    # drives ahead as many, then backs off again.
     coordinator.reset()
     full = _block(range(0, 7), range(0, 7), touching=True)
     pinned = [ACTIONS[coordinator.decide(target, full, pursue)[0]] for _ in range(7)]
-    assert pinned[:3] == ["back"] * 3 and "back" not in pinned[3:6] and pinned[6] == "back"
+    assert pinned == ["back"] * 3 + ["forward"] * 3 + ["back"]
     # A target about to be touched is not given up for an obstacle.
     near = Percept(0.5, 0.6, touching=True)
     assert coordinator.decide(near, ahead, pursue) == (pursue, "pursue")
