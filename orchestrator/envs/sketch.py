@@ -109,12 +109,7 @@ class SketchEnv(gymnasium.Env[np.ndarray, int]):
         if self.basis is not None:
             expected = self.basis.expected_flow_px(action)
             self._obstacle = obstacle_percept(
-                cues,
-                expected,
-                self.vision.width_px,
-                self.config,
-                self._obstacle,
-                noise_px=self.basis.noise_floor_px(action),
+                cues, expected, self.vision.width_px, self.config, self._obstacle
             )
         return np.array(_features(target) + _features(self._obstacle), dtype=np.float32)
 

@@ -41,7 +41,7 @@ class Budget:
     """How much experience each stage gets; the defaults fit the 10-minute goal."""
 
     wander_actions: int = 400
-    pursuit_episodes: int = 80
+    pursuit_episodes: int = 120
     pursuit_min_s: float = 10.0
     """An easy mission's time limit; it grows with the difficulty up to ``pursuit_max_s``."""
     pursuit_max_s: float = 30.0

@@ -7,7 +7,6 @@ taken while the action runs at speed), so it matches what a brain later sees whe
 
 from __future__ import annotations
 
-import dataclasses
 from collections import defaultdict
 
 import numpy as np
@@ -15,7 +14,7 @@ import numpy as np
 from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription
 from schemas.cues import VisionCues
 from schemas.tasks import TaskRequest
-from services.learner.motion_basis import MotionBasis, fit_basis, lmeds_mean, noise_floor_px
+from services.learner.motion_basis import MotionBasis, fit_basis, lmeds_mean
 from services.runtime.action_driver import ActionDriver, Finished
 
 
@@ -74,5 +73,4 @@ class WanderLearner:
             lmeds_mean(np.array(self.samples[a])) if self.samples[a] else np.zeros(shape)
             for a in self.actions
         ]
-        basis = fit_basis(self.actions, np.array(means), self.centers_px)
-        return dataclasses.replace(basis, noise_px=noise_floor_px(basis, self.samples))
+        return fit_basis(self.actions, np.array(means), self.centers_px)

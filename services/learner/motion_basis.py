@@ -75,10 +75,6 @@ class MotionBasis:
     k: int
     centers_px: np.ndarray
     """N×2 window centres (x, y) the flows were measured at (for figures)."""
-    noise_px: np.ndarray | None = None
-    """Per action and window (actions × N), how far the wander's own flows strayed from the
-    expected flow (a high quantile; inf where the window often failed to match): the floor's
-    noise, with no obstacle in the arena (:func:`noise_floor_px`)."""
 
     @property
     def delta_error_px(self) -> np.ndarray:
@@ -90,12 +86,6 @@ class MotionBasis:
         i = self.actions.index(action)
         flat = self.coefficients[i, : self.k] @ self.components[: self.k]
         return flat.reshape(-1, 2)
-
-    def noise_floor_px(self, action: str) -> np.ndarray | None:
-        """The noise floor of ``action``'s windows (N), None for a basis without one."""
-        if self.noise_px is None:
-            return None
-        return self.noise_px[self.actions.index(action)]
 
     def action_coefficients(self) -> np.ndarray:
         """(a1, a2, …, aK) per action (actions × K)."""
@@ -114,7 +104,6 @@ class MotionBasis:
             error_px=self.error_px,
             k=np.array(self.k),
             centers_px=self.centers_px,
-            **({} if self.noise_px is None else {"noise_px": self.noise_px}),
         )
         return buffer.getvalue()
 
@@ -131,7 +120,6 @@ class MotionBasis:
                 error_px=data["error_px"],
                 k=int(data["k"]),
                 centers_px=data["centers_px"],
-                noise_px=data["noise_px"] if "noise_px" in data.files else None,
             )
 
 
@@ -165,26 +153,3 @@ def fit_basis(actions: list[str], mean_flows_px: np.ndarray, centers_px: np.ndar
     return MotionBasis(
         tuple(actions), p, s, et, coefficients, errors, k, np.asarray(centers_px, float)
     )
-
-
-def noise_floor_px(
-    basis: MotionBasis, samples: dict[str, list[np.ndarray]], quantile: float = 0.9
-) -> np.ndarray:
-    """Per action and window, the ``quantile`` of |sample − expected flow| over the action's
-    samples (an unmatched window counts as infinitely far); inf for an action never tried.
-
-    Why: stage 1 wanders an arena with no obstacles, so whatever its windows show there is the
-    floor's own noise. Windows on the far walls at the top of the view, or at an edge where a
-    quick turn's flow leaves the matcher's search, stood out in 30–80 % of all frames later
-    on, and their phantom obstacles hid the real ones; an obstacle must stand out beyond this.
-    """
-    floors = np.full((len(basis.actions), len(basis.centers_px)), np.inf)
-    for i, action in enumerate(basis.actions):
-        flows = samples.get(action, [])
-        if not flows:
-            continue
-        residuals = np.linalg.norm(np.asarray(flows) - basis.expected_flow_px(action), axis=2)
-        floors[i] = np.quantile(
-            np.nan_to_num(residuals, nan=np.inf), quantile, axis=0, method="higher"
-        )
-    return floors

@@ -136,13 +136,7 @@ class SketchAgent:
         if expected is not None:
             frames = finished.status.duration_s / self.period_s
             self.obstacle = obstacle_percept(
-                cues,
-                expected,
-                self.width_px,
-                self.config,
-                self.obstacle,
-                frames=frames,
-                noise_px=self.basis.noise_floor_px(finished.primitive),
+                cues, expected, self.width_px, self.config, self.obstacle, frames=frames
             )
         return target, self.obstacle
 

@@ -137,18 +137,13 @@ def candidate_cells(
     expected_px: np.ndarray,
     config: PerceptConfig,
     excluded: np.ndarray | None = None,
-    noise_px: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Boolean per window: flow unmatched or unlike the floor flow expected for the action,
-    beyond the window's own noise floor from stage 1 where it is known (a window whose
-    floor is infinite failed too often on the bare floor to tell anything)."""
+    """Boolean per window: flow unmatched or unlike the floor flow expected for the action."""
     residual = np.linalg.norm(flow_px - expected_px, axis=1)
     limit = np.maximum(
         config.residual_px, config.residual_ratio * np.linalg.norm(expected_px, axis=1)
     )
-    if noise_px is not None:
-        limit = np.maximum(limit, noise_px)
-    candidate = (~np.isfinite(residual) | (residual > limit)) & np.isfinite(limit)
+    candidate = ~np.isfinite(residual) | (residual > limit)
     if excluded is not None:
         candidate &= ~excluded
     return candidate
@@ -185,7 +180,6 @@ def obstacle_percept(
     previous: Percept | None = None,
     target_label: str = "target",
     frames: float = 1.0,
-    noise_px: np.ndarray | None = None,
 ) -> Percept | None:
     """The obstacle candidate region followed from ``previous`` (else the largest), or None.
 
@@ -206,7 +200,7 @@ def obstacle_percept(
             & (centers[:, 1] >= y)
             & (centers[:, 1] < y + h)
         )
-    mask = candidate_cells(np.asarray(cues.flow_px), expected_px, config, excluded, noise_px)
+    mask = candidate_cells(np.asarray(cues.flow_px), expected_px, config, excluded)
     rows, cols = _grid_shape(centers)
     groups = [
         g for g in _components(mask.reshape(rows, cols)) if len(g) >= config.min_obstacle_cells

@@ -1,19 +1,10 @@
-"""Stage 1 on synthetic flows: LMedS averaging, the SVD basis, the 1-pixel rule for K and each
-window's noise floor."""
+"""Stage 1 on synthetic flows: LMedS averaging, the SVD basis and the 1-pixel rule for K."""
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
-from services.learner.motion_basis import (
-    MotionBasis,
-    choose_k,
-    fit_basis,
-    lmeds_mean,
-    noise_floor_px,
-)
+from services.learner.motion_basis import MotionBasis, choose_k, fit_basis, lmeds_mean
 
 GRID = np.stack(np.meshgrid(np.linspace(-1, 1, 7), np.linspace(-1, 1, 7)), axis=-1).reshape(-1, 2)
 
@@ -69,29 +60,3 @@ def test_choose_k_and_round_trip() -> None:
     again = MotionBasis.from_bytes(basis.to_bytes())
     assert again.actions == basis.actions and again.k == basis.k
     np.testing.assert_allclose(again.coefficients, basis.coefficients)
-    assert again.noise_px is None
-    noisy = dataclasses.replace(basis, noise_px=np.arange(25 * 49.0).reshape(25, 49))
-    np.testing.assert_array_equal(MotionBasis.from_bytes(noisy.to_bytes()).noise_px, noisy.noise_px)
-
-
-def test_noise_floor_is_each_windows_own_spread_and_infinite_where_it_failed() -> None:
-    rng = np.random.default_rng(2)
-    actions = ["turn", "drive", "never"]
-    means = np.stack([_rotation() * 3.0, _translation() * 6.0, _rotation() * 0.0])
-    basis = fit_basis(actions, means, GRID)
-    samples: dict[str, list[np.ndarray]] = {"turn": [], "drive": []}
-    for i, action in enumerate(samples):
-        for _ in range(40):
-            sample = means[i] + rng.normal(0.0, 0.1, (49, 2))
-            sample[10] += rng.normal(0.0, 2.0, 2)  # a window with a noisy view
-            samples[action].append(sample)
-    for sample in samples["turn"][:20]:
-        sample[20] = np.nan  # a window the turn's flow often leaves
-    floor = noise_floor_px(basis, samples)
-    assert floor.shape == (3, 49)
-    assert floor[:2, 0].max() < 0.5 and floor[:2, 10].min() > 2.0
-    assert np.isinf(floor[0, 20]) and floor[1, 20] < 0.5  # only for the turn
-    assert np.isinf(floor[2]).all()  # an action never tried tells nothing
-    with_floor = dataclasses.replace(basis, noise_px=floor)
-    np.testing.assert_array_equal(with_floor.noise_floor_px("drive"), floor[1])
-    assert basis.noise_floor_px("drive") is None

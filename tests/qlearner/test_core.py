@@ -16,7 +16,6 @@ from services.qlearner.core import (
     Shaping,
     action_categories,
     avoidance_action,
-    candidate_cells,
     coarse_state,
     describe_visual_state,
     obstacle_percept,
@@ -195,18 +194,6 @@ def test_an_obstacle_that_stops_standing_out_is_followed_by_its_flow_then_droppe
     assert obstacle_percept(_cues(still), still, 160, CONFIG, held) is None
     leaving = np.tile([60.0, 0.0], (49, 1))  # turned out of the image: gone at once
     assert obstacle_percept(_cues(leaving), leaving, 160, CONFIG, seen, frames=2.0) is None
-
-
-def test_a_window_stands_out_only_beyond_its_own_noise_floor() -> None:
-    expected = np.zeros((49, 2))
-    observed = np.tile([2.5, 0.0], (49, 1))  # 2.5 px everywhere: above the 1.5 px limit
-    observed[7] = np.nan
-    noise = np.zeros(49)
-    noise[3], noise[7] = 3.0, np.inf  # a noisy window and one that often failed in stage 1
-    plain = candidate_cells(observed, expected, CONFIG)
-    floored = candidate_cells(observed, expected, CONFIG, noise_px=noise)
-    assert plain.all()
-    assert not floored[3] and not floored[7] and floored.sum() == 47
 
 
 def test_the_target_blob_is_not_an_obstacle() -> None:

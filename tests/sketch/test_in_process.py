@@ -31,6 +31,5 @@ def _wander(run_dir: Path, seed: int) -> MotionBasis:
 def test_stage_one_in_process_is_the_same_for_the_same_seed(tmp_path: Path) -> None:
     first = _wander(tmp_path / "a", 3)
     again = _wander(tmp_path / "b", 3)
-    assert first.noise_px is not None and np.isfinite(first.noise_px).any()
     np.testing.assert_array_equal(first.flows_px, again.flows_px)
-    np.testing.assert_array_equal(first.noise_px, again.noise_px)
+    np.testing.assert_array_equal(first.coefficients, again.coefficients)
