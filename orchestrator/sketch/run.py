@@ -22,6 +22,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from orchestrator import compose
+from orchestrator.envs.sketch import MOBILE_VISION
 from orchestrator.in_process import InProcessGraph
 from orchestrator.launcher import Launcher
 from orchestrator.sketch.experiment import Experimenter
@@ -89,20 +90,21 @@ def graph(compose_file: Path, run_dir: Path, seed: int) -> Iterator[Node]:
 
 
 class SketchGraph(InProcessGraph):
-    """The mobile robot's services on the in-memory bus, with compose's settings."""
+    """The mobile robot's services on the in-memory bus, with compose's vision tuning
+    (the gym env's ``MOBILE_VISION``)."""
 
     def __init__(self, run_dir: Path, seed: int) -> None:
         super().__init__(SimSettings(world=WORLD, layout="sketch", seed=seed))
         description = self.core.description(ROBOT)
         store = run_dir / "models"
         vision = VisionSettings(
-            world=WORLD, robot=ROBOT, search_px=48, min_contrast_per_px=0.5, store_dir=store
+            world=WORLD, robot=ROBOT, store_dir=store, **MOBILE_VISION.model_dump()
         )
         attach(self.node("vision", ROBOT), vision, description)
         learner = LearnerSettings(world=WORLD, robot=ROBOT, store_dir=store)
         MobileLearnerService(self.node("learner", ROBOT), learner, description)
         qlearner = QLearnerSettings(world=WORLD, robot=ROBOT, store_dir=store)
-        self.qlearner = QLearnerService(self.node("qlearner", ROBOT), qlearner, description)
+        QLearnerService(self.node("qlearner", ROBOT), qlearner, description)
         self.orchestrator = self.node("orchestrator", ROBOT)
 
 

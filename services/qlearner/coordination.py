@@ -84,8 +84,6 @@ class CoordinationConfig:
     approach_weight: float = 2.0
     """How much an avoidance action is penalised per pixel it moves the obstacle down the
     image (towards the robot)."""
-    back_off_from: float = 1.0
-    """An obstacle covering this fraction of the windows is backed away from, not turned from."""
     outward_cap_px: float = 4.0
     """Moving the obstacle outwards faster than this earns nothing more: a quick spin's flow
     leaves the block matcher's search and makes phantom obstacles of the floor."""
@@ -116,7 +114,7 @@ def avoiding_action(
     stage 1's basis."""
     cells = sorted(percept.cells)
     mean = flows_px[:, cells].mean(axis=1)
-    if percept.touching or percept.size_frac >= config.back_off_from:
+    if percept.touching:
         return int(np.argmin(mean[:, 1]))
     side = side or (1.0 if percept.x_frac >= 0.5 else -1.0)
     outward = np.minimum(side * mean[:, 0], config.outward_cap_px)
@@ -168,7 +166,7 @@ class Coordinator:
             assert obstacle is not None
             self.side = self.side or (1.0 if obstacle.x_frac >= 0.5 else -1.0)
             self.clear_for, self.passing = 0, self.config.pass_actions
-            full = obstacle.touching or obstacle.size_frac >= self.config.back_off_from
+            full = obstacle.touching
             self.backed_off = (
                 self.backed_off % (2 * self.config.back_off_actions) + 1 if full else 0
             )
