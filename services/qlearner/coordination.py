@@ -25,18 +25,21 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from services.learner.motion_basis import MotionBasis
-from services.qlearner.core import Percept
+from services.qlearner.core import Percept, grid_shape
 
 
-def forward_action(basis: MotionBasis, actions: list[str]) -> int:
-    """The action that drives straight ahead, from its expected floor flow alone: the camera
-    looks forward and down, so driving forward moves the floor down the image and turning
-    moves it sideways (largest mean downward flow less the mean sideways flow)."""
-    scores = []
-    for action in actions:
-        flow = basis.expected_flow_px(action)
-        scores.append(float(flow[:, 1].mean()) - abs(float(flow[:, 0].mean())))
-    return int(np.argmax(scores))
+def forward_action(flows_px: np.ndarray) -> int:
+    """The action that drives straight ahead, from the expected floor flows alone (actions ×
+    windows × 2): the camera looks forward and down, so driving forward moves the floor down
+    the image and turning moves it sideways (largest mean downward flow less the mean
+    sideways flow)."""
+    mean = flows_px.mean(axis=1)
+    return int(np.argmax(mean[:, 1] - np.abs(mean[:, 0])))
+
+
+def side_of(percept: Percept) -> float:
+    """+1 for an obstacle right of the centre (pushed further right), −1 left of it."""
+    return 1.0 if percept.x_frac >= 0.5 else -1.0
 
 
 @dataclass
@@ -116,7 +119,7 @@ def avoiding_action(
     mean = flows_px[:, cells].mean(axis=1)
     if percept.touching:
         return int(np.argmin(mean[:, 1]))
-    side = side or (1.0 if percept.x_frac >= 0.5 else -1.0)
+    side = side or side_of(percept)
     outward = np.minimum(side * mean[:, 0], config.outward_cap_px)
     score = outward - config.approach_weight * np.maximum(mean[:, 1], 0.0)
     best = np.flatnonzero(score >= score.max() - 1e-9)
@@ -147,8 +150,8 @@ class Coordinator:
         cls, basis: MotionBasis, actions: list[str], config: CoordinationConfig | None = None
     ) -> Coordinator:
         flows = np.array([basis.expected_flow_px(a) for a in actions])
-        columns = len(np.unique(np.asarray(basis.centers_px)[:, 0]))
-        return cls(flows, columns, forward_action(basis, actions), config or CoordinationConfig())
+        _, columns = grid_shape(np.asarray(basis.centers_px))
+        return cls(flows, columns, forward_action(flows), config or CoordinationConfig())
 
     def reset(self) -> None:
         """A new episode."""
@@ -164,12 +167,10 @@ class Coordinator:
             self.passing, self.side = 0, 0.0
         elif in_the_way(obstacle, self.columns, self.config):
             assert obstacle is not None
-            self.side = self.side or (1.0 if obstacle.x_frac >= 0.5 else -1.0)
+            self.side = self.side or side_of(obstacle)
             self.clear_for, self.passing = 0, self.config.pass_actions
-            full = obstacle.touching
-            self.backed_off = (
-                self.backed_off % (2 * self.config.back_off_actions) + 1 if full else 0
-            )
+            cycle = 2 * self.config.back_off_actions
+            self.backed_off = self.backed_off % cycle + 1 if obstacle.touching else 0
             if self.backed_off > self.config.back_off_actions:
                 return self.forward, "avoid"
             self.avoid_action = avoiding_action(self.flows_px, obstacle, self.config, self.side)

@@ -128,7 +128,8 @@ def target_percept(
     return Percept(x / width_px, side / width_px, area_frac >= config.touch_area)
 
 
-def _grid_shape(centers_px: np.ndarray) -> tuple[int, int]:
+def grid_shape(centers_px: np.ndarray) -> tuple[int, int]:
+    """(rows, columns) of a window grid from its centres."""
     return len(np.unique(centers_px[:, 1])), len(np.unique(centers_px[:, 0]))
 
 
@@ -201,7 +202,7 @@ def obstacle_percept(
             & (centers[:, 1] < y + h)
         )
     mask = candidate_cells(np.asarray(cues.flow_px), expected_px, config, excluded)
-    rows, cols = _grid_shape(centers)
+    rows, cols = grid_shape(centers)
     groups = [
         g for g in _components(mask.reshape(rows, cols)) if len(g) >= config.min_obstacle_cells
     ]
@@ -233,7 +234,7 @@ def _followed(
     flow = flow[np.isfinite(flow).all(axis=1)]
     shift = frames * np.median(flow, axis=0) if len(flow) else np.zeros(2)
     moved = centers[cells] + shift
-    rows, cols = _grid_shape(centers)
+    rows, cols = grid_shape(centers)
     half_cell = (centers.max(axis=0) - centers.min(axis=0)) / (2 * np.array([cols - 1, rows - 1]))
     inside = (
         (moved >= centers.min(axis=0) - half_cell) & (moved <= centers.max(axis=0) + half_cell)

@@ -42,7 +42,8 @@ def test_search_turns_then_drives_then_turns_again() -> None:
 def test_forward_is_the_action_that_moves_the_floor_down_the_image() -> None:
     actions = ACTIONS[:4]
     basis = fit_basis(actions, FLOWS[:4], CENTERS)
-    assert actions[forward_action(basis, actions)] == "forward"
+    expected = np.array([basis.expected_flow_px(a) for a in actions])
+    assert actions[forward_action(expected)] == "forward"
 
 
 def test_an_obstacle_is_in_the_way_across_the_path_not_beside_it() -> None:
