@@ -405,19 +405,27 @@ class QTable:
         (s, a) becomes the mean of its samples' r + γ max_a' Q(s', a'), one bootstrap step
         per sweep. Why a mean: α = 0.5 applied sample by sample leaves each value to its
         last two or three samples, so replaying in any order forgets most of the experience.
+        The bootstrap's max runs over the actions tried in s' (on the coarse table, over those
+        tried ``min_visits`` times, where any was): far from the target, where few episodes
+        go, values from one or two samples won the max, raised every value that led there
+        (coarse values up to 1.3, above the touch's 1) and taught the robot to back away
+        from a far target; with it, both seeds' tables reached 20 of 20 unseen starts.
         """
         if not self.transitions:
             return
         s, a, reward, s_next, terminal = (np.array(c) for c in zip(*self.transitions, strict=True))
-        for q, here, there in (
-            (self.q, s, s_next),
-            (self.coarse_q, self.coarse(s), self.coarse(s_next)),
+        for q, here, there, least in (
+            (self.q, s, s_next, 1),
+            (self.coarse_q, self.coarse(s), self.coarse(s_next), self.min_visits),
         ):
             flat = here * self.actions + a
             count = np.bincount(flat, minlength=q.size)
             seen = count > 0
+            trusted = _trusted(count.reshape(q.shape), least)
             for _ in range(sweeps):
-                target = reward + self.gamma * np.where(terminal, 0.0, q[there].max(axis=1))
+                best = np.where(trusted, q, -np.inf).max(axis=1)
+                best = np.where(np.isfinite(best), best, 0.0)
+                target = reward + self.gamma * np.where(terminal, 0.0, best[there])
                 total = np.bincount(flat, weights=target, minlength=q.size)
                 q.reshape(-1)[seen] = total[seen] / count[seen]  # a view: q is contiguous
 
@@ -430,8 +438,15 @@ class QTable:
         return np.where(self.visits[s] >= self.min_visits, self.q[s], coarse)
 
     def greedy(self, s: int, rng: np.random.Generator, coarse_only: bool = False) -> int:
-        """Eq. (4), ties broken at random."""
+        """Eq. (4), ties broken at random; on the coarse table only among the actions tried
+        at least ``min_visits`` times there (when any was). Why: the largest of 25 values
+        favours the luckiest rarely tried one, and far from the target, where few episodes
+        go, one learned table drove straight back on a single sample worth 0.85 against
+        0.78 from 133 samples of the action it had learned."""
         values = self.values(s, coarse_only)
+        if coarse_only:
+            counts = self.coarse_visits[self.coarse(s)][None]
+            values = np.where(_trusted(counts, self.min_visits)[0], values, -np.inf)
         best = np.flatnonzero(values >= values.max() - 1e-12)
         return int(rng.choice(best))
 
@@ -470,6 +485,13 @@ class QTable:
             table.coarse_q = data["coarse_q"].copy()
             table.coarse_visits = data["coarse_visits"].copy()
         return table
+
+
+def _trusted(count: np.ndarray, least: int) -> np.ndarray:
+    """Per state, the actions tried at least ``least`` times, or, where none was, those
+    tried at all: the values a bootstrap or a greedy choice may take their maximum over."""
+    trusted = count >= least
+    return np.where(trusted.any(axis=1, keepdims=True), trusted, count > 0)
 
 
 def action_categories(coefficients: np.ndarray, categories: int = 4, seed: int = 0) -> np.ndarray:

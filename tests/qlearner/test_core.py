@@ -216,3 +216,18 @@ def test_avoidance_leaves_the_tracking_category() -> None:
     assert categories[chosen] != categories[15]
     others = np.flatnonzero(categories != categories[15])
     assert values[chosen] == values[others].min()
+
+
+def test_values_from_a_sample_or_two_neither_win_the_policy_nor_the_bootstrap() -> None:
+    """Coarse state 1 (left/medium): action 0 tried once and lucky, action 1 tried often."""
+    table = QTable(actions=3, min_visits=5)
+    here, there = table.state(0, 0), table.state(9, 0)  # left/small leads to left/medium
+    table.learn(there, 0, 0.9, there, True)
+    for _ in range(6):
+        table.learn(there, 1, 0.5, there, True)
+        table.learn(here, 2, 0.0, there, False)
+    table.replay(sweeps=3)
+    assert table.coarse_q[1, 0] > table.coarse_q[1, 1]
+    assert table.greedy(there, np.random.default_rng(0), coarse_only=True) == 1
+    np.testing.assert_allclose(table.coarse_q[0, 2], 0.9 * 0.5)  # not 0.9 × 0.9
+    np.testing.assert_allclose(table.q[here, 2], 0.9 * 0.9)  # the full state tried both
