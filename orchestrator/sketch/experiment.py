@@ -203,6 +203,7 @@ class Experimenter:
         t0 = self.sim_s
         trajectory: list[tuple[float, float]] = []
         self.request(task, learn=learn, epsilon=epsilon, seed=seed)
+        number = self.episode_index
         wanted = "collision" if task == "track_obstacle" else "target_touch"
         outcome = ["timeout"]
 
@@ -235,8 +236,11 @@ class Experimenter:
         if not self.spin_until(over, 300.0):
             raise TimeoutError(f"episode of {task} got stuck at sim {self.sim_s:.1f} s")
         self.request("idle")
+        # The robot reports an episode the idle request ended (its decisions by mode).
+        mine = lambda: [r for r in self.reports if r.finished and r.episode == number]  # noqa: E731
+        self.spin_until(lambda: bool(mine()), 5.0)
         kinds = {e.kind for e in self.events if e.robot == self.robot}
-        report = next((r for r in self.reports if r.finished), None)
+        report = next(iter(mine()), None)
         episode = Episode(
             task=task,
             outcome=outcome[0],

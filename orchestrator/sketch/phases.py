@@ -196,6 +196,16 @@ class SketchResults:
                 "episodes": len(episodes),
             }
 
+        def modes(episodes: list[Episode]) -> dict[str, float]:
+            """Share of the decisions per stage-4 mode (from the robot's own reports)."""
+            totals: dict[str, float] = {}
+            for e in episodes:
+                for name, n in e.modes.items():
+                    mode = name.removesuffix("_actions")
+                    totals[mode] = totals.get(mode, 0.0) + n
+            decisions = sum(totals.values()) or 1.0
+            return {m: round(n / decisions, 3) for m, n in totals.items()}
+
         ev = self.evaluation
         no_collision = lambda e: not e.collided  # noqa: E731
         reached_safely = lambda e: e.touched and not e.collided  # noqa: E731
@@ -208,7 +218,10 @@ class SketchResults:
             },
             "pursuit": pursuit(ev.get("pursuit", [])),
             "avoidance": rates(ev.get("avoidance", []), no_collision),
-            "coordination": rates(ev.get("coordination", []), reached_safely),
+            "coordination": {
+                **rates(ev.get("coordination", []), reached_safely),
+                "modes": modes(ev.get("coordination", [])),
+            },
             "learn_wall_s": round(self.learn_wall_s, 1),
             "wall_s": {k: round(v, 1) for k, v in self.wall_s.items()},
             "baselines": {

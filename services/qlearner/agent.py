@@ -102,8 +102,9 @@ class SketchAgent:
 
     # -- events --------------------------------------------------------------------------------
     def on_task(self, request: TaskRequest) -> Output:
-        """Start a behaviour; the previous episode ends (its transitions are replayed)."""
-        self._end_learning()
+        """Start a behaviour; the previous episode ends (its transitions are replayed) and,
+        when it had not ended itself, is reported, with its decisions by mode."""
+        ended = self._finish("ended") if self.request is not None else None
         self.driver.cancel()
         self.request = request if request.task not in ("idle", "save", "wander") else None
         self.rng = np.random.default_rng(request.seed)
@@ -115,8 +116,9 @@ class SketchAgent:
         if self.coordinator is not None:
             self.coordinator.reset()
         if self.request is None:
-            return Output()
-        return Output(command=self.driver.command(self.actions[int(self.rng.integers(25))]))
+            return Output(report=ended)
+        first = self.driver.command(self.actions[int(self.rng.integers(25))])
+        return Output(command=first, report=ended)
 
     def on_status(self, status: PrimitiveStatus) -> Output:
         return self._decide(self.driver.on_status(status))

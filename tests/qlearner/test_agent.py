@@ -92,3 +92,8 @@ def test_an_obstacle_in_the_path_turns_the_robot_away_and_none_leaves_pursuit() 
     assert agent.modes["avoid"] == 1
     left, right = _wheels(turn)
     assert left > right and left + right == 0.0  # a turn to the right on the spot: away
+    # The experimenter's idle request ends the episode: the robot reports it, by mode.
+    ended = agent.on_task(TaskRequest(seq=2, robot="mobile", task="idle", episode=2)).report
+    assert ended is not None and ended.episode == 1 and ended.reason == "ended"
+    assert ended.metrics["pursue_actions"] == 1.0 and ended.metrics["avoid_actions"] == 1.0
+    assert agent.on_task(TaskRequest(seq=3, robot="mobile", task="idle", episode=3)).report is None
