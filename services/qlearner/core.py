@@ -408,8 +408,8 @@ class QTable:
         The bootstrap's max runs over the actions tried in s' (on the coarse table, over those
         tried ``min_visits`` times, where any was): far from the target, where few episodes
         go, values from one or two samples won the max, raised every value that led there
-        (coarse values up to 1.3, above the touch's 1) and taught the robot to back away
-        from a far target; with it, both seeds' tables reached 20 of 20 unseen starts.
+        and taught the robot to back away from a far target; with it, the tables learned in
+        process for seeds 0 and 1 reached all of 20 development starts.
         """
         if not self.transitions:
             return
