@@ -20,7 +20,7 @@ coordination episodes. The motion model is exact enough to say which way a windo
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -68,11 +68,6 @@ class CoordinationConfig:
 
     min_size: float = 5 / 49
     """Obstacles covering fewer of the windows are too far (or too doubtful) to matter."""
-    lowest_row: int = 1
-    """… and so are those whose windows all lie above this row of the grid (0 is the top):
-    the top row sees the floor a metre and more ahead, where a wall or the far side of the
-    arena stands out across the whole row, while a box stands out in the second row from
-    about 0.45 m on."""
     widen: float = 1.0
     """An obstacle is in the way when the image's centre column lies within its columns,
     widened on each side by this many times its own width: the robot is about as wide as a
@@ -81,10 +76,9 @@ class CoordinationConfig:
     """Actions straight ahead after an avoidance (≈ 0.3 m: past a 0.2 m box)."""
     back_off_actions: int = 3
     """Backing off from an obstacle that fills the view is tried this many times in a row,
-    then turning away as many, and again: a robot pinned against a wall behind it sees the
+    then driving ahead as many, and again: a robot pinned against a wall behind it sees the
     whole view stand out (it expects the floor to move and nothing moves), and backing off
-    alone held it there for the rest of the episode. Turning, not driving ahead: pressed by
-    the shuttle, the robot drove on into it."""
+    or turning on the spot held it there for the rest of the episode."""
     clear_decisions: int = 2
     """An avoidance goes on until the obstacle has been out of the way this many decisions in
     a row, turning to the side it chose first: its windows flicker (a static box flows like
@@ -107,8 +101,6 @@ def column_extent(percept: Percept, columns: int) -> tuple[float, float]:
 def in_the_way(percept: Percept | None, columns: int, config: CoordinationConfig) -> bool:
     """Whether the obstacle lies across the robot's path."""
     if percept is None or not percept.cells or percept.size_frac < config.min_size:
-        return False
-    if max(percept.cells) // columns < config.lowest_row:
         return False
     left, right = column_extent(percept, columns)
     margin = config.widen * (right - left)
@@ -180,7 +172,7 @@ class Coordinator:
             cycle = 2 * self.config.back_off_actions
             self.backed_off = self.backed_off % cycle + 1 if obstacle.touching else 0
             if self.backed_off > self.config.back_off_actions:
-                obstacle = replace(obstacle, touching=False)
+                return self.forward, "avoid"
             self.avoid_action = avoiding_action(self.flows_px, obstacle, self.config, self.side)
             return self.avoid_action, "avoid"
         elif self.side:
