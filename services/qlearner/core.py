@@ -445,8 +445,8 @@ class QTable:
         0.78 from 133 samples of the action it had learned."""
         values = self.values(s, coarse_only)
         if coarse_only:
-            counts = self.coarse_visits[self.coarse(s)][None]
-            values = np.where(_trusted(counts, self.min_visits)[0], values, -np.inf)
+            trusted = _trusted(self.coarse_visits[self.coarse(s)], self.min_visits)
+            values = np.where(trusted, values, -np.inf)
         best = np.flatnonzero(values >= values.max() - 1e-12)
         return int(rng.choice(best))
 
@@ -488,10 +488,11 @@ class QTable:
 
 
 def _trusted(count: np.ndarray, least: int) -> np.ndarray:
-    """Per state, the actions tried at least ``least`` times, or, where none was, those
-    tried at all: the values a bootstrap or a greedy choice may take their maximum over."""
+    """Per state (the last axis: actions), the actions tried at least ``least`` times, or,
+    where none was, those tried at all: the values a bootstrap or a greedy choice may take
+    their maximum over."""
     trusted = count >= least
-    return np.where(trusted.any(axis=1, keepdims=True), trusted, count > 0)
+    return np.where(trusted.any(axis=-1, keepdims=True), trusted, count > 0)
 
 
 def action_categories(coefficients: np.ndarray, categories: int = 4, seed: int = 0) -> np.ndarray:
