@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 from pydantic import Field
 
 from schemas.base import Message, Name, Part
@@ -45,6 +46,11 @@ class VisionCues(Message):
     flow_px: NDArray = Field(description="N×2 block-matching flow since the previous frame.")
     compensated_flow_px: NDArray = Field(
         description="N×2 flow minus the static-environment flow of the running primitive."
+    )
+    flow_texture_px: NDArray = Field(
+        default_factory=lambda: np.zeros(0),
+        description="N grey-level standard deviation of each matched window (0: flat surface); "
+        "empty when not measured.",
     )
     targets: list[TrackedTarget] = Field(default_factory=list)
     latency_s: float = Field(ge=0.0, description="Wall-clock processing time of this frame.")

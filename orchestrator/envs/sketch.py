@@ -109,7 +109,12 @@ class SketchEnv(gymnasium.Env[np.ndarray, int]):
         if self.basis is not None:
             expected = self.basis.expected_flow_px(action)
             self._obstacle = obstacle_percept(
-                cues, expected, self.vision.width_px, self.config, self._obstacle
+                cues,
+                expected,
+                self.vision.width_px,
+                self.config,
+                self._obstacle,
+                noise=self.basis.floor_noise(action),
             )
         return np.array(_features(target) + _features(self._obstacle), dtype=np.float32)
 

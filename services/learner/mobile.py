@@ -14,7 +14,7 @@ import numpy as np
 from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription
 from schemas.cues import VisionCues
 from schemas.tasks import TaskRequest
-from services.learner.motion_basis import MotionBasis, fit_basis, lmeds_mean
+from services.learner.motion_basis import MotionBasis, fit_basis, lmeds_mean, with_floor_noise
 from services.runtime.action_driver import ActionDriver, Finished
 
 
@@ -65,7 +65,8 @@ class WanderLearner:
         return self._next()
 
     def basis(self) -> MotionBasis:
-        """LMedS mean per action, then the SVD; an action never tried has zero flow."""
+        """LMedS mean per action, then the SVD and each action's floor noise about its
+        reconstruction; an action never tried has zero flow."""
         if self.centers_px is None:
             raise RuntimeError("no cues yet: the basis needs at least one finished action")
         shape = next(iter(self.samples.values()))[0].shape
@@ -73,4 +74,5 @@ class WanderLearner:
             lmeds_mean(np.array(self.samples[a])) if self.samples[a] else np.zeros(shape)
             for a in self.actions
         ]
-        return fit_basis(self.actions, np.array(means), self.centers_px)
+        basis = fit_basis(self.actions, np.array(means), self.centers_px)
+        return with_floor_noise(basis, {a: np.array(v) for a, v in self.samples.items()})

@@ -6,13 +6,15 @@ least-median-of-squares outlier rejection (Rousseeuw 1984, the seed's "LMeS" aft
 1990); :func:`fit_basis` stacks the averages as the rows of P (actions × 98), decomposes
 P = U S Eᵀ, computes E(K) and ΔE(K) exactly as the seed defines them, keeps the smallest K after
 which one more component lowers the mean error by less than one pixel per window, and gives every
-action its coefficients a^i_k = u_ik s_k.
+action its coefficients a^i_k = u_ik s_k. :func:`with_floor_noise` adds how far each window's
+flow strays from that expectation in the empty arena (:class:`FloorNoise`), so stage 3 can tell
+an obstacle from a window that is noisy anyway.
 """
 
 from __future__ import annotations
 
 import io
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -58,6 +60,24 @@ def mean_error_px(flows: np.ndarray, approx: np.ndarray) -> float:
 
 
 @dataclass(frozen=True)
+class FloorNoise:
+    """How one action's floor flow strays from its expectation, window by window, in the
+    nearly empty arena of stage 1.
+
+    Why: the far floor near the horizon is nearly flat and a quick turn carries the image
+    edges' texture out of the block matcher's reach, so there windows fail to match or match
+    wildly with nothing in view (in a wander of 800 actions the top row's windows stood out in
+    26–66 % of the frames against the threshold on the residual alone), and those phantoms
+    turned the robot away from the target in most coordination decisions.
+    """
+
+    scale_px: np.ndarray
+    """Per window, the robust residual scale 1.4826·sqrt(median |v − v̂|²) of matched samples."""
+    unmatched: np.ndarray
+    """Per window, the fraction of samples it failed to match."""
+
+
+@dataclass(frozen=True)
 class MotionBasis:
     """The learned sensorimotor apparatus of the mobile robot."""
 
@@ -75,6 +95,9 @@ class MotionBasis:
     k: int
     centers_px: np.ndarray
     """N×2 window centres (x, y) the flows were measured at (for figures)."""
+    noise_scale_px: np.ndarray | None = None
+    unmatched: np.ndarray | None = None
+    """actions × N :class:`FloorNoise` fields; None for a basis fitted without its samples."""
 
     @property
     def delta_error_px(self) -> np.ndarray:
@@ -87,6 +110,13 @@ class MotionBasis:
         flat = self.coefficients[i, : self.k] @ self.components[: self.k]
         return flat.reshape(-1, 2)
 
+    def floor_noise(self, action: str) -> FloorNoise | None:
+        """How ``action``'s floor flow strayed from :meth:`expected_flow_px` in stage 1."""
+        if self.noise_scale_px is None or self.unmatched is None:
+            return None
+        i = self.actions.index(action)
+        return FloorNoise(self.noise_scale_px[i], self.unmatched[i])
+
     def action_coefficients(self) -> np.ndarray:
         """(a1, a2, …, aK) per action (actions × K)."""
         return self.coefficients[:, : self.k]
@@ -94,8 +124,12 @@ class MotionBasis:
     def to_bytes(self) -> bytes:
         """An .npz image of the basis for the model store."""
         buffer = io.BytesIO()
+        noise = {} if self.noise_scale_px is None else {"noise_scale_px": self.noise_scale_px}
+        if self.unmatched is not None:
+            noise["unmatched"] = self.unmatched
         np.savez(
             buffer,
+            **noise,
             actions=np.array(self.actions),
             flows_px=self.flows_px,
             singular_values=self.singular_values,
@@ -120,6 +154,8 @@ class MotionBasis:
                 error_px=data["error_px"],
                 k=int(data["k"]),
                 centers_px=data["centers_px"],
+                noise_scale_px=data.get("noise_scale_px"),
+                unmatched=data.get("unmatched"),
             )
 
 
@@ -153,3 +189,20 @@ def fit_basis(actions: list[str], mean_flows_px: np.ndarray, centers_px: np.ndar
     return MotionBasis(
         tuple(actions), p, s, et, coefficients, errors, k, np.asarray(centers_px, float)
     )
+
+
+def with_floor_noise(basis: MotionBasis, samples: dict[str, np.ndarray]) -> MotionBasis:
+    """``basis`` with each action's :class:`FloorNoise` from its samples (M×N×2, NaN where a
+    window failed; an action without samples gets zero scale and no failures)."""
+    n = len(basis.centers_px)
+    scale, unmatched = np.zeros((len(basis.actions), n)), np.zeros((len(basis.actions), n))
+    for i, action in enumerate(basis.actions):
+        flows = np.asarray(samples.get(action, np.empty((0, n, 2))), dtype=np.float64)
+        if len(flows) == 0:
+            continue
+        failed = ~np.isfinite(flows).all(axis=2)
+        unmatched[i] = failed.mean(axis=0)
+        r2 = np.where(failed, np.nan, ((flows - basis.expected_flow_px(action)) ** 2).sum(axis=2))
+        seen = ~failed.all(axis=0)
+        scale[i, seen] = _LMEDS_SCALE * np.sqrt(np.nanmedian(r2[:, seen], axis=0))
+    return replace(basis, noise_scale_px=scale, unmatched=unmatched)

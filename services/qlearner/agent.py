@@ -137,8 +137,15 @@ class SketchAgent:
         expected = self.expected_flow_px(finished.primitive)
         if expected is not None:
             frames = finished.status.duration_s / self.period_s
+            assert self.basis is not None
             self.obstacle = obstacle_percept(
-                cues, expected, self.width_px, self.config, self.obstacle, frames=frames
+                cues,
+                expected,
+                self.width_px,
+                self.config,
+                self.obstacle,
+                frames=frames,
+                noise=self.basis.floor_noise(finished.primitive),
             )
         return target, self.obstacle
 

@@ -5,8 +5,9 @@
   while its colour blob is in view.
 * :func:`obstacle_percept` finds obstacle candidates as the seed does: windows whose observed
   flow differs from the floor flow expected for the action just run (its reconstruction from
-  the principal components), or that could not be matched at all (a flat face); the connected
-  group of such windows nearest the one followed before is the obstacle.
+  the principal components) by more than that window's floor flow strayed in stage 1, or that
+  could not be matched at all (a flat face) where the floor's matched; the connected group of
+  such windows nearest the one followed before is the obstacle.
 * :class:`Quantiser` maps percepts to the seed's states: 3 positions × 3 sizes × 3 position
   changes × 3 size changes, plus lost-left and lost-right, times the 25 last actions.
 * :class:`Shaping` is this project's extension of the seed's reward: a small reward for
@@ -27,6 +28,7 @@ import numpy as np
 
 from schemas.commands import CameraInfo
 from schemas.cues import VisionCues
+from services.learner.motion_basis import FloorNoise
 
 POSITIONS = ("left", "centre", "right")
 SIZES = ("small", "medium", "large")
@@ -80,7 +82,16 @@ class PerceptConfig:
     """Decisions an obstacle whose windows no longer stand out is followed by their flow."""
     residual_px: float = 1.5
     residual_ratio: float = 0.35
-    """A window is a candidate when |observed − expected| > max(residual_px, ratio·|expected|)."""
+    """A window is a candidate when |observed − expected| > max(residual_px, ratio·|expected|,
+    noise_sigmas · its floor noise scale)."""
+    noise_sigmas: float = 3.0
+    flat_below: float = 1.0
+    """An unmatched window this flat (grey-level std) is a surface that is not the floor: the
+    floor is textured everywhere (in 300 wander frames, never 3 such windows at once; a box's
+    face 0.3–0.5 m ahead gave 4–42)."""
+    unmatched_floor: float = 0.15
+    """An unmatched window with texture is a candidate only where the floor failed to match in
+    fewer than this fraction of stage 1's samples of the action."""
     move_frac: float = 0.03
     grow_ratio: float = 0.08
     """Changes smaller than these (x in width fractions, relative size) are "no change"."""
@@ -138,13 +149,24 @@ def candidate_cells(
     expected_px: np.ndarray,
     config: PerceptConfig,
     excluded: np.ndarray | None = None,
+    noise: FloorNoise | None = None,
+    texture: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Boolean per window: flow unmatched or unlike the floor flow expected for the action."""
+    """Boolean per window: flow unlike the floor flow expected for the action, judged against
+    how the floor's own flow strayed there (``noise``, when measured), or unmatched where the
+    window is flat (``texture``, when measured) or the floor matched."""
     residual = np.linalg.norm(flow_px - expected_px, axis=1)
     limit = np.maximum(
         config.residual_px, config.residual_ratio * np.linalg.norm(expected_px, axis=1)
     )
-    candidate = ~np.isfinite(residual) | (residual > limit)
+    unmatched = ~np.isfinite(residual)
+    suspect = unmatched.copy()
+    if noise is not None:
+        limit = np.maximum(limit, config.noise_sigmas * noise.scale_px)
+        suspect &= noise.unmatched < config.unmatched_floor
+    if texture is not None and len(texture) == len(residual):
+        suspect |= unmatched & (texture < config.flat_below)
+    candidate = suspect | (np.nan_to_num(residual) > limit)
     if excluded is not None:
         candidate &= ~excluded
     return candidate
@@ -181,6 +203,7 @@ def obstacle_percept(
     previous: Percept | None = None,
     target_label: str = "target",
     frames: float = 1.0,
+    noise: FloorNoise | None = None,
 ) -> Percept | None:
     """The obstacle candidate region followed from ``previous`` (else the largest), or None.
 
@@ -201,7 +224,8 @@ def obstacle_percept(
             & (centers[:, 1] >= y)
             & (centers[:, 1] < y + h)
         )
-    mask = candidate_cells(np.asarray(cues.flow_px), expected_px, config, excluded)
+    texture = np.asarray(cues.flow_texture_px)
+    mask = candidate_cells(np.asarray(cues.flow_px), expected_px, config, excluded, noise, texture)
     rows, cols = grid_shape(centers)
     groups = [
         g for g in _components(mask.reshape(rows, cols)) if len(g) >= config.min_obstacle_cells

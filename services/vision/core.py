@@ -20,7 +20,12 @@ from schemas.commands import PrimitiveStatus, RobotDescription
 from schemas.cues import Blob, TrackedTarget, VisionCues
 from schemas.sensors import CameraImage
 from services.vision.colour import DEFAULT_COLOURS, ColourClass, detect_blobs
-from services.vision.flow import MIN_CONTRAST_PER_PX, block_matching_flow, grid_centers
+from services.vision.flow import (
+    MIN_CONTRAST_PER_PX,
+    block_matching_flow,
+    grid_centers,
+    window_texture,
+)
 from services.vision.tracker import FiveWindowTracker
 
 #: Image width at which the seed's sizes (8×8 windows, 16×16 candidates) apply as they are.
@@ -140,6 +145,8 @@ class VisionCore:
         rgb = self._checked(image)
         gray = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
         hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)
+        matched = gray if self._prev_gray is None else self._prev_gray
+        texture = window_texture(matched, self.centers_px, self.window_px)
         if self._prev_gray is None:
             flow = np.full(self.centers_px.shape, np.nan)
         else:
@@ -169,6 +176,7 @@ class VisionCore:
             flow_centers_px=self.centers_px,
             flow_px=flow,
             compensated_flow_px=compensated,
+            flow_texture_px=texture,
             targets=[t for t in targets if t is not None],
             latency_s=max(0.0, self.clock() - started_s),
         )

@@ -232,6 +232,24 @@ def block_matching_flow(
     ).flow_px
 
 
+def window_texture(gray: np.ndarray, centers: np.ndarray, window: int = 8) -> np.ndarray:
+    """Grey-level standard deviation of each ``window``×``window`` block around ``centers``
+    (the blocks :func:`match_blocks` matches): 0 on a flat surface.
+
+    Why: a window can fail to match because its surface has no texture (a box's face seen
+    close) or because its texture defeats the matcher (the far floor's fine grain, or a quick
+    turn carrying it out of reach); only the first is a surface that is not the floor.
+    """
+    if gray.ndim != 2:
+        raise ValueError(f"needs a grayscale frame, got {gray.shape}")
+    xy = np.rint(np.asarray(centers, dtype=np.float64)).astype(np.intp)
+    frame = gray.astype(np.float32)
+    mean = cv2.boxFilter(frame, -1, (window, window), anchor=(window // 2, window // 2))
+    square = cv2.boxFilter(frame * frame, -1, (window, window), anchor=(window // 2, window // 2))
+    variance = (square - mean * mean)[xy[:, 1], xy[:, 0]]
+    return np.sqrt(np.maximum(variance, 0.0)).astype(np.float64)
+
+
 def grid_centers(
     width_px: int, height_px: int, columns: int, rows: int, margin_px: int
 ) -> np.ndarray:

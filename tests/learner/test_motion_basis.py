@@ -4,7 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from services.learner.motion_basis import MotionBasis, choose_k, fit_basis, lmeds_mean
+from services.learner.motion_basis import (
+    MotionBasis,
+    choose_k,
+    fit_basis,
+    lmeds_mean,
+    with_floor_noise,
+)
 
 GRID = np.stack(np.meshgrid(np.linspace(-1, 1, 7), np.linspace(-1, 1, 7)), axis=-1).reshape(-1, 2)
 
@@ -60,3 +66,25 @@ def test_choose_k_and_round_trip() -> None:
     again = MotionBasis.from_bytes(basis.to_bytes())
     assert again.actions == basis.actions and again.k == basis.k
     np.testing.assert_allclose(again.coefficients, basis.coefficients)
+
+
+def test_floor_noise_is_measured_per_action_and_window_and_kept() -> None:
+    """A window that strays or fails to match in the empty arena is known to do so."""
+    rng = np.random.default_rng(4)
+    flows = np.random.default_rng(1).normal(size=(25, len(GRID), 2))
+    basis = fit_basis([f"a{i}" for i in range(25)], flows, GRID)
+    samples = basis.expected_flow_px("a3") + rng.normal(0.0, 0.1, (40, len(GRID), 2))
+    samples[:, 6] += rng.normal(0.0, 2.0, (40, 2))  # a corner the matcher gets wrong
+    samples[:10, 0] = np.nan  # a flat far corner: a quarter of its samples failed
+    noisy = with_floor_noise(basis, {"a3": samples})
+    noise = noisy.floor_noise("a3")
+    assert noise is not None
+    assert noise.unmatched[0] == 0.25 and noise.unmatched[1:].max() == 0.0
+    assert 1.5 < noise.scale_px[6] / np.sqrt(2) < 2.5  # per axis σ 2 → |r| scale about 2√2
+    assert np.median(noise.scale_px) < 0.3
+    untried = noisy.floor_noise("a4")
+    assert untried is not None and not untried.scale_px.any()
+    assert basis.floor_noise("a3") is None
+    again = MotionBasis.from_bytes(noisy.to_bytes()).floor_noise("a3")
+    assert again is not None
+    np.testing.assert_allclose(again.scale_px, noise.scale_px)

@@ -6,6 +6,7 @@ import numpy as np
 
 from schemas.commands import CameraInfo
 from schemas.cues import Blob, TrackedTarget, VisionCues
+from services.learner.motion_basis import FloorNoise
 from services.qlearner.core import (
     LOST_LEFT,
     LOST_RIGHT,
@@ -16,6 +17,7 @@ from services.qlearner.core import (
     Shaping,
     action_categories,
     avoidance_action,
+    candidate_cells,
     coarse_state,
     describe_visual_state,
     obstacle_percept,
@@ -171,6 +173,45 @@ def test_a_region_moving_unlike_the_floor_is_the_obstacle() -> None:
     assert percept.cells == frozenset(region)
     assert 0.55 < percept.x_frac < 0.85
     assert obstacle_percept(_cues(expected.copy()), expected, 160, CONFIG) is None
+
+
+def test_windows_the_floor_made_noisy_in_stage_one_need_more_to_stand_out() -> None:
+    """Where the empty floor's flow strayed or failed to match, the same is no obstacle."""
+    expected = np.tile([0.0, 3.0], (49, 1))
+    scale, unmatched = np.full(49, 0.2), np.zeros(49)
+    top = list(range(7))
+    scale[top], unmatched[top] = 1.5, 0.4  # the far floor near the horizon
+    noise = FloorNoise(scale, unmatched)
+    observed = expected.copy()
+    observed[top[:4]] = np.nan
+    observed[top[4:]] += [3.0, 0.0]  # 3 px off: under 3 σ there
+    region = [r * 7 + c for r in (4, 5) for c in (2, 3)]
+    observed[region] += [3.0, 0.0]  # the same 3 px where the floor flows true
+    assert candidate_cells(observed, expected, CONFIG).sum() == 11  # without the noise model
+    assert set(np.flatnonzero(candidate_cells(observed, expected, CONFIG, noise=noise))) == set(
+        region
+    )
+    percept = obstacle_percept(_cues(observed), expected, 160, CONFIG, noise=noise)
+    assert percept is not None and percept.cells == frozenset(region)
+
+
+def test_an_unmatched_flat_window_stands_out_where_unmatched_floor_does_not() -> None:
+    """The floor failed to match in the top rows in stage 1: there an unmatched window with
+    texture is no obstacle, but a flat one (a box's face) is, as is one where the floor matched."""
+    expected = np.tile([0.0, 3.0], (49, 1))
+    unmatched = np.zeros(49)
+    unmatched[:21] = 0.5
+    noise = FloorNoise(np.full(49, 0.2), unmatched)
+    observed = expected.copy()
+    observed[:21] = np.nan
+    texture = np.full(49, 12.0)
+    face = [1, 2, 3, 8, 9, 10]
+    texture[face] = 0.0
+    cells = candidate_cells(observed, expected, CONFIG, noise=noise, texture=texture)
+    assert set(np.flatnonzero(cells)) == set(face)
+    observed[[30, 31, 37]] = np.nan  # where the floor always matched: texture or not
+    cells = candidate_cells(observed, expected, CONFIG, noise=noise, texture=texture)
+    assert set(np.flatnonzero(cells)) == {*face, 30, 31, 37}
 
 
 def test_an_obstacle_that_stops_standing_out_is_followed_by_its_flow_then_dropped() -> None:

@@ -6,7 +6,7 @@ import cv2
 import numpy as np
 import pytest
 
-from services.vision.flow import block_matching_flow, grid_centers, match_blocks
+from services.vision.flow import block_matching_flow, grid_centers, match_blocks, window_texture
 from tests.vision.vision_scenes import texture
 
 CENTERS = grid_centers(160, 120, 7, 7, 12)
@@ -56,6 +56,23 @@ def test_flat_windows_are_nan_and_textured_ones_are_not(rng: np.random.Generator
     textured = CENTERS[:, 0] - 12 > 83
     assert np.isnan(flow[flat]).all()
     np.testing.assert_array_equal(flow[textured], np.tile([3, 2], (textured.sum(), 1)))
+
+
+def test_window_texture_tells_a_flat_face_from_texture(rng: np.random.Generator) -> None:
+    frame = texture(rng, 120, 160)
+    frame[:, :80] = 120  # a flat face on the left
+    frame[:, 78:80] = 250  # its bright edge, right of the flat windows' blocks
+    texture_px = window_texture(frame, CENTERS, window=8)
+    flat = CENTERS[:, 0] + 4 <= 78
+    textured = CENTERS[:, 0] - 4 >= 80
+    assert flat.any() and textured.any()
+    np.testing.assert_array_equal(texture_px[flat], 0.0)
+    assert texture_px[textured].min() > 5.0
+    block = frame[56:64, 116:124].astype(float)  # the window centred on (120, 60), exactly
+    at = window_texture(frame, np.array([[120.0, 60.0]]), window=8)
+    assert at[0] == pytest.approx(block.std(), rel=1e-4)
+    with pytest.raises(ValueError, match="grayscale"):
+        window_texture(np.zeros((4, 4, 3), np.uint8), CENTERS)
 
 
 def test_edge_of_frame_candidates_are_ignored(rng: np.random.Generator) -> None:
