@@ -32,6 +32,8 @@ from services.qlearner.core import (
 )
 from services.runtime.action_driver import ActionDriver, Finished
 
+#: Stage 4's modes, as counted in each episode's report.
+MODES = ("pursue", "wait", "avoid", "pass", "search")
 #: Q-tables by behaviour, as stored and announced.
 TABLES = ("pursue", "track_obstacle")
 #: Progress shaping per behaviour, and whether its percept's size is an area (obstacle windows).
@@ -87,7 +89,7 @@ class SketchAgent:
         self.percept_before: Percept | None = None
         self.taken = 0
         self.reward = 0.0
-        self.modes = {"pursue": 0, "avoid": 0, "pass": 0, "search": 0}
+        self.modes = dict.fromkeys(MODES, 0)
 
     # -- models --------------------------------------------------------------------------------
     def set_basis(self, basis: MotionBasis) -> None:
@@ -95,7 +97,9 @@ class SketchAgent:
         order = [basis.actions.index(a) for a in self.actions]
         self.basis = basis
         self.categories = action_categories(basis.coefficients[order, :2])
-        self.coordinator = Coordinator.from_basis(basis, self.actions, self.coordination)
+        self.coordinator = Coordinator.from_basis(
+            basis, self.actions, self.coordination, self.focal_px, self.width_px
+        )
 
     def expected_flow_px(self, action: str) -> np.ndarray | None:
         return None if self.basis is None else self.basis.expected_flow_px(action)
@@ -112,7 +116,7 @@ class SketchAgent:
         self.obstacle_q.reset()
         self.obstacle, self.previous = None, None
         self.taken, self.reward = 0, 0.0
-        self.modes = {"pursue": 0, "avoid": 0, "pass": 0, "search": 0}
+        self.modes = dict.fromkeys(MODES, 0)
         if self.coordinator is not None:
             self.coordinator.reset()
         if self.request is None:
@@ -189,7 +193,8 @@ class SketchAgent:
             action = self.tables["pursue"].greedy(states["pursue"], self.rng, True)
             mode = "pursue"
             if request.task == "coordinate" and self.coordinator is not None:
-                action, mode = self.coordinator.decide(target, obstacle, action)
+                frames = finished.status.duration_s / self.period_s
+                action, mode = self.coordinator.decide(target, obstacle, action, last, frames)
             self.modes[mode] += 1
         if request.max_actions and self.taken >= request.max_actions:
             return Output(report=self._finish("max_actions"))

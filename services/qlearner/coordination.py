@@ -8,7 +8,11 @@
   away, or backing off when it fills the view);
 * ``pass`` — once it is out of the way, a few actions straight ahead, so the robot gets past
   the obstacle before pursuit turns it back towards the target behind it;
-* ``search`` — the target is out of view: pursuit's own lost-state action (a turn) for a
+* ``search`` — the target is out of view. Where the robot has seen it this episode, it turns
+  towards where it went (:class:`TargetMemory`: its bearing carried through each action by the
+  turn that stage 1's flow shows), and where that bearing is in view but the target is not
+  (hidden behind the box), it goes round: turns away from it and drives ahead a few actions
+  (:class:`Detour`). Before the first sighting, pursuit's own lost-state action (a turn) for a
   while, then a few actions straight ahead, and again (:class:`Search`).
 
 Why not §4.3's avoidance by obstacle-tracking values: flow finds a 20 cm box only from about
@@ -20,6 +24,7 @@ coordination episodes. The motion model is exact enough to say which way a windo
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -62,6 +67,61 @@ class Search:
         return "turn" if self.lost_for <= self.turn_actions else "drive"
 
 
+def turn_rates(flows_px: np.ndarray, columns: int) -> np.ndarray:
+    """Per action, the image's sideways flow along its centre column (px per frame, + right).
+
+    Why the centre column: there driving straight moves the floor only down the image, and a
+    turn moves everything sideways by the same f·ω whatever its distance, so this is the turn
+    alone, in the robot's own learned terms."""
+    centre = np.arange(flows_px.shape[1]) % columns == columns // 2
+    return flows_px[:, centre, 0].mean(axis=1)
+
+
+def drive_rates(flows_px: np.ndarray, columns: int) -> np.ndarray:
+    """Per action, the floor's downward flow along the centre column: + ahead, − reversing."""
+    centre = np.arange(flows_px.shape[1]) % columns == columns // 2
+    return flows_px[:, centre, 1].mean(axis=1)
+
+
+def reversing(flows_px: np.ndarray, columns: int) -> np.ndarray:
+    """Per action, whether it backs the robot up: the floor moves up the image by more than a
+    tenth of its sideways flow (a spin on the spot moves it up a little, a pivot on one wheel
+    going back a sixth of its turn)."""
+    drive = drive_rates(flows_px, columns)
+    return drive < -0.1 * np.abs(turn_rates(flows_px, columns)) - 0.05
+
+
+@dataclass
+class TargetMemory:
+    """The target's bearing (radians, + right of the heading) since it was last seen: each
+    action shifts it by the turn the action's expected flow shows (things far away move with
+    the turn alone). Why: the learned lost states say only on which side it left, and the box
+    hides it right in front, where turning towards its last side only swept the view to and
+    fro (most coordination episodes ran out of time that way)."""
+
+    bearing: float | None = None
+    unseen_for: int = 0
+
+    def seen(self, bearing: float) -> None:
+        self.bearing, self.unseen_for = bearing, 0
+
+    def moved(self, shift_rad: float) -> None:
+        """One action without a sighting; ``shift_rad`` is how far things in view moved."""
+        if self.bearing is not None:
+            self.bearing = math.remainder(self.bearing + shift_rad, math.tau)
+            self.unseen_for += 1
+
+
+@dataclass
+class Detour:
+    """Going round something that hides the target: turn until the remembered bearing is
+    ``away_rad`` off to one side, then ``drive_actions`` straight ahead."""
+
+    side: float
+    """+1: the target is kept on the robot's right (it turns left), −1 the other way."""
+    driven: int = 0
+
+
 @dataclass(frozen=True)
 class CoordinationConfig:
     """When an obstacle is in the way, and how the robot gets past it."""
@@ -84,12 +144,23 @@ class CoordinationConfig:
     a row, turning to the side it chose first: its windows flicker (a static box flows like
     the floor while the robot turns), and deciding afresh each time turned the robot back
     and forth in front of the box."""
+    wait_decisions: int = 0
+    """An obstacle newly in the way is first watched this many decisions with the robot
+    stopped: a moving one (the shuttle) leaves the way by itself, and turning away from it
+    turned the robot's flank to it (0: no waiting)."""
     approach_weight: float = 2.0
     """How much an avoidance action is penalised per pixel it moves the obstacle down the
     image (towards the robot)."""
     outward_cap_px: float = 4.0
     """Moving the obstacle outwards faster than this earns nothing more: a quick spin's flow
     leaves the block matcher's search and makes phantom obstacles of the floor."""
+    hidden_after: int = 2
+    """Decisions the remembered bearing is in view without the target before it counts as
+    hidden (a far target's blob can drop out for a frame)."""
+    detour_away_rad: float = 0.7
+    detour_actions: int = 6
+    """A detour turns the target this far off (out of the 60° view) and drives this many
+    actions (≈ 0.45 m: about 0.3 m sideways, past a 0.2 m box 1 m ahead)."""
 
 
 def column_extent(percept: Percept, columns: int) -> tuple[float, float]:
@@ -108,13 +179,19 @@ def in_the_way(percept: Percept | None, columns: int, config: CoordinationConfig
 
 
 def avoiding_action(
-    flows_px: np.ndarray, percept: Percept, config: CoordinationConfig, side: float = 0.0
+    flows_px: np.ndarray,
+    percept: Percept,
+    config: CoordinationConfig,
+    side: float = 0.0,
+    columns: int = 7,
 ) -> int:
     """The action whose expected flow moves the obstacle's windows outwards (towards
     ``side``, +1 right, −1 left; 0: the side the obstacle is on) the most, less
     ``approach_weight`` per pixel it moves them down the image; when the obstacle fills the
-    view, the one moving it up most (backing off). ``flows_px`` is (actions, windows, 2), from
-    stage 1's basis."""
+    view, the one moving it up most (backing off). Only a touch backs off: the camera cannot see
+    behind, and turning away by reversing backed the robot into the box it had just passed
+    (in most of the collisions that avoidance made). ``flows_px`` is (actions, windows, 2),
+    from stage 1's basis."""
     cells = sorted(percept.cells)
     mean = flows_px[:, cells].mean(axis=1)
     if percept.touching:
@@ -122,10 +199,10 @@ def avoiding_action(
     side = side or side_of(percept)
     outward = np.minimum(side * mean[:, 0], config.outward_cap_px)
     score = outward - config.approach_weight * np.maximum(mean[:, 1], 0.0)
+    score[reversing(flows_px, columns)] = -np.inf
     best = np.flatnonzero(score >= score.max() - 1e-9)
     # Among equals, the turn on the spot: a pivot on one wheel sweeps the robot's rear round.
-    drive = np.abs(flows_px[best, :, 1].mean(axis=1))
-    return int(best[np.argmin(drive)])
+    return int(best[np.argmin(np.abs(drive_rates(flows_px[best], columns)))])
 
 
 @dataclass
@@ -137,52 +214,131 @@ class Coordinator:
     columns: int
     forward: int
     config: CoordinationConfig = field(default_factory=CoordinationConfig)
+    focal_px: float = 0.0
+    """The pinhole's focal length; 0: no bearings, so no memory of the target (only Search)."""
+    width_px: int = 0
     search: Search = field(default_factory=Search)
+    memory: TargetMemory = field(default_factory=TargetMemory)
+    detour: Detour | None = None
     passing: int = 0
     side: float = 0.0
     """+1 / −1 while avoiding (the side the obstacle is pushed to), 0 otherwise."""
     clear_for: int = 0
     avoid_action: int = 0
     backed_off: int = 0
+    waited: int = 0
 
     @classmethod
     def from_basis(
-        cls, basis: MotionBasis, actions: list[str], config: CoordinationConfig | None = None
+        cls,
+        basis: MotionBasis,
+        actions: list[str],
+        config: CoordinationConfig | None = None,
+        focal_px: float = 0.0,
+        width_px: int = 0,
     ) -> Coordinator:
         flows = np.array([basis.expected_flow_px(a) for a in actions])
         _, columns = grid_shape(np.asarray(basis.centers_px))
-        return cls(flows, columns, forward_action(flows), config or CoordinationConfig())
+        return cls(
+            flows,
+            columns,
+            forward_action(flows),
+            config or CoordinationConfig(),
+            focal_px,
+            width_px,
+        )
 
     def reset(self) -> None:
         """A new episode."""
         self.search, self.passing, self.side, self.clear_for = Search(), 0, 0.0, 0
-        self.backed_off = 0
+        self.backed_off, self.memory, self.detour, self.waited = 0, TargetMemory(), None, 0
+
+    @property
+    def still(self) -> int:
+        """The action that moves the image least: standing still."""
+        return int(np.argmin(np.linalg.norm(self.flows_px, axis=2).mean(axis=1)))
+
+    def _remember(self, target: Percept | None, last: int | None, frames: float) -> None:
+        if self.focal_px <= 0.0:
+            return
+        if target is not None:
+            self.memory.seen(math.atan((target.x_frac - 0.5) * self.width_px / self.focal_px))
+        elif last is not None:
+            rate = turn_rates(self.flows_px[last : last + 1], self.columns)[0]
+            self.memory.moved(rate * frames / self.focal_px)
+
+    def _turn_towards(self, bearing: float) -> int:
+        """The turn on the spot that brings ``bearing`` to the centre fastest (the image moves
+        against the turn: a target on the right needs the image to move left)."""
+        rates = turn_rates(self.flows_px, self.columns)
+        drive = np.abs(drive_rates(self.flows_px, self.columns))
+        return int(np.argmax(-math.copysign(1.0, bearing) * rates - drive))
+
+    def _find(self) -> tuple[int, str] | None:
+        """Search by the remembered bearing (None: nothing remembered, or it is in view and
+        not yet counted hidden: pursuit's own lost-state action goes on)."""
+        bearing = self.memory.bearing
+        if bearing is None:
+            return None
+        config = self.config
+        if self.detour is not None:
+            if self.detour.side * bearing < config.detour_away_rad and not self.detour.driven:
+                return self._turn_towards(-self.detour.side), "search"
+            if self.detour.driven < config.detour_actions:
+                self.detour.driven += 1
+                return self.forward, "search"
+            self.detour = None
+        # Look at it first (within the view's inner half, where its blob is whole).
+        if abs(bearing) > 0.5 * math.atan(self.width_px / 2.0 / self.focal_px):
+            return self._turn_towards(bearing), "search"
+        if self.memory.unseen_for >= config.hidden_after:
+            self.detour = Detour(side=1.0 if bearing >= 0.0 else -1.0)
+            return self._turn_towards(-self.detour.side), "search"
+        return None
 
     def decide(
-        self, target: Percept | None, obstacle: Percept | None, pursue: int
+        self,
+        target: Percept | None,
+        obstacle: Percept | None,
+        pursue: int,
+        last: int | None = None,
+        frames: float = 1.0,
     ) -> tuple[int, str]:
-        """``pursue`` is pursuit's greedy action for the target's state."""
+        """``pursue`` is pursuit's greedy action for the target's state; ``last`` the action
+        just run (for ``frames`` frame pairs), which moved the remembered target."""
+        self._remember(target, last, frames)
+        if target is not None:
+            self.detour = None
         touching = target is not None and target.touching
         if touching:
             self.passing, self.side = 0, 0.0
         elif in_the_way(obstacle, self.columns, self.config):
             assert obstacle is not None
+            if not self.side and not obstacle.touching and self.waited < self.config.wait_decisions:
+                self.waited += 1
+                return self.still, "wait"
             self.side = self.side or side_of(obstacle)
             self.clear_for, self.passing = 0, self.config.pass_actions
             cycle = 2 * self.config.back_off_actions
             self.backed_off = self.backed_off % cycle + 1 if obstacle.touching else 0
             if self.backed_off > self.config.back_off_actions:
                 return self.forward, "avoid"
-            self.avoid_action = avoiding_action(self.flows_px, obstacle, self.config, self.side)
+            self.avoid_action = avoiding_action(
+                self.flows_px, obstacle, self.config, self.side, self.columns
+            )
             return self.avoid_action, "avoid"
         elif self.side:
             self.clear_for += 1
             if self.clear_for < self.config.clear_decisions:
                 return self.avoid_action, "avoid"
-            self.side = 0.0
+            self.side, self.waited = 0.0, 0
+        else:
+            self.waited = 0
         if self.passing > 0:
             self.passing -= 1
             return self.forward, "pass"
+        if target is None and (found := self._find()) is not None:
+            return found
         if self.search.step(target is not None) == "drive":
             return self.forward, "search"
         return pursue, "pursue"

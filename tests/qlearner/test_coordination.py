@@ -12,6 +12,7 @@ from services.qlearner.coordination import (
     avoiding_action,
     forward_action,
     in_the_way,
+    turn_rates,
 )
 from services.qlearner.core import Percept
 
@@ -71,6 +72,18 @@ def test_avoidance_turns_away_from_the_obstacle_side_and_backs_off_at_contact() 
     assert ACTIONS[avoiding_action(FLOWS, touching, CONFIG)] == "back"
 
 
+def test_avoidance_does_not_reverse_out_of_the_way_it_cannot_see() -> None:
+    """Backing while turning moves the obstacle outwards faster and up the image, but drives
+    the robot's rear at whatever is behind it: only a touch backs off."""
+    back_left = 10 * SIDE - 1.5 * DOWN
+    flows = np.concatenate([FLOWS, back_left[None]])
+    right = _block(range(2, 5), range(3, 5))
+    uncapped = CoordinationConfig(outward_cap_px=12.0)
+    assert avoiding_action(flows, right, uncapped) == 4  # the spin, not the reversing turn (5)
+    touching = _block(range(0, 7), range(0, 7), touching=True)
+    assert avoiding_action(flows, touching, CONFIG) in (1, 5)  # both move it up: back off
+
+
 def test_the_coordinator_avoids_then_passes_then_pursues() -> None:
     config = CoordinationConfig(pass_actions=2, clear_decisions=2)
     coordinator = Coordinator(FLOWS, 7, forward=2, config=config)
@@ -95,3 +108,54 @@ def test_the_coordinator_avoids_then_passes_then_pursues() -> None:
     coordinator.reset()
     lost = [coordinator.decide(None, None, pursue)[1] for _ in range(22)]
     assert lost[:16] == ["pursue"] * 16 and lost[16:] == ["search"] * 6
+
+
+def test_turn_rates_read_the_sideways_flow_of_the_centre_column() -> None:
+    np.testing.assert_allclose(turn_rates(FLOWS, 7), [4.0, 0.0, 0.0, -4.0, 8.0])
+
+
+def test_the_remembered_target_is_turned_to_then_gone_round_when_hidden() -> None:
+    """Focal 100 px, 160 px wide: the view spans ±0.67 rad, its inner half ±0.34."""
+    config = CoordinationConfig(hidden_after=2, detour_away_rad=0.7, detour_actions=2)
+    coordinator = Coordinator(FLOWS, 7, forward=2, config=config, focal_px=100.0, width_px=160)
+    pursue = 0
+    assert coordinator.decide(Percept(0.8, 0.1), None, pursue, None) == (pursue, "pursue")
+    assert abs(coordinator.memory.bearing - np.arctan(0.48)) < 1e-9
+    # A left turn (two frame pairs) moves the image 8 px right: the target is now 0.53 rad
+    # right, out of the inner half: turn right towards it, 0.08 rad a turn.
+    action, mode = coordinator.decide(None, None, pursue, last=0, frames=2.0)
+    assert (ACTIONS[action], mode) == ("right", "search")
+    assert abs(coordinator.memory.bearing - np.arctan(0.48) - 0.08) < 1e-9
+    names = []
+    for _ in range(9):
+        action, mode = coordinator.decide(None, None, pursue, last=action, frames=2.0)
+        assert mode == "search"
+        names.append(ACTIONS[action])
+        if names[-1] == "spin_left":
+            assert coordinator.detour is not None and coordinator.detour.side == 1.0
+    # 0.45, 0.37 rad: turning; 0.29: in view yet unseen for long: hidden, so it goes round,
+    # keeping it on the right (0.45, 0.61, 0.77 > 0.7), drives twice, then turns back to it.
+    assert names == ["right", "right"] + ["spin_left"] * 3 + ["forward"] * 2 + ["right"] * 2
+    assert coordinator.detour is None
+    # Seen again, pursuit has it; no bearing at all (no focal length): the old search.
+    assert coordinator.decide(Percept(0.5, 0.1), None, pursue, last=3)[1] == "pursue"
+    blind = Coordinator(FLOWS, 7, forward=2, config=config)
+    blind.decide(Percept(0.8, 0.1), None, pursue)
+    assert blind.decide(None, None, pursue, last=0, frames=2.0) == (pursue, "pursue")
+    assert blind.memory.bearing is None
+
+
+def test_an_obstacle_newly_in_the_way_is_watched_standing_still_before_avoiding() -> None:
+    """A moving one leaves the way by itself; one that stays is then avoided as before."""
+    stopped = np.concatenate([FLOWS, np.zeros((1, 49, 2))])
+    config = CoordinationConfig(wait_decisions=2, pass_actions=1)
+    coordinator = Coordinator(stopped, 7, forward=2, config=config)
+    assert coordinator.still == 5
+    target, ahead = Percept(0.5, 0.1), _block(range(1, 4), range(3, 5))
+    modes = [coordinator.decide(target, ahead, 0)[1] for _ in range(3)]
+    assert modes == ["wait", "wait", "avoid"]
+    assert coordinator.decide(target, ahead, 0)[0] == 0  # still avoiding: the left turn
+    coordinator.reset()
+    assert coordinator.decide(target, ahead, 0) == (5, "wait")
+    assert coordinator.decide(target, None, 0) == (0, "pursue")  # it moved off: no avoiding
+    assert coordinator.decide(target, ahead, 0) == (5, "wait")  # a new one is watched anew
