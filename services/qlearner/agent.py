@@ -33,7 +33,7 @@ from services.qlearner.core import (
 from services.runtime.action_driver import ActionDriver, Finished
 
 #: Stage 4's modes, as counted in each episode's report.
-MODES = ("pursue", "wait", "avoid", "pass", "search")
+MODES = ("pursue", "avoid", "pass", "search")
 #: Q-tables by behaviour, as stored and announced.
 TABLES = ("pursue", "track_obstacle")
 #: Progress shaping per behaviour, and whether its percept's size is an area (obstacle windows).

@@ -144,10 +144,6 @@ class CoordinationConfig:
     a row, turning to the side it chose first: its windows flicker (a static box flows like
     the floor while the robot turns), and deciding afresh each time turned the robot back
     and forth in front of the box."""
-    wait_decisions: int = 0
-    """An obstacle newly in the way is first watched this many decisions with the robot
-    stopped: a moving one (the shuttle) leaves the way by itself, and turning away from it
-    turned the robot's flank to it (0: no waiting)."""
     approach_weight: float = 2.0
     """How much an avoidance action is penalised per pixel it moves the obstacle down the
     image (towards the robot)."""
@@ -226,7 +222,6 @@ class Coordinator:
     clear_for: int = 0
     avoid_action: int = 0
     backed_off: int = 0
-    waited: int = 0
 
     @classmethod
     def from_basis(
@@ -251,12 +246,7 @@ class Coordinator:
     def reset(self) -> None:
         """A new episode."""
         self.search, self.passing, self.side, self.clear_for = Search(), 0, 0.0, 0
-        self.backed_off, self.memory, self.detour, self.waited = 0, TargetMemory(), None, 0
-
-    @property
-    def still(self) -> int:
-        """The action that moves the image least: standing still."""
-        return int(np.argmin(np.linalg.norm(self.flows_px, axis=2).mean(axis=1)))
+        self.backed_off, self.memory, self.detour = 0, TargetMemory(), None
 
     def _remember(self, target: Percept | None, last: int | None, frames: float) -> None:
         if self.focal_px <= 0.0:
@@ -314,9 +304,6 @@ class Coordinator:
             self.passing, self.side = 0, 0.0
         elif in_the_way(obstacle, self.columns, self.config):
             assert obstacle is not None
-            if not self.side and not obstacle.touching and self.waited < self.config.wait_decisions:
-                self.waited += 1
-                return self.still, "wait"
             self.side = self.side or side_of(obstacle)
             self.clear_for, self.passing = 0, self.config.pass_actions
             cycle = 2 * self.config.back_off_actions
@@ -331,9 +318,7 @@ class Coordinator:
             self.clear_for += 1
             if self.clear_for < self.config.clear_decisions:
                 return self.avoid_action, "avoid"
-            self.side, self.waited = 0.0, 0
-        else:
-            self.waited = 0
+            self.side = 0.0
         if self.passing > 0:
             self.passing -= 1
             return self.forward, "pass"

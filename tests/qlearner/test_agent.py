@@ -82,7 +82,7 @@ def test_an_obstacle_in_the_path_turns_the_robot_away_and_none_leaves_pursuit() 
     expected = flows[agent.actions.index(primitive)]
     # The floor flows as expected: nothing stands out, pursuit decides.
     primitive = _finish(agent, primitive, expected, 1)
-    assert agent.modes == {"pursue": 1, "wait": 0, "avoid": 0, "pass": 0, "search": 0}
+    assert agent.modes == {"pursue": 1, "avoid": 0, "pass": 0, "search": 0}
     # Now a block of windows a little left of centre, rows 2–4, does not move at all.
     expected = flows[agent.actions.index(primitive)]
     seen = expected.copy()

@@ -143,19 +143,3 @@ def test_the_remembered_target_is_turned_to_then_gone_round_when_hidden() -> Non
     blind.decide(Percept(0.8, 0.1), None, pursue)
     assert blind.decide(None, None, pursue, last=0, frames=2.0) == (pursue, "pursue")
     assert blind.memory.bearing is None
-
-
-def test_an_obstacle_newly_in_the_way_is_watched_standing_still_before_avoiding() -> None:
-    """A moving one leaves the way by itself; one that stays is then avoided as before."""
-    stopped = np.concatenate([FLOWS, np.zeros((1, 49, 2))])
-    config = CoordinationConfig(wait_decisions=2, pass_actions=1)
-    coordinator = Coordinator(stopped, 7, forward=2, config=config)
-    assert coordinator.still == 5
-    target, ahead = Percept(0.5, 0.1), _block(range(1, 4), range(3, 5))
-    modes = [coordinator.decide(target, ahead, 0)[1] for _ in range(3)]
-    assert modes == ["wait", "wait", "avoid"]
-    assert coordinator.decide(target, ahead, 0)[0] == 0  # still avoiding: the left turn
-    coordinator.reset()
-    assert coordinator.decide(target, ahead, 0) == (5, "wait")
-    assert coordinator.decide(target, None, 0) == (0, "pursue")  # it moved off: no avoiding
-    assert coordinator.decide(target, ahead, 0) == (5, "wait")  # a new one is watched anew
