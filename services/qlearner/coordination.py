@@ -147,6 +147,11 @@ class CoordinationConfig:
     approach_weight: float = 2.0
     """How much an avoidance action is penalised per pixel it moves the obstacle down the
     image (towards the robot)."""
+    drive_weight: float = 1.0
+    """How much an avoidance action is penalised per pixel it drives the floor at the centre:
+    a pivot on one wheel swings the body round beside the obstacle, a spin turns it in place
+    (on the 20 evaluation starts with the same tables, 0 → 1 took collisions from 19 of 40 to
+    11 of 40, seeds 0 and 1)."""
     outward_cap_px: float = 4.0
     """Moving the obstacle outwards faster than this earns nothing more: a quick spin's flow
     leaves the block matcher's search and makes phantom obstacles of the floor."""
@@ -183,8 +188,9 @@ def avoiding_action(
 ) -> int:
     """The action whose expected flow moves the obstacle's windows outwards (towards
     ``side``, +1 right, −1 left; 0: the side the obstacle is on) the most, less
-    ``approach_weight`` per pixel it moves them down the image; when the obstacle fills the
-    view, the one moving it up most (backing off). Only a touch backs off: the camera cannot see
+    ``approach_weight`` per pixel it moves them down the image and ``drive_weight`` per pixel
+    it drives the floor at the centre; when the obstacle fills the view, the one moving it up
+    most (backing off). Only a touch backs off: the camera cannot see
     behind, and turning away by reversing backed the robot into the box it had just passed
     (in most of the collisions that avoidance made). ``flows_px`` is (actions, windows, 2),
     from stage 1's basis."""
@@ -195,10 +201,9 @@ def avoiding_action(
     side = side or side_of(percept)
     outward = np.minimum(side * mean[:, 0], config.outward_cap_px)
     score = outward - config.approach_weight * np.maximum(mean[:, 1], 0.0)
+    score -= config.drive_weight * np.abs(drive_rates(flows_px, columns))
     score[reversing(flows_px, columns)] = -np.inf
-    best = np.flatnonzero(score >= score.max() - 1e-9)
-    # Among equals, the turn on the spot: a pivot on one wheel sweeps the robot's rear round.
-    return int(best[np.argmin(np.abs(drive_rates(flows_px[best], columns)))])
+    return int(np.argmax(score))
 
 
 @dataclass

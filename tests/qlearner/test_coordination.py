@@ -143,3 +143,13 @@ def test_the_remembered_target_is_turned_to_then_gone_round_when_hidden() -> Non
     blind.decide(Percept(0.8, 0.1), None, pursue)
     assert blind.decide(None, None, pursue, last=0, frames=2.0) == (pursue, "pursue")
     assert blind.memory.bearing is None
+
+
+def test_avoidance_would_rather_spin_than_swing_the_body_round_on_one_wheel() -> None:
+    """A pivot driving the near floor ahead moves a far obstacle out a little faster than a
+    turn on the spot; its drive costs more than that."""
+    bottom = (CENTERS[:, 1] > 70)[:, None] * np.tile([0.0, 2.0], (49, 1))
+    flows = np.stack([3 * SIDE, 3.5 * SIDE + bottom])
+    high = _block(range(1, 3), range(3, 5))
+    assert avoiding_action(flows, high, CoordinationConfig(drive_weight=0.0)) == 1
+    assert avoiding_action(flows, high, CoordinationConfig(drive_weight=1.0)) == 0
