@@ -175,40 +175,6 @@ class SketchResults:
     def summary(self) -> dict[str, object]:
         """The eval JSON."""
         s1 = self.stage_one
-
-        def rates(episodes: list[Episode], success: Callable[[Episode], bool]) -> dict[str, float]:
-            n = max(len(episodes), 1)
-            return {
-                "success_rate": round(sum(map(success, episodes)) / n, 3),
-                "collision_rate": round(sum(e.collided for e in episodes) / n, 3),
-                "episodes": len(episodes),
-            }
-
-        def pursuit(episodes: list[Episode]) -> dict[str, float | None]:
-            touched = [e for e in episodes if e.touched]
-            steps = [e.actions for e in touched]
-            return {
-                "success_rate": round(len(touched) / max(len(episodes), 1), 3),
-                "steps_median": float(np.median(steps)) if steps else None,
-                "sim_s_median": round(float(np.median([e.sim_s for e in touched])), 2)
-                if touched
-                else None,
-                "episodes": len(episodes),
-            }
-
-        def modes(episodes: list[Episode]) -> dict[str, float]:
-            """Share of the decisions per stage-4 mode (from the robot's own reports)."""
-            totals: dict[str, float] = {}
-            for e in episodes:
-                for name, n in e.modes.items():
-                    mode = name.removesuffix("_actions")
-                    totals[mode] = totals.get(mode, 0.0) + n
-            decisions = sum(totals.values()) or 1.0
-            return {m: round(n / decisions, 3) for m, n in totals.items()}
-
-        ev = self.evaluation
-        no_collision = lambda e: not e.collided  # noqa: E731
-        reached_safely = lambda e: e.touched and not e.collided  # noqa: E731
         return {
             "svd": {
                 "K": s1.basis.k,
@@ -216,31 +182,82 @@ class SketchResults:
                 "corr_translation": round(s1.corr_translation, 4),
                 "rotation_component": s1.rotation_component + 1,
             },
-            "pursuit": pursuit(ev.get("pursuit", [])),
-            "avoidance": rates(ev.get("avoidance", []), no_collision),
-            "coordination": {
-                **rates(ev.get("coordination", []), reached_safely),
-                "modes": modes(ev.get("coordination", [])),
-            },
+            **evaluation_summary(self.evaluation),
             "learn_wall_s": round(self.learn_wall_s, 1),
             "wall_s": {k: round(v, 1) for k, v in self.wall_s.items()},
-            "baselines": {
-                "random": {
-                    "pursuit": pursuit(ev.get("random_pursuit", [])),
-                    "coordination": rates(ev.get("random_coordination", []), reached_safely),
-                },
-                "pursue_only": rates(ev.get("pursue_only_coordination", []), reached_safely),
-            },
         }
 
 
+def _rates(episodes: list[Episode], success: Callable[[Episode], bool]) -> dict[str, float]:
+    n = max(len(episodes), 1)
+    return {
+        "success_rate": round(sum(map(success, episodes)) / n, 3),
+        "collision_rate": round(sum(e.collided for e in episodes) / n, 3),
+        "episodes": len(episodes),
+    }
+
+
+def _pursuit(episodes: list[Episode]) -> dict[str, float | None]:
+    touched = [e for e in episodes if e.touched]
+    steps = [e.actions for e in touched]
+    return {
+        "success_rate": round(len(touched) / max(len(episodes), 1), 3),
+        "steps_median": float(np.median(steps)) if steps else None,
+        "sim_s_median": round(float(np.median([e.sim_s for e in touched])), 2) if touched else None,
+        "episodes": len(episodes),
+    }
+
+
+def _modes(episodes: list[Episode]) -> dict[str, float]:
+    """Share of the decisions per stage-4 mode (from the robot's own reports)."""
+    totals: dict[str, float] = {}
+    for e in episodes:
+        for name, n in e.modes.items():
+            mode = name.removesuffix("_actions")
+            totals[mode] = totals.get(mode, 0.0) + n
+    decisions = sum(totals.values()) or 1.0
+    return {m: round(n / decisions, 3) for m, n in totals.items()}
+
+
+def _no_collision(e: Episode) -> bool:
+    return not e.collided
+
+
+def _reached_safely(e: Episode) -> bool:
+    return e.touched and not e.collided
+
+
+def evaluation_summary(ev: dict[str, list[Episode]]) -> dict[str, object]:
+    """Rates of the evaluation's parts, as the eval JSON gives them (0 episodes: not run)."""
+    return {
+        "pursuit": _pursuit(ev.get("pursuit", [])),
+        "avoidance": _rates(ev.get("avoidance", []), _no_collision),
+        "coordination": {
+            **_rates(ev.get("coordination", []), _reached_safely),
+            "touched": round(
+                sum(e.touched for e in ev.get("coordination", []))
+                / max(len(ev.get("coordination", [])), 1),
+                3,
+            ),
+            "modes": _modes(ev.get("coordination", [])),
+        },
+        "baselines": {
+            "random": {
+                "pursuit": _pursuit(ev.get("random_pursuit", [])),
+                "coordination": _rates(ev.get("random_coordination", []), _reached_safely),
+            },
+            "pursue_only": _rates(ev.get("pursue_only_coordination", []), _reached_safely),
+        },
+    }
+
+
 @contextmanager
-def _timed(results: SketchResults, name: str) -> Iterator[None]:
+def _timed(wall_s: dict[str, float], name: str) -> Iterator[None]:
     started = time.monotonic()
     try:
         yield
     finally:
-        results.wall_s[name] = time.monotonic() - started
+        wall_s[name] = time.monotonic() - started
 
 
 def run_sketch(
@@ -257,7 +274,7 @@ def run_sketch(
     results = SketchResults(check_basis(MotionBasis.from_bytes(payload), ex.true_motion()))
     results.wall_s["stage1"] = time.monotonic() - learn_started
 
-    with _timed(results, "stage2"):
+    with _timed(results.wall_s, "stage2"):
         advance = progress("stage 2: learn pursuit", budget.pursuit_episodes)
         for i in range(budget.pursuit_episodes):
             difficulty = min(1.0, i / (0.8 * budget.pursuit_episodes))
@@ -271,7 +288,7 @@ def run_sketch(
                 ex.episode("pursue", start, max_s, True, epsilon, seed + i)
             )
             advance(1)
-    with _timed(results, "stage3"):
+    with _timed(results.wall_s, "stage3"):
         advance = progress("stage 3: learn obstacle tracking", budget.tracking_episodes)
         for i in range(budget.tracking_episodes):
             # Easy missions first here too: the obstacle fills half the view from 0.4 m.
@@ -288,41 +305,69 @@ def run_sketch(
             advance(1)
     ex.save_models()
     results.learn_wall_s = time.monotonic() - learn_started
+    results.evaluation = evaluate(ex, seed, budget, progress, wall_s=results.wall_s)
+    return results
 
+
+#: The evaluation's parts, in the order their starts are drawn.
+EVALUATIONS = (
+    "pursuit",
+    "avoidance",
+    "coordination",
+    "random_pursuit",
+    "random_coordination",
+    "pursue_only_coordination",
+)
+
+
+def evaluate(
+    ex: Experimenter,
+    seed: int,
+    budget: Budget,
+    progress: Progress,
+    only: tuple[str, ...] = EVALUATIONS,
+    wall_s: dict[str, float] | None = None,
+) -> dict[str, list[Episode]]:
+    """The evaluation's episodes by part, on the models the graph has; ``only`` some of its
+    parts (every part's starts are drawn all the same, so a part meets the starts it meets in
+    a full run). Each part's wall time goes into ``wall_s``."""
+    evaluation: dict[str, list[Episode]] = {}
+    timings = {} if wall_s is None else wall_s
     eval_rng = np.random.default_rng(seed + EVAL_SALT)
     n = budget.eval_episodes
-    plans: list[tuple[str, Task, Callable[[int], Start], float]] = [
-        ("pursuit", "pursue", lambda i: pursuit_start(eval_rng, 1.0), budget.pursuit_eval_s),
-        (
-            "avoidance",
+    plans: dict[str, tuple[Task, Callable[[int], Start], float]] = {
+        "pursuit": ("pursue", lambda i: pursuit_start(eval_rng, 1.0), budget.pursuit_eval_s),
+        "avoidance": (
             "avoid",
             lambda i: obstacle_start(eval_rng, moving=i % 2 == 1, distance=(0.7, 1.1)),
             budget.avoid_eval_s,
         ),
-        (
-            "coordination",
+        "coordination": (
             "coordinate",
             lambda i: coordination_start(eval_rng),
             budget.coordinate_eval_s,
         ),
-        ("random_pursuit", "random", lambda i: pursuit_start(eval_rng, 1.0), budget.pursuit_eval_s),
-        (
-            "random_coordination",
+        "random_pursuit": ("random", lambda i: pursuit_start(eval_rng, 1.0), budget.pursuit_eval_s),
+        "random_coordination": (
             "random",
             lambda i: coordination_start(eval_rng),
             budget.coordinate_eval_s,
         ),
-        (
-            "pursue_only_coordination",
+        "pursue_only_coordination": (
             "pursue",
             lambda i: coordination_start(eval_rng),
             budget.coordinate_eval_s,
         ),
-    ]
-    for name, task, make_start, max_s in plans:
-        with _timed(results, f"eval_{name}"):
+    }
+    for name in EVALUATIONS:
+        task, make_start, max_s = plans[name]
+        if name not in only:
+            for i in range(n):
+                make_start(i)
+            continue
+        with _timed(timings, f"eval_{name}"):
             advance = progress(f"eval: {name}", n)
-            episodes = results.evaluation.setdefault(name, [])
+            episodes = evaluation.setdefault(name, [])
             for i in range(n):
                 episodes.append(
                     ex.episode(
@@ -334,7 +379,7 @@ def run_sketch(
                     )
                 )
                 advance(1)
-    return results
+    return evaluation
 
 
 def save_json(results: SketchResults, path: Path) -> None:

@@ -6,8 +6,8 @@ from its start walks back, steering by the referee's ground truth, which no real
 Zenoh peer sessions on loopback (no router): the sim service in a thread, and stand-in brains
 that answer every ``done`` with the next command. Prints one JSON object last::
 
-    .venv/bin/python benchmarks/sim.py --scenario sketch --actions 300
-    .venv/bin/python benchmarks/sim.py --scenario pass --actions 200
+    .venv/bin/python benchmarks/sim_speed.py --scenario sketch --actions 300
+    .venv/bin/python benchmarks/sim_speed.py --scenario pass --actions 200
 """
 
 from __future__ import annotations
@@ -15,25 +15,19 @@ from __future__ import annotations
 import argparse
 import json
 import socket
-import sys
 import threading
 import time
 from collections.abc import Callable
-from pathlib import Path
 
-# This script is called sim.py like the package it measures: keep its own folder off the path.
-_HERE = Path(__file__).resolve().parent
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
+import numpy as np
 
-import numpy as np  # noqa: E402
-
-from schemas import keys  # noqa: E402
-from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription  # noqa: E402
-from schemas.sensors import CameraImage  # noqa: E402
-from services.runtime import Node, ZenohBus  # noqa: E402
-from services.runtime.zenoh_config import peer_config  # noqa: E402
-from sim.core import SimCore  # noqa: E402
-from sim.service import SimService, SimSettings, build_core  # noqa: E402
+from schemas import keys
+from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription
+from schemas.sensors import CameraImage
+from services.runtime import Node, ZenohBus
+from services.runtime.zenoh_config import peer_config
+from sim.core import SimCore
+from sim.service import SimService, SimSettings, build_core
 
 HOME_RADIUS_M = 0.3
 
