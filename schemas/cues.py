@@ -49,8 +49,8 @@ class VisionCues(Message):
     )
     flow_texture_px: NDArray = Field(
         default_factory=lambda: np.zeros(0),
-        description="N grey-level standard deviation of each matched window (0: flat surface); "
-        "empty when not measured.",
+        description="N grey-level standard deviation of each flow window's block in the frame "
+        "it was matched from (0: a flat surface); empty when not measured.",
     )
     targets: list[TrackedTarget] = Field(default_factory=list)
     latency_s: float = Field(ge=0.0, description="Wall-clock processing time of this frame.")

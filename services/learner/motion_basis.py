@@ -67,8 +67,8 @@ class FloorNoise:
     Why: the far floor near the horizon is nearly flat and a quick turn carries the image
     edges' texture out of the block matcher's reach, so there windows fail to match or match
     wildly with nothing in view (in a wander of 800 actions the top row's windows stood out in
-    26–66 % of the frames against the threshold on the residual alone), and those phantoms
-    turned the robot away from the target in most coordination decisions.
+    26–66 % of the frames against the threshold on the residual alone); each phantom in the
+    robot's path set off an avoidance and a pass, which took most coordination decisions.
     """
 
     scale_px: np.ndarray

@@ -115,7 +115,7 @@ class TargetMemory:
 @dataclass
 class Detour:
     """Going round something that hides the target: turn until the remembered bearing is
-    ``away_rad`` off to one side, then ``drive_actions`` straight ahead."""
+    ``detour_away_rad`` off to one side, then ``detour_actions`` straight ahead."""
 
     side: float
     """+1: the target is kept on the robot's right (it turns left), −1 the other way."""
@@ -190,10 +190,9 @@ def avoiding_action(
     ``side``, +1 right, −1 left; 0: the side the obstacle is on) the most, less
     ``approach_weight`` per pixel it moves them down the image and ``drive_weight`` per pixel
     it drives the floor at the centre; when the obstacle fills the view, the one moving it up
-    most (backing off). Only a touch backs off: the camera cannot see
-    behind, and turning away by reversing backed the robot into the box it had just passed
-    (in most of the collisions that avoidance made). ``flows_px`` is (actions, windows, 2),
-    from stage 1's basis."""
+    most (backing off). Only a touch backs off: the camera cannot see behind, and turning away
+    by reversing backed the robot into the box it had just passed (in most of the collisions
+    that avoidance made). ``flows_px`` is (actions, windows, 2), from stage 1's basis."""
     cells = sorted(percept.cells)
     mean = flows_px[:, cells].mean(axis=1)
     if percept.touching:
