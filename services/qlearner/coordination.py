@@ -201,10 +201,11 @@ def avoiding_action(
     outward = np.minimum(side * mean[:, 0], config.outward_cap_px)
     score = outward - config.approach_weight * np.maximum(mean[:, 1], 0.0)
     score -= config.drive_weight * np.abs(drive_rates(flows_px, columns))
-    # Only what moves it out: where every such action also brought it nearer, standing still
-    # scored best, and a robot facing a wall stood there for the rest of the episode.
+    # Only what moves it out by a pixel a frame: where every such action also brought it
+    # nearer, standing still (whose learned flow is near zero, not zero) scored best, and a
+    # robot facing a wall stood there for the rest of the episode.
     allowed = ~reversing(flows_px, columns)
-    score[~(allowed & (side * mean[:, 0] > 0.0))] = -np.inf
+    score[~(allowed & (side * mean[:, 0] >= 1.0))] = -np.inf
     if not np.isfinite(score).any():
         score = np.where(allowed, side * mean[:, 0], -np.inf)
     return int(np.argmax(score))

@@ -158,7 +158,7 @@ def test_avoidance_would_rather_spin_than_swing_the_body_round_on_one_wheel() ->
 def test_avoidance_never_stands_still_in_front_of_an_obstacle() -> None:
     """Every turn that moves it out also brings it nearer (scores below zero): standing still
     scored best, and the obstacle stayed in the way for good."""
-    still = np.zeros((49, 2))
+    still = 0.05 * SIDE  # a learned stand-still: near zero, not zero
     turn_in = 3 * SIDE + 2 * DOWN  # moves it out, but down the image faster
     flows = np.stack([still, turn_in, -3 * SIDE + 2 * DOWN])
     right = _block(range(2, 5), range(3, 5))
