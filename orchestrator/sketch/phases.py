@@ -229,17 +229,14 @@ def _reached_safely(e: Episode) -> bool:
 
 def evaluation_summary(ev: dict[str, list[Episode]]) -> dict[str, object]:
     """Rates of the evaluation's parts, as the eval JSON gives them (0 episodes: not run)."""
+    coordination = ev.get("coordination", [])
     return {
         "pursuit": _pursuit(ev.get("pursuit", [])),
         "avoidance": _rates(ev.get("avoidance", []), _no_collision),
         "coordination": {
-            **_rates(ev.get("coordination", []), _reached_safely),
-            "touched": round(
-                sum(e.touched for e in ev.get("coordination", []))
-                / max(len(ev.get("coordination", [])), 1),
-                3,
-            ),
-            "modes": _modes(ev.get("coordination", [])),
+            **_rates(coordination, _reached_safely),
+            "touched": round(sum(e.touched for e in coordination) / max(len(coordination), 1), 3),
+            "modes": _modes(coordination),
         },
         "baselines": {
             "random": {

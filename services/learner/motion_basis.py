@@ -124,9 +124,11 @@ class MotionBasis:
     def to_bytes(self) -> bytes:
         """An .npz image of the basis for the model store."""
         buffer = io.BytesIO()
-        noise = {} if self.noise_scale_px is None else {"noise_scale_px": self.noise_scale_px}
-        if self.unmatched is not None:
-            noise["unmatched"] = self.unmatched
+        noise = (
+            {}
+            if self.noise_scale_px is None or self.unmatched is None
+            else {"noise_scale_px": self.noise_scale_px, "unmatched": self.unmatched}
+        )
         np.savez(
             buffer,
             **noise,

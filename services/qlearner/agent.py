@@ -101,9 +101,6 @@ class SketchAgent:
             basis, self.actions, self.coordination, self.focal_px, self.width_px
         )
 
-    def expected_flow_px(self, action: str) -> np.ndarray | None:
-        return None if self.basis is None else self.basis.expected_flow_px(action)
-
     # -- events --------------------------------------------------------------------------------
     def on_task(self, request: TaskRequest) -> Output:
         """Start a behaviour; the previous episode ends (its transitions are replayed) and,
@@ -131,20 +128,18 @@ class SketchAgent:
         return self._decide(self.driver.on_cues(cues))
 
     # -- deciding ------------------------------------------------------------------------------
-    def _perceive(self, finished: Finished) -> tuple[Percept | None, Percept | None]:
+    def _perceive(self, finished: Finished, frames: float) -> tuple[Percept | None, Percept | None]:
+        """``frames``: the camera frame pairs the finished action ran for."""
         cues = finished.cues
         if cues is None:
             return None, None
         target = target_percept(
             cues, self.width_px, self.height_px, self.config, focal_px=self.focal_px
         )
-        expected = self.expected_flow_px(finished.primitive)
-        if expected is not None:
-            frames = finished.status.duration_s / self.period_s
-            assert self.basis is not None
+        if self.basis is not None:
             self.obstacle = obstacle_percept(
                 cues,
-                expected,
+                self.basis.expected_flow_px(finished.primitive),
                 self.width_px,
                 self.config,
                 self.obstacle,
@@ -157,7 +152,8 @@ class SketchAgent:
         request = self.request
         if finished is None or request is None:
             return Output()
-        target, obstacle = self._perceive(finished)
+        frames = finished.status.duration_s / self.period_s
+        target, obstacle = self._perceive(finished, frames)
         last = self.actions.index(finished.primitive)
         states = {
             "pursue": self.tables["pursue"].state(self.target_q.visual_state(target), last),
@@ -193,7 +189,6 @@ class SketchAgent:
             action = self.tables["pursue"].greedy(states["pursue"], self.rng, True)
             mode = "pursue"
             if request.task == "coordinate" and self.coordinator is not None:
-                frames = finished.status.duration_s / self.period_s
                 action, mode = self.coordinator.decide(target, obstacle, action, last, frames)
             self.modes[mode] += 1
         if request.max_actions and self.taken >= request.max_actions:

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -253,6 +254,11 @@ class Coordinator:
             width_px,
         )
 
+    @cached_property
+    def turns(self) -> np.ndarray:
+        """:func:`turn_rates` of the actions (fixed with the basis; read every decision)."""
+        return turn_rates(self.flows_px, self.columns)
+
     def reset(self) -> None:
         """A new episode."""
         self.search, self.passing, self.side, self.clear_for = Search(), 0, 0.0, 0
@@ -264,15 +270,13 @@ class Coordinator:
         if target is not None:
             self.memory.seen(math.atan((target.x_frac - 0.5) * self.width_px / self.focal_px))
         elif last is not None:
-            rate = turn_rates(self.flows_px[last : last + 1], self.columns)[0]
-            self.memory.moved(rate * frames / self.focal_px)
+            self.memory.moved(self.turns[last] * frames / self.focal_px)
 
     def _turn_towards(self, bearing: float) -> int:
         """The turn on the spot that brings ``bearing`` to the centre fastest (the image moves
         against the turn: a target on the right needs the image to move left)."""
-        rates = turn_rates(self.flows_px, self.columns)
         drive = np.abs(drive_rates(self.flows_px, self.columns))
-        return int(np.argmax(-math.copysign(1.0, bearing) * rates - drive))
+        return int(np.argmax(-math.copysign(1.0, bearing) * self.turns - drive))
 
     def _find(self) -> tuple[int, str] | None:
         """Search by the remembered bearing (None: nothing remembered, or it is in view and

@@ -164,7 +164,7 @@ def candidate_cells(
     if noise is not None:
         limit = np.maximum(limit, config.noise_sigmas * noise.scale_px)
         suspect &= noise.unmatched < config.unmatched_floor
-    if texture is not None and len(texture) == len(residual):
+    if texture is not None:
         suspect |= unmatched & (texture < config.flat_below)
     candidate = suspect | (np.nan_to_num(residual) > limit)
     if excluded is not None:
@@ -224,7 +224,7 @@ def obstacle_percept(
             & (centers[:, 1] >= y)
             & (centers[:, 1] < y + h)
         )
-    texture = np.asarray(cues.flow_texture_px)
+    texture = np.asarray(cues.flow_texture_px) if len(cues.flow_texture_px) else None
     mask = candidate_cells(np.asarray(cues.flow_px), expected_px, config, excluded, noise, texture)
     rows, cols = grid_shape(centers)
     groups = [

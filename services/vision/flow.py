@@ -242,12 +242,11 @@ def window_texture(gray: np.ndarray, centers: np.ndarray, window: int = 8) -> np
     """
     if gray.ndim != 2:
         raise ValueError(f"needs a grayscale frame, got {gray.shape}")
-    xy = np.rint(np.asarray(centers, dtype=np.float64)).astype(np.intp)
-    frame = gray.astype(np.float32)
-    mean = cv2.boxFilter(frame, -1, (window, window), anchor=(window // 2, window // 2))
-    square = cv2.boxFilter(frame * frame, -1, (window, window), anchor=(window // 2, window // 2))
-    variance = (square - mean * mean)[xy[:, 1], xy[:, 0]]
-    return np.sqrt(np.maximum(variance, 0.0)).astype(np.float64)
+    corner = np.rint(np.asarray(centers, dtype=np.float64)).astype(np.intp) - window // 2
+    offsets = np.arange(window)
+    rows = corner[:, 1, None, None] + offsets[None, :, None]
+    cols = corner[:, 0, None, None] + offsets[None, None, :]
+    return gray[rows, cols].reshape(len(corner), -1).std(axis=1)
 
 
 def grid_centers(
