@@ -23,8 +23,9 @@ test: $(STAMP)
 test-all: $(STAMP)
 	$(BIN)/python -m pytest -q
 
+# The speed benchmarks; benchmarks/sketch_*.py take a run or seeds (see the README).
 bench: $(STAMP)
-	for b in benchmarks/*.py; do $(BIN)/python $$b || exit 1; done
+	for b in bus flow sim_speed; do $(BIN)/python benchmarks/$$b.py || exit 1; done
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

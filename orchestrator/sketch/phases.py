@@ -317,6 +317,15 @@ EVALUATIONS = (
 )
 
 
+def evaluation_parts(text: str) -> tuple[str, ...]:
+    """Comma-separated parts of :data:`EVALUATIONS` (a command line's ``--only``)."""
+    only = tuple(text.split(","))
+    unknown = sorted(set(only) - set(EVALUATIONS))
+    if unknown:
+        raise ValueError(f"unknown parts {unknown}; known: {', '.join(EVALUATIONS)}")
+    return only
+
+
 def evaluate(
     ex: Experimenter,
     seed: int,

@@ -10,8 +10,10 @@ gives one result (over zenoh, message timing differs from run to run).
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import socket
+import tempfile
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -26,9 +28,16 @@ from orchestrator.envs.sketch import MOBILE_VISION
 from orchestrator.in_process import InProcessGraph
 from orchestrator.launcher import Launcher
 from orchestrator.sketch.experiment import Experimenter
-from orchestrator.sketch.phases import Budget, SketchResults, run_sketch
+from orchestrator.sketch.phases import (
+    EVALUATIONS,
+    Budget,
+    SketchResults,
+    evaluate,
+    evaluation_summary,
+    run_sketch,
+)
 from schemas import keys
-from services.learner.service import LearnerSettings, MobileLearnerService
+from services.learner.service import BASIS_MODEL, LearnerSettings, MobileLearnerService
 from services.qlearner.service import QLearnerService, QLearnerSettings
 from services.runtime import Node, ZenohBus, zenoh_config
 from services.runtime.model_store import ModelStore
@@ -151,3 +160,27 @@ def execute(
             return lambda n: bars.advance(task, n)
 
         return run_sketch(ex, ModelStore(run_dir / "models"), seed, budget, progress)
+
+
+def evaluate_stored(
+    run_dir: Path, seed: int, episodes: int, only: tuple[str, ...] = EVALUATIONS
+) -> dict[str, object]:
+    """``evaluation_summary`` of the evaluation's parts ``only``, in process, on the models a
+    finished run stored, from the same unseen starts as ``visuomotor eval sketch --seed S``.
+    Nothing is learned and the run is not written to (its models are copied). Why: stage 2
+    and 3 learning differs from run to run more than many a change to stage 4 moves the
+    results, so one change is best measured on one set of tables."""
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        shutil.copytree(run_dir / "models", work / "models")
+        if ModelStore(work / "models").latest(ROBOT, BASIS_MODEL) is None:
+            raise FileNotFoundError(f"{run_dir} has no {BASIS_MODEL} model")
+        local = SketchGraph(work, seed)
+        wall_s: dict[str, float] = {}
+        try:
+            ex = Experimenter(local.orchestrator, WORLD, ROBOT, pump=local.pump)
+            quiet = lambda name, total: lambda n: None  # noqa: E731
+            evaluation = evaluate(ex, seed, Budget(eval_episodes=episodes), quiet, only, wall_s)
+        finally:
+            local.close()
+    return {**evaluation_summary(evaluation), "wall_s": {k: round(v, 1) for k, v in wall_s.items()}}

@@ -161,8 +161,9 @@ class CoordinationConfig:
     hidden (a far target's blob can drop out for a frame)."""
     detour_away_rad: float = 0.7
     detour_actions: int = 6
-    """A detour turns the target this far off (out of the 60° view) and drives this many
-    actions (≈ 0.45 m: about 0.3 m sideways, past a 0.2 m box 1 m ahead)."""
+    """A detour turns the remembered target this far off (40°, near the edge of the camera's
+    90° view) and drives this many actions (≈ 0.45 m: about 0.3 m sideways, past a 0.2 m box
+    1 m ahead)."""
 
 
 def column_extent(percept: Percept, columns: int) -> tuple[float, float]:

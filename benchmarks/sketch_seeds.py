@@ -1,0 +1,59 @@
+"""The motion sketch's stages 1–2 learned from scratch on several seeds, each evaluated.
+
+One seed's figures say little about learning: in process, stage 2 learns the same table for
+a seed whatever else changes, and tables differ between seeds more than most changes move
+them. This learns stages 1 and 2 in process for each seed (stage 3 too with ``--tracking``,
+which avoidance needs; coordination uses stage 1's basis and the pursuit table), keeps each
+run's models under ``--out``, evaluates the asked parts on the seed's unseen starts, and
+prints one JSON object last: per seed, and the mean success of each part::
+
+    .venv/bin/python benchmarks/sketch_seeds.py --seeds 0,1,2,3,4 --only pursuit
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+from rich.console import Console
+
+from orchestrator.sketch.phases import Budget, evaluation_parts
+from orchestrator.sketch.run import DEFAULT_COMPOSE, evaluate_stored, execute
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", default="0,1,2,3,4", help="comma-separated seeds")
+    parser.add_argument("--episodes", type=int, default=20)
+    parser.add_argument("--only", type=evaluation_parts, default=("pursuit",))
+    parser.add_argument("--tracking", action="store_true", help="learn stage 3 too")
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    parser.add_argument("--out", type=Path, default=Path("runs") / f"seeds-{stamp}")
+    args = parser.parse_args()
+    console = Console(stderr=True)
+    per_seed: dict[str, dict[str, object]] = {}
+    for seed in (int(s) for s in args.seeds.split(",")):
+        run_dir = args.out / f"s{seed}"
+        tracking = {} if args.tracking else {"tracking_episodes": 0}
+        learned = execute(
+            DEFAULT_COMPOSE, run_dir, seed, Budget(eval_episodes=0, **tracking), console, True
+        )
+        summary = evaluate_stored(run_dir, seed, args.episodes, args.only)
+        per_seed[str(seed)] = {
+            "svd": learned.summary()["svd"],
+            "learn_wall_s": round(learned.learn_wall_s, 1),
+            **{part: summary[part] for part in args.only},
+        }
+        console.print(json.dumps({"seed": seed, **per_seed[str(seed)]}))
+    mean = {
+        part: round(float(np.mean([s[part]["success_rate"] for s in per_seed.values()])), 3)
+        for part in args.only
+    }
+    print(json.dumps({"out": str(args.out), "mean_success": mean, "seeds": per_seed}))
+
+
+if __name__ == "__main__":
+    main()
