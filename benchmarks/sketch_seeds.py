@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -47,7 +48,7 @@ def main() -> None:
             "learn_wall_s": round(learned.learn_wall_s, 1),
             **{part: summary[part] for part in args.only},
         }
-        console.print(json.dumps({"seed": seed, **per_seed[str(seed)]}))
+        print(json.dumps({"seed": seed, **per_seed[str(seed)]}), file=sys.stderr, flush=True)
     mean = {
         part: round(float(np.mean([s[part]["success_rate"] for s in per_seed.values()])), 3)
         for part in args.only
