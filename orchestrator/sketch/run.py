@@ -156,6 +156,8 @@ def execute(
     ):
 
         def progress(name: str, total: int) -> Callable[[int], None]:
+            if total <= 0:  # a phase the budget leaves out gets no bar
+                return lambda n: None
             task = bars.add_task(name, total=total)
             return lambda n: bars.advance(task, n)
 
