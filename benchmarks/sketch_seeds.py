@@ -24,19 +24,33 @@ from rich.console import Console
 from orchestrator.sketch.phases import Budget, evaluation_parts
 from orchestrator.sketch.run import DEFAULT_COMPOSE, evaluate_stored, execute
 
+#: The parts whose success this compares across seeds (the baselines: ``sketch_rerun.py``).
+PARTS = ("pursuit", "avoidance", "coordination")
+
+
+def seed_list(text: str) -> list[int]:
+    """Comma-separated seeds."""
+    return [int(s) for s in text.split(",")]
+
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", default="0,1,2,3,4", help="comma-separated seeds")
+    parser.add_argument("--seeds", type=seed_list, default=[0, 1, 2, 3, 4])
     parser.add_argument("--episodes", type=int, default=20)
-    parser.add_argument("--only", type=evaluation_parts, default=("pursuit",))
+    parser.add_argument(
+        "--only", type=evaluation_parts, default=("pursuit",), help=f"some of {', '.join(PARTS)}"
+    )
     parser.add_argument("--tracking", action="store_true", help="learn stage 3 too")
     stamp = time.strftime("%Y%m%d-%H%M%S")
     parser.add_argument("--out", type=Path, default=Path("runs") / f"seeds-{stamp}")
     args = parser.parse_args()
+    if set(args.only) - set(PARTS):
+        parser.error(f"--only takes some of {', '.join(PARTS)}")
+    if "avoidance" in args.only and not args.tracking:
+        parser.error("avoidance runs on stage 3's table: add --tracking")
     console = Console(stderr=True)
     per_seed: dict[str, dict[str, object]] = {}
-    for seed in (int(s) for s in args.seeds.split(",")):
+    for seed in args.seeds:
         run_dir = args.out / f"s{seed}"
         tracking = {} if args.tracking else {"tracking_episodes": 0}
         learned = execute(
