@@ -117,6 +117,26 @@ def test_tracker_off_the_target_restarts_from_its_blob(rng: np.random.Generator)
     assert target.center_px == pytest.approx((129.5, 79.5), abs=2.0)
 
 
+def test_no_tracker_report_off_a_target_cut_by_the_frame_edge(rng: np.random.Generator) -> None:
+    """With the target's blob at the edge of the view (too cut to restart the tracker on),
+    the tracker following something else is not reported: the blob is the sighting."""
+    core = VisionCore(_description())
+    floor = np.repeat(texture(rng, 120, 160)[:, :, None], 3, 2)
+    shade = 0.6 + 0.4 * texture(rng, 20, 20)[:, :, None] / 255.0
+    patch = (shade * np.array([0, 60, 220])).astype(np.uint8)
+    rgb = floor.copy()
+    rgb[40:60, 40:60] = patch
+    core.on_image(_frame(np.ascontiguousarray(rgb), 0))
+    rgb = floor.copy()
+    rgb[40:60, 40:60] = cv2.cvtColor(patch, cv2.COLOR_RGB2GRAY)[:, :, None]  # followed, no blob
+    core.on_image(_frame(np.ascontiguousarray(rgb), 1))
+    rgb[70:90, 154:160] = (0, 60, 220)  # the target, cut by the right edge
+    cues = core.on_image(_frame(np.ascontiguousarray(rgb), 2))
+    blob = cues.blob("target")
+    assert blob is not None and blob.center_px[0] > 150
+    assert cues.targets == []
+
+
 def test_bad_frames_are_refused_and_counted(rng: np.random.Generator) -> None:
     core = VisionCore(_description())
     good = _scene(rng, 0, 0, (60, 50))
