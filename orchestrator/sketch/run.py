@@ -177,12 +177,8 @@ def evaluate_stored(
         shutil.copytree(run_dir / "models", work / "models")
         if ModelStore(work / "models").latest(ROBOT, BASIS_MODEL) is None:
             raise FileNotFoundError(f"{run_dir} has no {BASIS_MODEL} model")
-        local = SketchGraph(work, seed)
         wall_s: dict[str, float] = {}
-        try:
-            ex = Experimenter(local.orchestrator, WORLD, ROBOT, pump=local.pump)
+        with experimenter(DEFAULT_COMPOSE, work, seed, in_process=True) as ex:
             quiet = lambda name, total: lambda n: None  # noqa: E731
             evaluation = evaluate(ex, seed, Budget(eval_episodes=episodes), quiet, only, wall_s)
-        finally:
-            local.close()
     return {**evaluation_summary(evaluation), "wall_s": {k: round(v, 1) for k, v in wall_s.items()}}
