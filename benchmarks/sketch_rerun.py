@@ -15,7 +15,7 @@ import argparse
 import json
 from pathlib import Path
 
-from orchestrator.sketch.phases import EVALUATIONS, evaluation_parts
+from orchestrator.sketch.phases import EVALUATIONS, SHUTTLE_M_S, evaluation_parts
 from orchestrator.sketch.run import evaluate_stored
 
 
@@ -30,9 +30,14 @@ def main() -> None:
         default=("coordination",),
         help=f"some of {', '.join(EVALUATIONS)}",
     )
+    parser.add_argument(
+        "--shuttle-m-s", type=float, default=SHUTTLE_M_S, help="the shuttle's speed in the starts"
+    )
     args = parser.parse_args()
     try:
-        summary = evaluate_stored(args.run_dir, args.seed, args.episodes, args.only)
+        summary = evaluate_stored(
+            args.run_dir, args.seed, args.episodes, args.only, args.shuttle_m_s
+        )
     except FileNotFoundError as exc:
         parser.error(str(exc))
     print(json.dumps({"run": str(args.run_dir), "seed": args.seed, **summary}))

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 from rich.console import Console
 
-from orchestrator.sketch.phases import Budget, evaluation_parts
+from orchestrator.sketch.phases import SHUTTLE_M_S, Budget, evaluation_parts
 from orchestrator.sketch.run import DEFAULT_COMPOSE, evaluate_stored, execute
 
 #: The parts whose success this compares across seeds (the baselines: ``sketch_rerun.py``).
@@ -41,6 +41,9 @@ def main() -> None:
         "--only", type=evaluation_parts, default=("pursuit",), help=f"some of {', '.join(PARTS)}"
     )
     parser.add_argument("--tracking", action="store_true", help="learn stage 3 too")
+    parser.add_argument(
+        "--shuttle-m-s", type=float, default=SHUTTLE_M_S, help="the shuttle's speed in the starts"
+    )
     stamp = time.strftime("%Y%m%d-%H%M%S")
     parser.add_argument("--out", type=Path, default=Path("runs") / f"seeds-{stamp}")
     args = parser.parse_args()
@@ -56,7 +59,7 @@ def main() -> None:
         learned = execute(
             DEFAULT_COMPOSE, run_dir, seed, Budget(eval_episodes=0, **tracking), console, True
         )
-        summary = evaluate_stored(run_dir, seed, args.episodes, args.only)
+        summary = evaluate_stored(run_dir, seed, args.episodes, args.only, args.shuttle_m_s)
         per_seed[str(seed)] = {
             "svd": learned.summary()["svd"],
             "learn_wall_s": round(learned.learn_wall_s, 1),

@@ -11,7 +11,7 @@ from typing import Annotated
 import typer
 from rich.console import Console
 
-from orchestrator.sketch.phases import Budget
+from orchestrator.sketch.phases import SHUTTLE_M_S, Budget
 from orchestrator.sketch.run import DEFAULT_COMPOSE
 
 run_app = typer.Typer(help="Run a scenario end to end and write its report.", no_args_is_help=True)
@@ -22,6 +22,14 @@ eval_app = typer.Typer(
 SeedOpt = Annotated[int, typer.Option(help="One seed gives one run (world texture, starts).")]
 EpisodesOpt = Annotated[int, typer.Option(help="Evaluation episodes per behaviour.")]
 ComposeOpt = Annotated[Path, typer.Option("--file", "-f", help="Compose file.")]
+ShuttleOpt = Annotated[
+    float,
+    typer.Option(
+        "--shuttle-m-s",
+        min=0.0,
+        help=f"The shuttle's speed in the evaluation's starts (learning: {SHUTTLE_M_S:g} m/s).",
+    ),
+]
 InProcessOpt = Annotated[
     bool,
     typer.Option(
@@ -32,13 +40,20 @@ InProcessOpt = Annotated[
 
 
 def _sketch(
-    seed: int, episodes: int, file: Path, runs: Path, console: Console, in_process: bool
+    seed: int,
+    episodes: int,
+    file: Path,
+    runs: Path,
+    console: Console,
+    in_process: bool,
+    shuttle_m_s: float,
 ) -> dict[str, object]:
     from orchestrator.sketch import report
     from orchestrator.sketch.run import execute
 
     run_dir = runs / f"sketch-{time.strftime('%Y%m%d-%H%M%S')}-s{seed}"
-    results = execute(file, run_dir, seed, Budget(eval_episodes=episodes), console, in_process)
+    budget = Budget(eval_episodes=episodes, shuttle_m_s=shuttle_m_s)
+    results = execute(file, run_dir, seed, budget, console, in_process)
     summary = report.write(results, run_dir, seed, " ".join(["visuomotor", *sys.argv[1:]]))
     console.print(f"report: {run_dir / 'report.md'}")
     return summary
@@ -51,9 +66,10 @@ def run_sketch(
     file: ComposeOpt = DEFAULT_COMPOSE,
     runs: Annotated[Path, typer.Option(help="Folder of runs.")] = Path("runs"),
     in_process: InProcessOpt = False,
+    shuttle_m_s: ShuttleOpt = SHUTTLE_M_S,
 ) -> None:
     """Motion sketch (seed 001), stages 1–4 on the mobile robot; writes runs/<id>/report.md."""
-    summary = _sketch(seed, episodes, file, runs, Console(), in_process)
+    summary = _sketch(seed, episodes, file, runs, Console(), in_process, shuttle_m_s)
     Console().print_json(json.dumps(summary))
 
 
@@ -65,10 +81,11 @@ def eval_sketch(
     file: ComposeOpt = DEFAULT_COMPOSE,
     runs: Annotated[Path, typer.Option(help="Folder of runs.")] = Path("runs"),
     in_process: InProcessOpt = False,
+    shuttle_m_s: ShuttleOpt = SHUTTLE_M_S,
 ) -> None:
     """Learn stages 1–3 from scratch, evaluate from unseen random starts, print the metrics."""
     console = Console(stderr=as_json)
-    summary = _sketch(seed, episodes, file, runs, console, in_process)
+    summary = _sketch(seed, episodes, file, runs, console, in_process, shuttle_m_s)
     if as_json:
         print(json.dumps(summary), flush=True)
     else:

@@ -51,6 +51,8 @@ class Episode:
     trajectory_xy_m: list[tuple[float, float]]
     obstacles: dict[str, tuple[float, float, float, float]] = field(default_factory=dict)
     modes: dict[str, float] = field(default_factory=dict)
+    collided_with: list[str] = field(default_factory=list)
+    """What the robot ran into (or was run into by), first contact first: the referee's names."""
 
 
 class Experimenter:
@@ -240,6 +242,7 @@ class Experimenter:
         mine = lambda: [r for r in self.reports if r.finished and r.episode == number]  # noqa: E731
         self.spin_until(lambda: bool(mine()), 5.0)
         kinds = {e.kind for e in self.events if e.robot == self.robot}
+        hits = [e.detail for e in self.events if e.robot == self.robot and e.kind == "collision"]
         report = next(iter(mine()), None)
         episode = Episode(
             task=task,
@@ -251,6 +254,7 @@ class Experimenter:
             trajectory_xy_m=trajectory,
             obstacles=dict(start.obstacles),
             modes=dict(report.metrics) if report else {},
+            collided_with=list(dict.fromkeys(hits)),
         )
         if self.log is not None:
             with self.log.open("a") as handle:

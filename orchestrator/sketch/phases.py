@@ -23,6 +23,7 @@ from schemas.tasks import Task
 from services.learner.motion_basis import MotionBasis
 from services.learner.service import BASIS_MODEL
 from services.runtime.model_store import ModelStore
+from sim.world import load_world
 
 TARGET_XY_M = (1.6, 0.4)
 #: Robot centre to target axis at contact (chassis half-length + target radius).
@@ -30,8 +31,9 @@ CONTACT_M = 0.21
 FIELD_HALF_M = 2.5
 MARGIN_M = 0.35
 EVAL_SALT = 10_007
-#: The shuttle's back-and-forth travel (sim/worlds/sketch.toml).
-SHUTTLE_TRAVEL_M = 1.2
+_SHUTTLE = next(o for o in load_world("sketch").obstacles if o.name == "shuttle")
+#: The shuttle's back-and-forth travel and the speed learning meets (sim/worlds/sketch.toml).
+SHUTTLE_TRAVEL_M, SHUTTLE_M_S = _SHUTTLE.travel_m, _SHUTTLE.speed_m_s
 #: The least distance from the shuttle's line to the target in coordination starts.
 SHUTTLE_CLEAR_M = 0.6
 
@@ -52,6 +54,9 @@ class Budget:
     pursuit_eval_s: float = 60.0
     avoid_eval_s: float = 15.0
     coordinate_eval_s: float = 60.0
+    shuttle_m_s: float = SHUTTLE_M_S
+    """The shuttle's speed in the evaluation's avoidance and coordination starts (learning
+    always meets the world's): slower, it shows what collisions a crossing mover causes."""
 
 
 Progress = Callable[[str, int], Callable[[int], None]]
@@ -93,7 +98,12 @@ def _clear_of_target(xy: tuple[float, float], gap_m: float) -> bool:
     return math.dist(xy, TARGET_XY_M) > gap_m
 
 
-def obstacle_start(rng: np.random.Generator, moving: bool, distance: tuple[float, float]) -> Start:
+def obstacle_start(
+    rng: np.random.Generator,
+    moving: bool,
+    distance: tuple[float, float],
+    shuttle_m_s: float = SHUTTLE_M_S,
+) -> Start:
     """Robot with a box (or the crossing shuttle) ahead at ``distance`` metres."""
     while True:
         xy = (rng.uniform(-2.0, 1.0), rng.uniform(-2.0, 2.0))
@@ -101,7 +111,7 @@ def obstacle_start(rng: np.random.Generator, moving: bool, distance: tuple[float
         along = rng.uniform(*distance)
         if moving:
             origin = _ahead(xy, yaw, along, -0.6)
-            obstacle = ("shuttle", (*origin, 0.15, yaw + math.pi / 2))
+            obstacle = ("shuttle", (*origin, shuttle_m_s, yaw + math.pi / 2))
             end = _ahead(xy, yaw, along, 0.6)
             spots = [origin, end]
         else:
@@ -113,7 +123,7 @@ def obstacle_start(rng: np.random.Generator, moving: bool, distance: tuple[float
             return Start(xy, yaw, {obstacle[0]: obstacle[1]})
 
 
-def coordination_start(rng: np.random.Generator) -> Start:
+def coordination_start(rng: np.random.Generator, shuttle_m_s: float = SHUTTLE_M_S) -> Start:
     """A far start with the box on the way to the target and the shuttle crossing that way."""
     while True:
         base = pursuit_start(rng, 1.0)
@@ -130,7 +140,8 @@ def coordination_start(rng: np.random.Generator) -> Start:
         cross = _ahead(base.robot_xy_m, yaw, along, -0.6)
         if all(_inside(p) for p in (box, cross, _ahead(base.robot_xy_m, yaw, along, 0.6))):
             heading = yaw + rng.uniform(-0.8, 0.8)
-            obstacles = {"box": (*box, 0.0, 0.0), "shuttle": (*cross, 0.15, yaw + math.pi / 2)}
+            shuttle = (*cross, shuttle_m_s, yaw + math.pi / 2)
+            obstacles = {"box": (*box, 0.0, 0.0), "shuttle": shuttle}
             return Start(base.robot_xy_m, heading, obstacles)
 
 
@@ -171,6 +182,7 @@ class SketchResults:
     evaluation: dict[str, list[Episode]] = field(default_factory=dict)
     learn_wall_s: float = 0.0
     wall_s: dict[str, float] = field(default_factory=dict)
+    shuttle_m_s: float = SHUTTLE_M_S
 
     def summary(self) -> dict[str, object]:
         """The eval JSON."""
@@ -183,17 +195,23 @@ class SketchResults:
                 "rotation_component": s1.rotation_component + 1,
             },
             **evaluation_summary(self.evaluation),
+            "shuttle_m_s": self.shuttle_m_s,
             "learn_wall_s": round(self.learn_wall_s, 1),
             "wall_s": {k: round(v, 1) for k, v in self.wall_s.items()},
         }
 
 
-def _rates(episodes: list[Episode], success: Callable[[Episode], bool]) -> dict[str, float]:
+def _rates(episodes: list[Episode], success: Callable[[Episode], bool]) -> dict[str, object]:
     n = max(len(episodes), 1)
+    things = sorted({thing for e in episodes for thing in e.collided_with})
     return {
         "success_rate": round(sum(map(success, episodes)) / n, 3),
         "collision_rate": round(sum(e.collided for e in episodes) / n, 3),
         "episodes": len(episodes),
+        # Which obstacle each collision was with (an episode can hit both).
+        "collisions_with": {
+            t: round(sum(t in e.collided_with for e in episodes) / n, 3) for t in things
+        },
     }
 
 
@@ -269,6 +287,7 @@ def run_sketch(
     if payload is None:
         raise RuntimeError("the learner announced no basis")
     results = SketchResults(check_basis(MotionBasis.from_bytes(payload), ex.true_motion()))
+    results.shuttle_m_s = budget.shuttle_m_s
     results.wall_s["stage1"] = time.monotonic() - learn_started
 
     with _timed(results.wall_s, "stage2"):
@@ -340,28 +359,28 @@ def evaluate(
     evaluation: dict[str, list[Episode]] = {}
     timings = {} if wall_s is None else wall_s
     eval_rng = np.random.default_rng(seed + EVAL_SALT)
-    n = budget.eval_episodes
+    n, mover = budget.eval_episodes, budget.shuttle_m_s
     plans: dict[str, tuple[Task, Callable[[int], Start], float]] = {
         "pursuit": ("pursue", lambda i: pursuit_start(eval_rng, 1.0), budget.pursuit_eval_s),
         "avoidance": (
             "avoid",
-            lambda i: obstacle_start(eval_rng, moving=i % 2 == 1, distance=(0.7, 1.1)),
+            lambda i: obstacle_start(eval_rng, i % 2 == 1, (0.7, 1.1), mover),
             budget.avoid_eval_s,
         ),
         "coordination": (
             "coordinate",
-            lambda i: coordination_start(eval_rng),
+            lambda i: coordination_start(eval_rng, mover),
             budget.coordinate_eval_s,
         ),
         "random_pursuit": ("random", lambda i: pursuit_start(eval_rng, 1.0), budget.pursuit_eval_s),
         "random_coordination": (
             "random",
-            lambda i: coordination_start(eval_rng),
+            lambda i: coordination_start(eval_rng, mover),
             budget.coordinate_eval_s,
         ),
         "pursue_only_coordination": (
             "pursue",
-            lambda i: coordination_start(eval_rng),
+            lambda i: coordination_start(eval_rng, mover),
             budget.coordinate_eval_s,
         ),
     }

@@ -30,6 +30,7 @@ from orchestrator.launcher import Launcher
 from orchestrator.sketch.experiment import Experimenter
 from orchestrator.sketch.phases import (
     EVALUATIONS,
+    SHUTTLE_M_S,
     Budget,
     SketchResults,
     evaluate,
@@ -165,7 +166,11 @@ def execute(
 
 
 def evaluate_stored(
-    run_dir: Path, seed: int, episodes: int, only: tuple[str, ...] = EVALUATIONS
+    run_dir: Path,
+    seed: int,
+    episodes: int,
+    only: tuple[str, ...] = EVALUATIONS,
+    shuttle_m_s: float = SHUTTLE_M_S,
 ) -> dict[str, object]:
     """``evaluation_summary`` of the evaluation's parts ``only``, in process, on the models a
     finished run stored, from the same unseen starts as ``visuomotor eval sketch --seed S``.
@@ -180,5 +185,10 @@ def evaluate_stored(
         wall_s: dict[str, float] = {}
         with experimenter(DEFAULT_COMPOSE, work, seed, in_process=True) as ex:
             quiet = lambda name, total: lambda n: None  # noqa: E731
-            evaluation = evaluate(ex, seed, Budget(eval_episodes=episodes), quiet, only, wall_s)
-    return {**evaluation_summary(evaluation), "wall_s": {k: round(v, 1) for k, v in wall_s.items()}}
+            budget = Budget(eval_episodes=episodes, shuttle_m_s=shuttle_m_s)
+            evaluation = evaluate(ex, seed, budget, quiet, only, wall_s)
+    return {
+        **evaluation_summary(evaluation),
+        "shuttle_m_s": shuttle_m_s,
+        "wall_s": {k: round(v, 1) for k, v in wall_s.items()},
+    }
