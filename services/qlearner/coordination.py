@@ -2,7 +2,8 @@
 
 :class:`Coordinator` switches between four modes, one decision at a time:
 
-* ``pursue`` — stage 2's learned pursuit, while nothing is in the way;
+* ``pursue`` — stage 2's learned pursuit, while nothing is in the way (straight ahead at a far
+  target in the middle of the view);
 * ``avoid`` — an obstacle is in the way: the action that stage 1's own motion model predicts
   moves the obstacle's windows out of the robot's path fastest, without driving at it (a turn
   away, or backing off when it fills the view);
@@ -140,11 +141,13 @@ class CoordinationConfig:
     then driving ahead as many, and again: a robot pinned against a wall behind it sees the
     whole view stand out (it expects the floor to move and nothing moves), and backing off
     or turning on the spot held it there for the rest of the episode."""
-    clear_decisions: int = 2
+    clear_decisions: int = 4
     """An avoidance goes on until the obstacle has been out of the way this many decisions in
     a row, turning to the side it chose first: its windows flicker (a static box flows like
     the floor while the robot turns), and deciding afresh each time turned the robot back
-    and forth in front of the box."""
+    and forth in front of the box. Four, not two: a box 0.4 m away leaves the windows (±33°)
+    while the straight pass still brushes it (a 0.3 m berth needs 49°), and after two the
+    robot scraped its side during the pass; the two more turns (≈ 12° each) give the berth."""
     approach_weight: float = 2.0
     """How much an avoidance action is penalised per pixel it moves the obstacle down the
     image (towards the robot)."""
@@ -164,6 +167,15 @@ class CoordinationConfig:
     """A detour turns the remembered target this far off (40°, near the edge of the camera's
     90° view) and drives this many actions (≈ 0.45 m: about 0.3 m sideways, past a 0.2 m box
     1 m ahead)."""
+    far_below: float = 0.10
+    """A target seen smaller than this (its side as a fraction of the width: pursuit's small
+    state, beyond ~1.4 m) …"""
+    ahead_within: float = 0.1
+    """… and within this fraction of the width of the centre is driven at straight ahead, not
+    by pursuit's table: far states are the least visited while learning (the easy missions
+    start near), and seed 1's table turned to and fro on the spot before a centred target
+    2.4 m away until the episode ran out (with the shuttle parked, 8 of its 20 coordination
+    starts; 2 with this)."""
 
 
 def column_extent(percept: Percept, columns: int) -> tuple[float, float]:
@@ -341,4 +353,11 @@ class Coordinator:
             return found
         if self.search.step(target is not None) == "drive":
             return self.forward, "search"
+        if target is not None and self._far_ahead(target):
+            return self.forward, "pursue"
         return pursue, "pursue"
+
+    def _far_ahead(self, target: Percept) -> bool:
+        """Whether the target is far and straight ahead (``far_below``, ``ahead_within``)."""
+        small = target.size_frac < self.config.far_below
+        return small and abs(target.x_frac - 0.5) <= self.config.ahead_within

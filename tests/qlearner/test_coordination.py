@@ -163,3 +163,24 @@ def test_avoidance_never_stands_still_in_front_of_an_obstacle() -> None:
     flows = np.stack([still, turn_in, -3 * SIDE + 2 * DOWN])
     right = _block(range(2, 5), range(3, 5))
     assert avoiding_action(flows, right, CONFIG) == 1
+
+
+def test_a_far_target_straight_ahead_is_driven_at_not_left_to_the_table() -> None:
+    """Pursuit's far states are its least learned; a near or off-centre target is its own."""
+    coordinator = Coordinator(FLOWS, 7, forward=2, config=CONFIG)
+    pursue = 0
+    assert coordinator.decide(Percept(0.55, 0.06), None, pursue) == (2, "pursue")
+    assert coordinator.decide(Percept(0.75, 0.06), None, pursue) == (pursue, "pursue")
+    assert coordinator.decide(Percept(0.5, 0.2), None, pursue) == (pursue, "pursue")
+
+
+def test_an_avoidance_turns_on_after_the_obstacle_leaves_the_way() -> None:
+    """It leaves the windows while still close beside the path: the turn goes on for three
+    more decisions (four out of the way) before the pass."""
+    config = CoordinationConfig(pass_actions=1)
+    coordinator = Coordinator(FLOWS, 7, forward=2, config=config)
+    target, pursue = Percept(0.3, 0.2), 0
+    ahead = _block(range(1, 4), range(3, 5))
+    modes = [coordinator.decide(target, ahead, pursue)[1]]
+    modes += [coordinator.decide(target, None, pursue)[1] for _ in range(5)]
+    assert modes == ["avoid"] * 4 + ["pass", "pursue"]
