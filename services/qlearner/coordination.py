@@ -32,7 +32,7 @@ from functools import cached_property
 import numpy as np
 
 from services.learner.motion_basis import MotionBasis
-from services.qlearner.core import Percept, grid_shape
+from services.qlearner.core import Percept, PerceptConfig, grid_shape
 
 
 def forward_action(flows_px: np.ndarray) -> int:
@@ -167,9 +167,9 @@ class CoordinationConfig:
     """A detour turns the remembered target this far off (40°, near the edge of the camera's
     90° view) and drives this many actions (≈ 0.45 m: about 0.3 m sideways, past a 0.2 m box
     1 m ahead)."""
-    far_below: float = 0.10
+    far_below: float = PerceptConfig.small_below
     """A target seen smaller than this (its side as a fraction of the width: pursuit's small
-    state, beyond ~1.4 m) …"""
+    state, beyond ~1.4 m, so it follows that threshold) …"""
     ahead_within: float = 0.1
     """… and within this fraction of the width of the centre is driven at straight ahead, not
     by pursuit's table: far states are the least visited while learning (the easy missions
