@@ -18,11 +18,14 @@ from pathlib import Path
 
 import numpy as np
 
+from orchestrator.sketch.sight import REACT_S, Sight, warning_s
 from schemas import keys
 from schemas.commands import FixtureAck, PrimitiveStatus, SimFixture
 from schemas.referee import BodyPose, RefereeEvent, RefereeState
 from schemas.tasks import Task, TaskReport, TaskRequest
 from services.runtime import Node
+from sim import spec
+from sim.world import load_world
 
 #: Where obstacles wait when a phase does not use them (corners of the 5 m field).
 PARKED = {"box": (-2.25, -2.25), "shuttle": (-2.25, 2.25)}
@@ -53,6 +56,14 @@ class Episode:
     modes: dict[str, float] = field(default_factory=dict)
     collided_with: list[str] = field(default_factory=list)
     """What the robot ran into (or was run into by), first contact first: the referee's names."""
+    collision_warning_s: float | None = None
+    """How long the first collision's obstacle had been in the camera's view, without a break,
+    when it was hit (:mod:`orchestrator.sketch.sight`); None without a collision."""
+
+    @property
+    def unseen_collision(self) -> bool:
+        """The first collision left no time to turn away: less than ``REACT_S`` in view."""
+        return self.collision_warning_s is not None and self.collision_warning_s < REACT_S
 
 
 class Experimenter:
@@ -69,6 +80,9 @@ class Experimenter:
         """``pump`` runs one round of an in-process graph (which runs this node's handlers
         too); without it the handlers wait on the bus."""
         self.node, self.world, self.robot = node, world, robot
+        layout = load_world(world)
+        body = next(r.spec for r in layout.robots if r.name == robot)
+        self.sight = Sight.of(spec.load(body), layout)
         self.pump = pump
         self.log = log
         self.poses: dict[str, BodyPose] = {}
@@ -210,6 +224,7 @@ class Experimenter:
         outcome = ["timeout"]
 
         touched_at = [math.inf]
+        in_view: list[tuple[float, dict[str, bool]]] = []
 
         def over() -> bool:
             # Poses from the first status on: the referee's state of the placement can come
@@ -217,6 +232,7 @@ class Experimenter:
             pose = self.poses.get(self.robot) if self.statuses else None
             if pose is not None and (not trajectory or trajectory[-1] != (pose.x_m, pose.y_m)):
                 trajectory.append((pose.x_m, pose.y_m))
+                in_view.append((self.sim_s, self._in_view(pose)))
             mine = [e for e in self.events if e.robot == self.robot]
             if any(e.kind == wanted for e in mine):
                 # A learner must see the touch itself (its reward is what it perceives): give
@@ -242,7 +258,8 @@ class Experimenter:
         mine = lambda: [r for r in self.reports if r.finished and r.episode == number]  # noqa: E731
         self.spin_until(lambda: bool(mine()), 5.0)
         kinds = {e.kind for e in self.events if e.robot == self.robot}
-        hits = [e.detail for e in self.events if e.robot == self.robot and e.kind == "collision"]
+        contacts = [e for e in self.events if e.robot == self.robot and e.kind == "collision"]
+        hits = [e.detail for e in contacts]
         report = next(iter(mine()), None)
         episode = Episode(
             task=task,
@@ -255,12 +272,23 @@ class Experimenter:
             obstacles=dict(start.obstacles),
             modes=dict(report.metrics) if report else {},
             collided_with=list(dict.fromkeys(hits)),
+            collision_warning_s=(
+                warning_s(in_view, contacts[0].detail, contacts[0].stamp_s) if contacts else None
+            ),
         )
         if self.log is not None:
             with self.log.open("a") as handle:
                 summary = {k: v for k, v in asdict(episode).items() if k != "trajectory_xy_m"}
                 handle.write(json.dumps(summary) + "\n")
         return episode
+
+    def _in_view(self, robot: BodyPose) -> dict[str, bool]:
+        """Obstacle name → whether it lies in the robot's camera view."""
+        return {
+            name: self.sight.in_view(robot, pose)
+            for name, pose in self.poses.items()
+            if name in self.sight.sizes_m
+        }
 
     def save_models(self) -> None:
         """Ask the qlearner to store its Q-tables; wait for its report."""

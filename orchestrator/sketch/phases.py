@@ -212,6 +212,8 @@ def _rates(episodes: list[Episode], success: Callable[[Episode], bool]) -> dict[
         "collisions_with": {
             t: round(sum(t in e.collided_with for e in episodes) / n, 3) for t in things
         },
+        # Collisions whose obstacle had been in the camera's view under 0.6 s (REACT_S).
+        "collisions_unseen": round(sum(e.unseen_collision for e in episodes) / n, 3),
     }
 
 

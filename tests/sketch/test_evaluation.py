@@ -61,3 +61,13 @@ def test_collisions_are_told_apart_by_what_was_hit() -> None:
     assert isinstance(rates, dict)
     assert (rates["success_rate"], rates["collision_rate"], rates["touched"]) == (0.25, 0.75, 0.75)
     assert rates["collisions_with"] == {"box": 0.5, "shuttle": 0.5}
+
+
+def test_collisions_from_outside_the_view_are_counted() -> None:
+    seen, unseen = _coordination(True, "shuttle"), _coordination(True, "shuttle")
+    seen.collision_warning_s, unseen.collision_warning_s = 3.0, 0.3
+    assert not seen.unseen_collision and unseen.unseen_collision
+    rates = evaluation_summary({"coordination": [seen, unseen, _coordination(True)]})
+    coordination = rates["coordination"]
+    assert isinstance(coordination, dict)
+    assert coordination["collisions_unseen"] == 0.333
