@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -130,6 +131,46 @@ def figures(results: SketchResults, folder: Path) -> dict[str, Path]:
     return paths
 
 
+def goal_rows(summary: dict[str, Any]) -> list[tuple[str, str, str]]:
+    """(goal, measured, met) per goal of the motion sketch's issue, from the eval summary;
+    "not run" where the evaluation left the part out. Why in the report: the summary's JSON
+    alone leaves the reader to look each threshold up."""
+    svd, pursuit, coordination = summary["svd"], summary["pursuit"], summary["coordination"]
+
+    def met(ran: bool, ok: bool) -> str:
+        return ("yes" if ok else "**no**") if ran else "not run"
+
+    k_ok = svd["K"] == 2 and min(svd["corr_rotation"], svd["corr_translation"]) > 0.9
+    moving = f"the shuttle at {summary['shuttle_m_s']:g} m/s"
+    return [
+        (
+            "stage 1: K = 2, both \\|corr\\| > 0.9",  # pipes escaped: a markdown table cell
+            f"K = {svd['K']}, {svd['corr_rotation']:.3f} / {svd['corr_translation']:.3f}",
+            met(True, k_ok),
+        ),
+        (
+            "pursuit success ≥ 0.95 within 60 s",
+            f"{pursuit['success_rate']:.2f} of {pursuit['episodes']}",
+            met(pursuit["episodes"] > 0, pursuit["success_rate"] >= 0.95),
+        ),
+        (
+            f"coordination ({moving}): success ≥ 0.90, collisions ≤ 0.05",
+            f"{coordination['success_rate']:.2f} / {coordination['collision_rate']:.2f} of "
+            f"{coordination['episodes']} (collided with under 0.6 s in view: "
+            f"{coordination['collisions_unseen']:.2f})",
+            met(
+                coordination["episodes"] > 0,
+                coordination["success_rate"] >= 0.9 and coordination["collision_rate"] <= 0.05,
+            ),
+        ),
+        (
+            "learned from scratch in under 10 minutes",
+            f"{summary['learn_wall_s']:.0f} s",
+            met(True, summary["learn_wall_s"] < 600.0),
+        ),
+    ]
+
+
 def write(results: SketchResults, folder: Path, seed: int, command: str) -> dict[str, object]:
     """report.md, report.json and the figures; returns the summary."""
     folder.mkdir(parents=True, exist_ok=True)
@@ -140,6 +181,12 @@ def write(results: SketchResults, folder: Path, seed: int, command: str) -> dict
         f"# Motion sketch run (seed {seed})",
         "",
         f"Command: `{command}`",
+        "",
+        "## Goals",
+        "",
+        "| goal | measured | met |",
+        "| --- | --- | --- |",
+        *[f"| {goal} | {measured} | {ok} |" for goal, measured, ok in goal_rows(summary)],
         "",
         "## Summary",
         "",
