@@ -79,6 +79,7 @@ class Sight:
         return np.array([-left, -ahead * sp - up * cp, ahead * cp - up * sp])
 
     def in_view(self, robot: BodyPose, obstacle: BodyPose) -> bool:
+        """Whether the box of the obstacle's projected corners overlaps the robot's image."""
         sx, sy, height = self.sizes_m[obstacle.name]
         c, s = math.cos(obstacle.yaw_rad), math.sin(obstacle.yaw_rad)
         pixels = []
@@ -100,7 +101,8 @@ def warning_s(
     samples: list[tuple[float, dict[str, bool]]], obstacle: str, contact_s: float
 ) -> float:
     """How long ``obstacle`` had been in view without a break up to ``contact_s`` (samples:
-    sim time → obstacle → in view, in time order); 0 when it was out of view at contact."""
+    sim time → obstacle → in view, in time order); 0 when the last sample before contact had
+    it out of view."""
     since = None
     for t, seen in samples:
         if t > contact_s:
