@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator.sketch.sight import REACT_S, Sight, warning_s
+from orchestrator.sketch.sight import REACT_S, Sample, Sight
 from schemas import keys
 from schemas.commands import FixtureAck, PrimitiveStatus, SimFixture
 from schemas.referee import BodyPose, RefereeEvent, RefereeState
@@ -224,7 +224,7 @@ class Experimenter:
         outcome = ["timeout"]
 
         touched_at = [math.inf]
-        in_view: list[tuple[float, dict[str, bool]]] = []
+        seen: list[Sample] = []
 
         def over() -> bool:
             # Poses from the first status on: the referee's state of the placement can come
@@ -232,7 +232,7 @@ class Experimenter:
             pose = self.poses.get(self.robot) if self.statuses else None
             if pose is not None and (not trajectory or trajectory[-1] != (pose.x_m, pose.y_m)):
                 trajectory.append((pose.x_m, pose.y_m))
-                in_view.append((self.sim_s, self._in_view(pose)))
+                seen.append((self.sim_s, self.poses))
             mine = [e for e in self.events if e.robot == self.robot]
             if any(e.kind == wanted for e in mine):
                 # A learner must see the touch itself (its reward is what it perceives): give
@@ -273,7 +273,9 @@ class Experimenter:
             modes=dict(report.metrics) if report else {},
             collided_with=list(dict.fromkeys(hits)),
             collision_warning_s=(
-                warning_s(in_view, contacts[0].detail, contacts[0].stamp_s) if contacts else None
+                self.sight.warning_s(seen, self.robot, contacts[0].detail, contacts[0].stamp_s)
+                if contacts
+                else None
             ),
         )
         if self.log is not None:
@@ -281,14 +283,6 @@ class Experimenter:
                 summary = {k: v for k, v in asdict(episode).items() if k != "trajectory_xy_m"}
                 handle.write(json.dumps(summary) + "\n")
         return episode
-
-    def _in_view(self, robot: BodyPose) -> dict[str, bool]:
-        """Obstacle name → whether it lies in the robot's camera view."""
-        return {
-            name: self.sight.in_view(robot, pose)
-            for name, pose in self.poses.items()
-            if name in self.sight.sizes_m
-        }
 
     def save_models(self) -> None:
         """Ask the qlearner to store its Q-tables; wait for its report."""

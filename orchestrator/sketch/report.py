@@ -14,6 +14,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from orchestrator.sketch.phases import SHUTTLE_TRAVEL_M, TARGET_XY_M, SketchResults, save_json
+from orchestrator.sketch.sight import REACT_S
 from services.qlearner.core import action_categories
 
 FIGURES = {
@@ -156,7 +157,7 @@ def goal_rows(summary: dict[str, Any]) -> list[tuple[str, str, str]]:
         (
             f"coordination ({moving}): success ≥ 0.90, collisions ≤ 0.05",
             f"{coordination['success_rate']:.2f} / {coordination['collision_rate']:.2f} of "
-            f"{coordination['episodes']} (collided with under 0.6 s in view: "
+            f"{coordination['episodes']} (collided with under {REACT_S:g} s in view: "
             f"{coordination['collisions_unseen']:.2f})",
             met(
                 coordination["episodes"] > 0,

@@ -29,6 +29,9 @@ from sim.world import WorldSpec
 #: time to turn away: such a collision counts as unseen.
 REACT_S = 0.6
 
+Sample = tuple[float, dict[str, BodyPose]]
+"""Sim time and the referee's poses by body name then."""
+
 
 def camera_mount_m(spec: RobotSpec) -> tuple[float, float]:
     """Where the camera sits from the body's origin, (ahead, up), along its chain of mounts.
@@ -96,21 +99,18 @@ class Sight:
         size = (self.lens.width_px - 1, self.lens.height_px - 1)
         return bool((high >= 0.0).all() and (low <= np.array(size)).all())
 
-
-def warning_s(
-    samples: list[tuple[float, dict[str, bool]]], obstacle: str, contact_s: float
-) -> float:
-    """How long ``obstacle`` had been in view without a break up to ``contact_s`` (samples:
-    sim time → obstacle → in view, in time order); 0 when the last sample before contact had
-    it out of view."""
-    since = None
-    for t, seen in samples:
-        if t > contact_s:
-            break
-        if obstacle not in seen:
-            continue
-        if not seen[obstacle]:
-            since = None
-        elif since is None:
+    def warning_s(
+        self, samples: list[Sample], robot: str, obstacle: str, contact_s: float
+    ) -> float:
+        """How long ``obstacle`` had been in ``robot``'s view without a break up to
+        ``contact_s`` (samples in time order); 0 when the last sample before contact had it
+        out of view. Walks back from the contact, so only the samples that decide it are
+        projected (episodes record poses all along, and most have no collision)."""
+        since = None
+        for t, poses in reversed(samples):
+            if t > contact_s or robot not in poses or obstacle not in poses:
+                continue
+            if not self.in_view(poses[robot], poses[obstacle]):
+                break
             since = t
-    return 0.0 if since is None else contact_s - since
+        return 0.0 if since is None else contact_s - since

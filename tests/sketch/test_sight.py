@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from orchestrator.sketch.sight import Sight, camera_mount_m, warning_s
+from orchestrator.sketch.sight import Sample, Sight, camera_mount_m
 from schemas.referee import BodyPose
 from sim import spec
 from sim.core import SimCore
@@ -65,14 +65,21 @@ def test_behind_the_camera_is_out_of_view() -> None:
 
 
 def test_the_warning_is_the_time_in_view_without_a_break_up_to_contact() -> None:
-    samples = [
-        (1.0, {"shuttle": True, "box": True}),
-        (2.0, {"shuttle": False, "box": True}),
-        (3.0, {"shuttle": True, "box": True}),
-        (4.0, {"shuttle": True, "box": False}),
-        (5.0, {"shuttle": False, "box": False}),
-    ]
-    assert warning_s(samples, "shuttle", 4.5) == 1.5  # in view since 3.0, not since 1.0
-    assert warning_s(samples, "shuttle", 2.5) == 0.0  # out of view when hit
-    assert warning_s(samples, "box", 3.5) == 2.5
-    assert warning_s(samples, "box", 4.5) == 0.0
+    sight = Sight.of(spec.load("mobile"), load_world("sketch"))
+    robot = _pose("mobile", 0.0, 0.0)  # facing +x
+
+    def at(t: float, shuttle_seen: bool, box_seen: bool) -> Sample:
+        ahead = {True: 1.0, False: -1.0}  # in front of the camera, or behind it
+        poses = [
+            robot,
+            _pose("shuttle", ahead[shuttle_seen], 0.0),
+            _pose("box", ahead[box_seen], 0.5),
+        ]
+        return t, {p.name: p for p in poses}
+
+    samples = [at(1.0, True, True), at(2.0, False, True), at(3.0, True, True)]
+    samples += [at(4.0, True, False), at(5.0, False, False)]
+    assert sight.warning_s(samples, "mobile", "shuttle", 4.5) == 1.5  # since 3.0, not 1.0
+    assert sight.warning_s(samples, "mobile", "shuttle", 2.5) == 0.0  # out of view when hit
+    assert sight.warning_s(samples, "mobile", "box", 3.5) == 2.5
+    assert sight.warning_s(samples, "mobile", "box", 4.5) == 0.0
