@@ -94,6 +94,10 @@ class CameraInfo(Part):
     lens_id: str
     fov_deg: float = Field(gt=0.0)
     period_s: float = Field(gt=0.0)
+    pitch_rad: float = Field(default=0.0, description="How far it looks down from level.")
+    eye_height_m: float = Field(
+        default=0.0, ge=0.0, description="The lens above the floor at rest (0: not known)."
+    )
 
 
 class RobotDescription(Message):

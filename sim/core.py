@@ -148,6 +148,8 @@ class SimCore:
                 lens_id=cam.lens_id,
                 fov_deg=cam.fov_deg,
                 period_s=cam.period_s,
+                pitch_rad=cam.rpy_rad[1],
+                eye_height_m=max(0.0, float(body.camera_pose()[0][2])),
             ),
             primitives=firmware.primitives(),
         )

@@ -30,10 +30,12 @@ from services.qlearner.core import (
     pinhole_focal_px,
     target_percept,
 )
+from services.qlearner.ground import Floor
+from services.qlearner.movers import GuardConfig, MoverGuard
 from services.runtime.action_driver import ActionDriver, Finished
 
 #: Stage 4's modes, as counted in each episode's report.
-MODES = ("pursue", "avoid", "pass", "search")
+MODES = ("pursue", "avoid", "pass", "search", "yield")
 #: Q-tables by behaviour, as stored and announced.
 TABLES = ("pursue", "track_obstacle")
 #: Progress shaping per behaviour, and whether its percept's size is an area (obstacle windows).
@@ -65,6 +67,7 @@ class SketchAgent:
         config: PerceptConfig | None = None,
         coordination: CoordinationConfig | None = None,
         replay_sweeps: int = 60,
+        guard: GuardConfig | None = None,
     ) -> None:
         self.robot = description.robot
         self.width_px = description.camera.width_px
@@ -74,6 +77,9 @@ class SketchAgent:
         self.actions = [p.name for p in description.primitives if p.module == "drive"]
         self.config = config or PerceptConfig()
         self.coordination = coordination or CoordinationConfig()
+        self.floor = Floor.of(description.camera)
+        self.guard_config = guard or GuardConfig()
+        self.guard: MoverGuard | None = None
         self.replay_sweeps = replay_sweeps
         self.tables = {name: QTable(len(self.actions)) for name in TABLES}
         self.basis: MotionBasis | None = None
@@ -100,6 +106,10 @@ class SketchAgent:
         self.coordinator = Coordinator.from_basis(
             basis, self.actions, self.coordination, self.focal_px, self.width_px
         )
+        if self.floor is not None:
+            self.guard = MoverGuard.from_basis(
+                self.floor, basis, self.actions, self.period_s, self.guard_config
+            )
 
     # -- events --------------------------------------------------------------------------------
     def on_task(self, request: TaskRequest) -> Output:
@@ -116,6 +126,8 @@ class SketchAgent:
         self.modes = dict.fromkeys(MODES, 0)
         if self.coordinator is not None:
             self.coordinator.reset()
+        if self.guard is not None:
+            self.guard.reset()
         if self.request is None:
             return Output(report=ended)
         first = self.driver.command(self.actions[int(self.rng.integers(25))])
@@ -190,6 +202,9 @@ class SketchAgent:
             mode = "pursue"
             if request.task == "coordinate" and self.coordinator is not None:
                 action, mode = self.coordinator.decide(target, obstacle, action, last, frames)
+                if self.guard is not None:
+                    safe = self.guard.decide(action, last, frames, finished.cues)
+                    action, mode = (action, mode) if safe == action else (safe, "yield")
             self.modes[mode] += 1
         if request.max_actions and self.taken >= request.max_actions:
             return Output(report=self._finish("max_actions"))

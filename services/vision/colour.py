@@ -48,7 +48,12 @@ DEFAULT_COLOURS: tuple[ColourClass, ...] = (
     ColourClass(label="target", ranges=[_r((100, 120, 60), (125, 255, 255))]),
     ColourClass(
         label="obstacle",
-        ranges=[_r((140, 100, 60), (170, 255, 255))],
+        # Magenta, and the motion sketch's red boxes (hue wraps at 180).
+        ranges=[
+            _r((140, 100, 60), (170, 255, 255)),
+            _r((0, 150, 60), (4, 255, 255)),
+            _r((174, 150, 60), (179, 255, 255)),
+        ],
         max_count=8,
     ),
 )

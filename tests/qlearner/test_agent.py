@@ -10,6 +10,7 @@ from schemas.cues import Blob, VisionCues
 from schemas.tasks import TaskRequest
 from services.learner.motion_basis import fit_basis
 from services.qlearner.agent import SketchAgent
+from services.qlearner.ground import Rigid
 from sim.core import SimCore
 from sim.world import load_world
 
@@ -51,16 +52,26 @@ def _agent() -> tuple[SketchAgent, np.ndarray]:
     return agent, flows
 
 
-def _finish(agent: SketchAgent, primitive: str, flow: np.ndarray, seq: int) -> str:
-    """Finish the outstanding command with ``flow`` seen and the target ahead; the next one."""
+def _finish(
+    agent: SketchAgent,
+    primitive: str,
+    flow: np.ndarray,
+    seq: int,
+    more: list[Blob] | None = None,
+    stamp_s: float = 0.0,
+    centers: np.ndarray = CENTERS,
+) -> str:
+    """Finish the outstanding command with ``flow`` seen and the target ahead (and ``more``
+    blobs at ``stamp_s``); the next one."""
     target = Blob(label="target", center_px=(80.0, 20.0), area_px=150.0, bbox_px=(74, 8, 12, 24))
     cues = VisionCues(
+        stamp_s=stamp_s,
         robot="mobile",
         frame_index=seq,
         command_seq=seq,
         last_of_command=True,
-        blobs=[target],
-        flow_centers_px=CENTERS,
+        blobs=[target, *(more or [])],
+        flow_centers_px=centers,
         flow_px=flow,
         compensated_flow_px=flow,
         latency_s=0.0,
@@ -82,7 +93,7 @@ def test_an_obstacle_in_the_path_turns_the_robot_away_and_none_leaves_pursuit() 
     expected = flows[agent.actions.index(primitive)]
     # The floor flows as expected: nothing stands out, pursuit decides.
     primitive = _finish(agent, primitive, expected, 1)
-    assert agent.modes == {"pursue": 1, "avoid": 0, "pass": 0, "search": 0}
+    assert agent.modes == {"pursue": 1, "avoid": 0, "pass": 0, "search": 0, "yield": 0}
     # Now a block of windows a little left of centre, rows 2–4, does not move at all.
     expected = flows[agent.actions.index(primitive)]
     seen = expected.copy()
@@ -97,3 +108,52 @@ def test_an_obstacle_in_the_path_turns_the_robot_away_and_none_leaves_pursuit() 
     assert ended is not None and ended.episode == 1 and ended.reason == "ended"
     assert ended.metrics["pursue_actions"] == 1.0 and ended.metrics["avoid_actions"] == 1.0
     assert agent.on_task(TaskRequest(seq=3, robot="mobile", task="idle", episode=3)).report is None
+
+
+def _floor_flows(agent: SketchAgent, centers: np.ndarray) -> np.ndarray:
+    """Each action's flow over the floor in one frame: a wheel unit drives 1 cm and turns
+    0.05 rad about the axle's middle, 8 cm behind the lens."""
+    assert agent.floor is not None
+    axle, flows = np.array([-0.08, 0.0]), []
+    for action in agent.actions:
+        left, right = _wheels(action)
+        turn = Rigid(0.025 * (right - left), (0.0, 0.0))
+        ahead = np.array([0.005 * (left + right), 0.0])
+        robot = Rigid(turn.angle_rad, tuple(axle - turn.apply(axle) + turn.apply(ahead)))
+        seen = [agent.floor.pixel(robot.inverse().apply(agent.floor.point(c))) for c in centers]
+        flows.append(np.array(seen) - centers)
+    return np.array(flows)
+
+
+def test_a_mover_crossing_the_way_makes_the_coordinator_yield() -> None:
+    agent, _ = _agent()
+    centers = CENTERS[CENTERS[:, 1] > 40]  # on the floor
+    flows = _floor_flows(agent, centers)
+    agent.set_basis(fit_basis(agent.actions, flows, centers))
+    assert agent.guard is not None and agent.floor is not None
+    modes = []
+    for episode, mover in enumerate((False, True), start=1):
+        request = TaskRequest(seq=episode, robot="mobile", task="coordinate", episode=episode)
+        first = agent.on_task(request)
+        assert first.command is not None
+        primitive, seq = first.command.primitive, first.command.seq
+        for k in range(1, 9):
+            # 0.6 m ahead of the start, coming in from the left at 0.15 m/s (0.045 m a
+            # decision), seen from where the robot's own motion (2 frames of it) takes it.
+            ran = agent.guard.motions[agent.actions.index(primitive)].scaled(2)
+            here = ran.then(agent.guard.tracks.pose).inverse()
+            pixel = agent.floor.pixel(here.apply(np.array([0.6, 0.45 - 0.045 * k])))
+            assert pixel is not None
+            u, v = pixel
+            box = Blob(
+                label="obstacle",
+                center_px=(u, v - 6),
+                area_px=120,
+                bbox_px=(0, round(v) - 12, 1, 13),
+            )
+            expected = flows[agent.actions.index(primitive)]
+            more = [box] if mover else []
+            primitive = _finish(agent, primitive, expected, seq, more, 0.3 * k, centers)
+            seq += 1
+        modes.append(agent.modes["yield"])
+    assert modes[0] == 0 and modes[1] > 0

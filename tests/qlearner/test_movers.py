@@ -1,0 +1,96 @@
+"""Stage 4's mover guard: obstacle tracks on the floor, in and out of view, and the action
+that keeps clear of a mover's predicted path."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from schemas.cues import Blob
+from services.qlearner.ground import Floor, Rigid
+from services.qlearner.movers import GuardConfig, Tracks, clearance, guarded
+from tests.qlearner.test_ground import CAMERA
+
+FLOOR = Floor.of(CAMERA)
+assert FLOOR is not None
+CONFIG = GuardConfig()
+FRAME_S = 0.15
+#: Robot motions per frame: stand, drive ahead (0.18 m/s), back off, spin left on the spot.
+AXLE = np.array([-0.08, 0.0])
+SPIN = Rigid(0.2, tuple(AXLE - Rigid(0.2, (0.0, 0.0)).apply(AXLE)))
+MOTIONS = [Rigid(0.0, (0.0, 0.0)), Rigid(0.0, (0.027, 0.0)), Rigid(0.0, (-0.027, 0.0)), SPIN]
+STAND, AHEAD, BACK, TURN = range(4)
+
+
+def _blob_at(point: np.ndarray) -> Blob:
+    """An obstacle blob whose base (its lowest row's middle) shows ``point`` on the floor."""
+    pixel = FLOOR.pixel(point)
+    assert pixel is not None
+    u, v = pixel
+    return Blob(
+        label="obstacle", center_px=(u, v - 5.0), area_px=100.0, bbox_px=(0, round(v) - 10, 1, 11)
+    )
+
+
+def test_a_crossing_mover_gets_its_velocity_and_is_predicted_out_of_view() -> None:
+    tracks = Tracks(FLOOR, CONFIG)
+    for k in range(6):  # 0.3 s apart, 0.7 m ahead, leaving to the right at 0.15 m/s
+        tracks.saw([_blob_at(np.array([0.7, -0.35 - 0.045 * k]))], 0.3 * k)
+    [(position, velocity)] = tracks.movers(1.5)
+    assert velocity == pytest.approx([0.0, -0.15], abs=0.02)
+    # Gone out of view to the right: still followed, where it should be by now …
+    for k in range(6, 12):
+        tracks.saw([], 0.3 * k)
+    assert not FLOOR.in_view(np.array([0.7, -0.35 - 0.045 * 6]), CONFIG.view_margin_px)
+    [(position, _)] = tracks.movers(3.3)
+    assert position == pytest.approx([0.7, -0.35 - 0.15 * 3.3], abs=0.05)
+    # … until it has been unseen too long.
+    tracks.saw([], 0.3 * 11 + CONFIG.keep_s)
+    assert tracks.movers(0.3 * 11 + CONFIG.keep_s) == []
+
+
+def test_a_static_box_seen_while_the_robot_turns_is_no_mover_beside_a_mover() -> None:
+    tracks = Tracks(FLOOR, CONFIG)
+    box = np.array([0.8, 0.1])  # on the floor frame the robot starts in
+    for k in range(8):
+        back = tracks.pose.inverse()  # from the floor frame to where the robot sees it now
+        mover = np.array([1.0, 0.5 - 0.045 * k])
+        blobs = [_blob_at(back.apply(mover)), _blob_at(back.apply(box))]
+        tracks.saw(blobs[:: 1 if k % 2 else -1], 0.3 * k)  # the vision's order is no order
+        tracks.moved(Rigid(0.02, (0.004, 0.0)).scaled(2))  # a gentle left curve, 2 frames
+    assert len(tracks.tracks) == 2
+    speeds = sorted(np.linalg.norm(t.velocity) for t in tracks.tracks)
+    assert speeds[0] < CONFIG.mover_m_s and speeds[1] == pytest.approx(0.15, abs=0.02)
+    assert len(tracks.movers(2.4)) == 1
+
+
+def test_a_track_predicted_in_view_but_not_seen_is_dropped() -> None:
+    tracks = Tracks(FLOOR, CONFIG)
+    for k in range(4):
+        tracks.saw([_blob_at(np.array([0.8, 0.2 - 0.045 * k]))], 0.3 * k)
+    assert len(tracks.movers(0.9)) == 1
+    tracks.saw([], 1.2)  # it should be in the middle of the view
+    assert len(tracks.movers(1.2)) == 1
+    tracks.saw([], 1.5)
+    assert tracks.movers(1.5) == []
+
+
+def test_the_guard_stops_for_a_mover_crossing_ahead_and_not_for_one_leaving() -> None:
+    crossing = [(np.array([0.45, 0.35]), np.array([0.0, -0.15]))]  # reaches the path in ~2 s
+    assert clearance(MOTIONS[AHEAD], FRAME_S, AXLE, crossing, CONFIG) < CONFIG.clearance_m
+    assert clearance(MOTIONS[STAND], FRAME_S, AXLE, crossing, CONFIG) >= CONFIG.clearance_m
+    assert guarded(AHEAD, MOTIONS, FRAME_S, AXLE, crossing, CONFIG) == STAND
+    leaving = [(np.array([0.45, -0.2]), np.array([0.0, -0.15]))]
+    assert guarded(AHEAD, MOTIONS, FRAME_S, AXLE, leaving, CONFIG) == AHEAD
+    assert guarded(AHEAD, MOTIONS, FRAME_S, AXLE, [], CONFIG) == AHEAD
+
+
+def test_standing_in_a_movers_way_the_guard_gets_out_of_it() -> None:
+    # Coming straight at the robot's side: standing or turning on the spot is hit.
+    coming = [(np.array([-0.08, 0.6]), np.array([0.0, -0.15]))]
+    choice = guarded(TURN, MOTIONS, FRAME_S, AXLE, coming, CONFIG)
+    assert choice in (AHEAD, BACK)
+    assert clearance(MOTIONS[choice], FRAME_S, AXLE, coming, CONFIG) >= CONFIG.clearance_m
+    assert math.isinf(clearance(MOTIONS[STAND], FRAME_S, AXLE, [], CONFIG))
