@@ -43,8 +43,10 @@ class GuardConfig:
     fit_least: int = 3
     """… from at least this many of them."""
     mover_m_s: float = 0.07
-    """A track this fast is a mover (a static box's base wobbles by ~0.05 m/s at 1 m: a pixel
-    there spans 9 cm)."""
+    """A track is a mover when its velocity is at least this …"""
+    significance: float = 3.0
+    """… and by this many standard errors of its fitted speed: a static box's base, a pixel of
+    which spans 9 cm at 1 m, wobbles by as much as the shuttle moves."""
     keep_s: float = 6.0
     """A track unseen this long is dropped (a mover turns back at the end of its way)."""
     missed_drop: int = 2
@@ -57,6 +59,8 @@ class GuardConfig:
     clearance_m: float = 0.32
     """… and the least distance kept between the robot's turning point and a mover's base:
     contact came at 0.27 m centre to centre, the base seen is the near face, 0.1 m nearer."""
+    static_clearance_m: float = 0.22
+    """The least distance an action the guard picks keeps from an obstacle standing still."""
     turn_weight: float = 0.2
     """Nearness of actions: (Δ speed)² + (weight · Δ turn rate)², m/s and rad/s."""
 
@@ -67,6 +71,7 @@ class Track:
 
     sightings: deque[tuple[float, np.ndarray]] = field(default_factory=lambda: deque(maxlen=32))
     velocity: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    speed_error: float = math.inf
     missed: int = 0
 
     @property
@@ -85,7 +90,17 @@ class Track:
         if len(recent) >= config.fit_least and recent[-1][0] - recent[0][0] > 1e-6:
             times = np.array([t for t, _ in recent])
             points = np.array([p for _, p in recent])
-            self.velocity = np.polyfit(times - times.mean(), points, 1)[0]
+            fit, residuals = np.polyfit(times - times.mean(), points, 1, full=True)[:2]
+            self.velocity = fit[0]
+            # The slope's standard error from the line's residuals (n − 2 degrees of freedom).
+            spread = float(((times - times.mean()) ** 2).sum())
+            scatter = float(np.sum(residuals)) / max(len(times) - 2, 1) if len(residuals) else 0.0
+            self.speed_error = math.sqrt(scatter / 2.0 / spread)
+
+    def moving(self, config: GuardConfig) -> bool:
+        """Fast enough, and by more than ``significance`` standard errors of its speed."""
+        speed = float(np.linalg.norm(self.velocity))
+        return speed >= config.mover_m_s and speed >= config.significance * self.speed_error
 
 
 def base_pixel(blob: Blob) -> tuple[float, float]:
@@ -138,7 +153,16 @@ class Tracks:
         return [
             (back.apply(tr.at(t_s)), turn @ tr.velocity)
             for tr in self.tracks
-            if np.linalg.norm(tr.velocity) >= self.config.mover_m_s
+            if tr.moving(self.config)
+        ]
+
+    def statics(self, t_s: float) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Where each obstacle that does not move is, in the robot's floor frame (velocity 0)."""
+        back = self.pose.inverse()
+        return [
+            (back.apply(tr.at(t_s)), np.zeros(2))
+            for tr in self.tracks
+            if not tr.moving(self.config)
         ]
 
 
@@ -172,15 +196,24 @@ def guarded(
     anchor: np.ndarray,
     movers: Sequence[tuple[np.ndarray, np.ndarray]],
     config: GuardConfig,
+    statics: Sequence[tuple[np.ndarray, np.ndarray]] = (),
 ) -> int:
     """``intended`` where it keeps ``clearance_m`` from every mover; else the action nearest
-    it (speed and turn rate) that does; else the one that keeps the most."""
+    it (speed and turn rate) that does and keeps ``static_clearance_m`` from the obstacles
+    that stand still (the coordinator keeps its own action clear of those: an action the
+    guard picks must not drive into the box the coordinator was turning away from); else the
+    one that keeps the most room from the movers."""
     if not movers:
         return intended
     gaps = [clearance(m, frame_s, anchor, movers, config) for m in motions]
     if gaps[intended] >= config.clearance_m:
         return intended
-    safe = [i for i, gap in enumerate(gaps) if gap >= config.clearance_m]
+    safe = [
+        i
+        for i, gap in enumerate(gaps)
+        if gap >= config.clearance_m
+        and clearance(motions[i], frame_s, anchor, statics, config) >= config.static_clearance_m
+    ]
     if not safe:
         return int(np.argmax(gaps))
 
@@ -240,4 +273,5 @@ class MoverGuard:
         self.tracks.saw(cues.blobs, cues.stamp_s)
         movers = self.tracks.movers(cues.stamp_s)
         config = self.tracks.config
-        return guarded(intended, self.motions, self.frame_s, self.anchor, movers, config)
+        statics = self.tracks.statics(cues.stamp_s)
+        return guarded(intended, self.motions, self.frame_s, self.anchor, movers, config, statics)

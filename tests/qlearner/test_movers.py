@@ -94,3 +94,27 @@ def test_standing_in_a_movers_way_the_guard_gets_out_of_it() -> None:
     assert choice in (AHEAD, BACK)
     assert clearance(MOTIONS[choice], FRAME_S, AXLE, coming, CONFIG) >= CONFIG.clearance_m
     assert math.isinf(clearance(MOTIONS[STAND], FRAME_S, AXLE, [], CONFIG))
+
+
+def test_the_guard_does_not_dodge_a_mover_into_a_box_standing_still() -> None:
+    coming = [(np.array([-0.08, 0.6]), np.array([0.0, -0.15]))]
+    box = [(np.array([0.4, 0.0]), np.zeros(2))]
+    assert guarded(TURN, MOTIONS, FRAME_S, AXLE, coming, CONFIG, box) == BACK
+    behind = [(np.array([-0.5, 0.0]), np.zeros(2))]
+    assert guarded(TURN, MOTIONS, FRAME_S, AXLE, coming, CONFIG, behind) == AHEAD
+
+
+def test_a_static_box_whose_base_row_wobbles_is_no_mover() -> None:
+    tracks = Tracks(FLOOR, CONFIG)
+    rng = np.random.default_rng(3)
+    pixel = FLOOR.pixel(np.array([0.6, 0.1]))
+    assert pixel is not None
+    u, v = pixel
+    for k in range(20):  # a pixel up or down at 0.6 m: 3.5 cm
+        row = round(v) + int(rng.integers(-1, 2))
+        box = (round(u) - 5, row - 10, 10, 11)
+        tracks.saw(
+            [Blob(label="obstacle", center_px=(u, row - 5), area_px=100, bbox_px=box)], 0.3 * k
+        )
+        assert tracks.movers(0.3 * k) == []
+    assert len(tracks.tracks) == 1
