@@ -166,62 +166,67 @@ class Tracks:
         ]
 
 
+def anchor_path(
+    motion: Rigid, frame_s: float, anchor: np.ndarray, config: GuardConfig
+) -> np.ndarray:
+    """Where the robot's ``anchor`` (a point fixed to it, floor frame) is at each step of the
+    horizon (steps × 2), the robot repeating ``motion`` (its motion per frame of ``frame_s``)
+    all the while. Fixed with the basis: :class:`MoverGuard` works them out once."""
+    step = motion.scaled(config.step_s / frame_s)
+    pose, path = IDENTITY, []
+    for _ in range(round(config.horizon_s / config.step_s)):
+        pose = step.then(pose)
+        path.append(pose.apply(anchor))
+    return np.array(path)
+
+
 def clearance(
-    motion: Rigid,
-    frame_s: float,
-    anchor: np.ndarray,
-    movers: Sequence[tuple[np.ndarray, np.ndarray]],
-    config: GuardConfig,
+    path: np.ndarray, movers: Sequence[tuple[np.ndarray, np.ndarray]], config: GuardConfig
 ) -> float:
-    """The least distance between the robot's ``anchor`` (a point fixed to it, floor frame)
-    and any mover within the horizon, the robot repeating ``motion`` (its motion per frame of
-    ``frame_s``) all the while."""
+    """The least distance between the robot's anchor along ``path`` (:func:`anchor_path`) and
+    any mover, each going on at its velocity."""
     if not movers:
         return math.inf
-    step = motion.scaled(config.step_s / frame_s)
-    pose, least = IDENTITY, math.inf
-    for k in range(1, round(config.horizon_s / config.step_s) + 1):
-        pose = step.then(pose)
-        here = pose.apply(anchor)
-        for position, velocity in movers:
-            gap = float(np.linalg.norm(position + velocity * k * config.step_s - here))
-            least = min(least, gap)
-    return least
+    times = config.step_s * np.arange(1, len(path) + 1)[:, None]
+    return min(
+        float(np.linalg.norm(position + velocity * times - path, axis=1).min())
+        for position, velocity in movers
+    )
+
+
+def action_rates(motions: Sequence[Rigid], frame_s: float, config: GuardConfig) -> np.ndarray:
+    """Per action, (speed, ``turn_weight`` · turn rate): how near two actions are."""
+    return np.array([[m.shift_m[0], config.turn_weight * m.angle_rad] for m in motions]) / frame_s
 
 
 def guarded(
     intended: int,
-    motions: Sequence[Rigid],
-    frame_s: float,
-    anchor: np.ndarray,
+    paths: Sequence[np.ndarray],
+    rates: np.ndarray,
     movers: Sequence[tuple[np.ndarray, np.ndarray]],
     config: GuardConfig,
     statics: Sequence[tuple[np.ndarray, np.ndarray]] = (),
 ) -> int:
     """``intended`` where it keeps ``clearance_m`` from every mover; else the action nearest
-    it (speed and turn rate) that does and keeps ``static_clearance_m`` from the obstacles
-    that stand still (the coordinator keeps its own action clear of those: an action the
-    guard picks must not drive into the box the coordinator was turning away from); else the
-    one that keeps the most room from the movers."""
+    it (``rates``: :func:`action_rates`) that does and keeps ``static_clearance_m`` from the
+    obstacles that stand still (the coordinator keeps its own action clear of those: an
+    action the guard picks must not drive into the box the coordinator was turning away
+    from); else the one that keeps the most room from the movers. ``paths`` are the actions'
+    :func:`anchor_path`."""
     if not movers:
         return intended
-    gaps = [clearance(m, frame_s, anchor, movers, config) for m in motions]
+    gaps = [clearance(path, movers, config) for path in paths]
     if gaps[intended] >= config.clearance_m:
         return intended
     safe = [
         i
         for i, gap in enumerate(gaps)
         if gap >= config.clearance_m
-        and clearance(motions[i], frame_s, anchor, statics, config) >= config.static_clearance_m
+        and clearance(paths[i], statics, config) >= config.static_clearance_m
     ]
     if not safe:
         return int(np.argmax(gaps))
-
-    def rates(m: Rigid) -> np.ndarray:
-        return np.array([m.shift_m[0], config.turn_weight * m.angle_rad]) / frame_s
-
-    want = rates(motions[intended])
-    return min(safe, key=lambda i: float(((rates(motions[i]) - want) ** 2).sum()))
+    return min(safe, key=lambda i: float(((rates[i] - rates[intended]) ** 2).sum()))
 
 
 @dataclass
@@ -235,6 +240,15 @@ class MoverGuard:
     """Per action, the robot's motion in one frame (its new floor frame in its old one)."""
     anchor: np.ndarray
     frame_s: float
+    paths: list[np.ndarray] = field(init=False)
+    """Per action, :func:`anchor_path`."""
+    rates: np.ndarray = field(init=False)
+    """:func:`action_rates`."""
+
+    def __post_init__(self) -> None:
+        config = self.tracks.config
+        self.paths = [anchor_path(m, self.frame_s, self.anchor, config) for m in self.motions]
+        self.rates = action_rates(self.motions, self.frame_s, config)
 
     @classmethod
     def from_basis(
@@ -274,4 +288,4 @@ class MoverGuard:
         movers = self.tracks.movers(cues.stamp_s)
         config = self.tracks.config
         statics = self.tracks.statics(cues.stamp_s)
-        return guarded(intended, self.motions, self.frame_s, self.anchor, movers, config, statics)
+        return guarded(intended, self.paths, self.rates, movers, config, statics)

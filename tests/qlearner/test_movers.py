@@ -10,7 +10,14 @@ import pytest
 
 from schemas.cues import Blob
 from services.qlearner.ground import Floor, Rigid
-from services.qlearner.movers import GuardConfig, Tracks, clearance, guarded
+from services.qlearner.movers import (
+    GuardConfig,
+    Tracks,
+    action_rates,
+    anchor_path,
+    clearance,
+    guarded,
+)
 from tests.qlearner.test_ground import CAMERA
 
 FLOOR = Floor.of(CAMERA)
@@ -22,6 +29,8 @@ AXLE = np.array([-0.08, 0.0])
 SPIN = Rigid(0.2, tuple(AXLE - Rigid(0.2, (0.0, 0.0)).apply(AXLE)))
 MOTIONS = [Rigid(0.0, (0.0, 0.0)), Rigid(0.0, (0.027, 0.0)), Rigid(0.0, (-0.027, 0.0)), SPIN]
 STAND, AHEAD, BACK, TURN = range(4)
+PATHS = [anchor_path(m, FRAME_S, AXLE, CONFIG) for m in MOTIONS]
+RATES = action_rates(MOTIONS, FRAME_S, CONFIG)
 
 
 def _blob_at(point: np.ndarray) -> Blob:
@@ -79,29 +88,29 @@ def test_a_track_predicted_in_view_but_not_seen_is_dropped() -> None:
 
 def test_the_guard_stops_for_a_mover_crossing_ahead_and_not_for_one_leaving() -> None:
     crossing = [(np.array([0.45, 0.35]), np.array([0.0, -0.15]))]  # reaches the path in ~2 s
-    assert clearance(MOTIONS[AHEAD], FRAME_S, AXLE, crossing, CONFIG) < CONFIG.clearance_m
-    assert clearance(MOTIONS[STAND], FRAME_S, AXLE, crossing, CONFIG) >= CONFIG.clearance_m
-    assert guarded(AHEAD, MOTIONS, FRAME_S, AXLE, crossing, CONFIG) == STAND
+    assert clearance(PATHS[AHEAD], crossing, CONFIG) < CONFIG.clearance_m
+    assert clearance(PATHS[STAND], crossing, CONFIG) >= CONFIG.clearance_m
+    assert guarded(AHEAD, PATHS, RATES, crossing, CONFIG) == STAND
     leaving = [(np.array([0.45, -0.2]), np.array([0.0, -0.15]))]
-    assert guarded(AHEAD, MOTIONS, FRAME_S, AXLE, leaving, CONFIG) == AHEAD
-    assert guarded(AHEAD, MOTIONS, FRAME_S, AXLE, [], CONFIG) == AHEAD
+    assert guarded(AHEAD, PATHS, RATES, leaving, CONFIG) == AHEAD
+    assert guarded(AHEAD, PATHS, RATES, [], CONFIG) == AHEAD
 
 
 def test_standing_in_a_movers_way_the_guard_gets_out_of_it() -> None:
     # Coming straight at the robot's side: standing or turning on the spot is hit.
     coming = [(np.array([-0.08, 0.6]), np.array([0.0, -0.15]))]
-    choice = guarded(TURN, MOTIONS, FRAME_S, AXLE, coming, CONFIG)
+    choice = guarded(TURN, PATHS, RATES, coming, CONFIG)
     assert choice in (AHEAD, BACK)
-    assert clearance(MOTIONS[choice], FRAME_S, AXLE, coming, CONFIG) >= CONFIG.clearance_m
-    assert math.isinf(clearance(MOTIONS[STAND], FRAME_S, AXLE, [], CONFIG))
+    assert clearance(PATHS[choice], coming, CONFIG) >= CONFIG.clearance_m
+    assert math.isinf(clearance(PATHS[STAND], [], CONFIG))
 
 
 def test_the_guard_does_not_dodge_a_mover_into_a_box_standing_still() -> None:
     coming = [(np.array([-0.08, 0.6]), np.array([0.0, -0.15]))]
     box = [(np.array([0.4, 0.0]), np.zeros(2))]
-    assert guarded(TURN, MOTIONS, FRAME_S, AXLE, coming, CONFIG, box) == BACK
+    assert guarded(TURN, PATHS, RATES, coming, CONFIG, box) == BACK
     behind = [(np.array([-0.5, 0.0]), np.zeros(2))]
-    assert guarded(TURN, MOTIONS, FRAME_S, AXLE, coming, CONFIG, behind) == AHEAD
+    assert guarded(TURN, PATHS, RATES, coming, CONFIG, behind) == AHEAD
 
 
 def test_a_static_box_whose_base_row_wobbles_is_no_mover() -> None:
