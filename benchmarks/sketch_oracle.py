@@ -18,16 +18,14 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 import services.qlearner.agent as agent_module
 from orchestrator.sketch.experiment import Experimenter
-from orchestrator.sketch.phases import SHUTTLE_M_S, Budget, evaluate, evaluation_summary
-from orchestrator.sketch.run import ROBOT, WORLD, SketchGraph
+from orchestrator.sketch.phases import Budget, evaluate, evaluation_summary
+from orchestrator.sketch.run import ROBOT, copied_models, local_experimenter, quiet
 from schemas.cues import VisionCues
 from services.qlearner.movers import MoverGuard, guarded
 from sim.core import SimCore
@@ -89,23 +87,15 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--knows", choices=("always", "in-view"), default="always")
     args = parser.parse_args()
-    if not (args.run_dir / "models").is_dir():
-        parser.error(f"{args.run_dir} has no models/")
     agent_module.MoverGuard = TruthGuard  # type: ignore[misc]  # the agent builds this guard
-    with tempfile.TemporaryDirectory() as tmp:
-        work = Path(tmp)
-        shutil.copytree(args.run_dir / "models", work / "models")
-        local = SketchGraph(work, args.seed)
-        try:
-            ex = Experimenter(
-                local.orchestrator, WORLD, ROBOT, log=work / "episodes.jsonl", pump=local.pump
-            )
+    try:
+        with copied_models(args.run_dir) as work, local_experimenter(work, args.seed) as runs:
+            ex, local = runs
             TruthGuard.truth = Truth(local.core, ex, args.knows == "in-view")
-            budget = Budget(eval_episodes=args.episodes, shuttle_m_s=SHUTTLE_M_S)
-            quiet = lambda name, total: lambda n: None  # noqa: E731
+            budget = Budget(eval_episodes=args.episodes)
             evaluation = evaluate(ex, args.seed, budget, quiet, ("coordination",))
-        finally:
-            local.close()
+    except FileNotFoundError as exc:
+        parser.error(str(exc))
     coordination = evaluation_summary(evaluation)["coordination"]
     print(
         json.dumps(

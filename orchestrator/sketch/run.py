@@ -123,16 +123,40 @@ def experimenter(
     compose_file: Path, run_dir: Path, seed: int, in_process: bool
 ) -> Iterator[Experimenter]:
     """The experimenter on the compose graph's processes, or on the in-process graph."""
-    log = run_dir / "episodes.jsonl"
     if not in_process:
         with graph(compose_file, run_dir, seed) as node:
-            yield Experimenter(node, WORLD, ROBOT, log=log)
+            yield Experimenter(node, WORLD, ROBOT, log=run_dir / "episodes.jsonl")
         return
+    with local_experimenter(run_dir, seed) as (ex, _):
+        yield ex
+
+
+@contextmanager
+def local_experimenter(run_dir: Path, seed: int) -> Iterator[tuple[Experimenter, SketchGraph]]:
+    """The experimenter on the in-process graph, and the graph (its sim core for analyses)."""
     local = SketchGraph(run_dir, seed)
     try:
-        yield Experimenter(local.orchestrator, WORLD, ROBOT, log=log, pump=local.pump)
+        log = run_dir / "episodes.jsonl"
+        yield Experimenter(local.orchestrator, WORLD, ROBOT, log=log, pump=local.pump), local
     finally:
         local.close()
+
+
+def quiet(name: str, total: int) -> Callable[[int], None]:
+    """Progress that shows nothing (evaluations run from scripts)."""
+    return lambda n: None
+
+
+@contextmanager
+def copied_models(run_dir: Path) -> Iterator[Path]:
+    """A scratch run folder holding a copy of a finished run's models (the run is not written
+    to); FileNotFoundError when the run has no stage-1 basis."""
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        shutil.copytree(run_dir / "models", work / "models")
+        if ModelStore(work / "models").latest(ROBOT, BASIS_MODEL) is None:
+            raise FileNotFoundError(f"{run_dir} has no {BASIS_MODEL} model")
+        yield work
 
 
 def execute(
@@ -177,16 +201,10 @@ def evaluate_stored(
     Nothing is learned and the run is not written to (its models are copied). Why: stage 2
     and 3 learning differs from run to run more than many a change to stage 4 moves the
     results, so one change is best measured on one set of tables."""
-    with tempfile.TemporaryDirectory() as tmp:
-        work = Path(tmp)
-        shutil.copytree(run_dir / "models", work / "models")
-        if ModelStore(work / "models").latest(ROBOT, BASIS_MODEL) is None:
-            raise FileNotFoundError(f"{run_dir} has no {BASIS_MODEL} model")
-        wall_s: dict[str, float] = {}
-        with experimenter(DEFAULT_COMPOSE, work, seed, in_process=True) as ex:
-            quiet = lambda name, total: lambda n: None  # noqa: E731
-            budget = Budget(eval_episodes=episodes, shuttle_m_s=shuttle_m_s)
-            evaluation = evaluate(ex, seed, budget, quiet, only, wall_s)
+    wall_s: dict[str, float] = {}
+    with copied_models(run_dir) as work, local_experimenter(work, seed) as (ex, _):
+        budget = Budget(eval_episodes=episodes, shuttle_m_s=shuttle_m_s)
+        evaluation = evaluate(ex, seed, budget, quiet, only, wall_s)
     return {
         **evaluation_summary(evaluation),
         "shuttle_m_s": shuttle_m_s,
