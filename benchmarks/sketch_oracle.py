@@ -1,21 +1,29 @@
-"""An upper bound for stage 4's mover guard: its rule fed the shuttle's true motion.
+"""Upper bounds for stage 4's mover guard: its rule fed the truth in one respect.
 
 Not a result of the robot's: the sim's ground truth reaches the brain here, and only here.
-The guard's rule (:func:`services.qlearner.movers.guarded`) gets the shuttle's true position
-and velocity in place of the robot's own tracks of it, ``--knows always`` at every decision,
-or ``--knows in-view`` only while the shuttle shows in the camera (carried on at its last
-velocity out of view for the guard's ``keep_s``, as the tracks are); the standing box stays
-the robot's own track. Why: it splits what is left of the coordination goal between what
-the robot sees of the mover and what its rule does with it. It replays the evaluation's
-unseen coordination starts on a finished run's stored models, in process, like
-``sketch_rerun.py``, and prints one JSON object last::
+``--knows always``: the guard's rule (:func:`services.qlearner.movers.guarded`) gets the
+shuttle's true position and velocity in place of the robot's own tracks of it at every
+decision; ``--knows in-view`` only while the shuttle shows in the camera, or in a camera
+``--view-deg`` wide (a pinhole at the same height, a view the robot does not have), carried
+on at its last velocity out of view for the guard's ``keep_s``, as the tracks are; the
+standing box stays the robot's own track. ``--knows own --odometry true`` keeps the robot's
+own tracks but carries them by its true motion from the sim, not by the motion stage 1's
+flows give each action. Why: it splits what is left of the coordination goal between what
+the robot sees of the mover, how it follows it, and what its rule does with it. It replays
+the evaluation's unseen coordination starts on a finished run's stored models, in process,
+like ``sketch_rerun.py``, and prints one JSON object last::
 
     .venv/bin/python benchmarks/sketch_oracle.py runs/seeds-s9/s0 --seed 0 --knows always
+    .venv/bin/python benchmarks/sketch_oracle.py runs/seeds-s9/s0 --seed 0 --knows in-view \
+        --view-deg 120
+    .venv/bin/python benchmarks/sketch_oracle.py runs/seeds-s9/s0 --seed 0 --knows own \
+        --odometry true
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -26,58 +34,100 @@ import services.qlearner.agent as agent_module
 from orchestrator.sketch.experiment import Experimenter
 from orchestrator.sketch.phases import Budget, evaluate, evaluation_summary
 from orchestrator.sketch.run import ROBOT, copied_models, local_experimenter, quiet
+from orchestrator.sketch.sight import Sight
 from schemas.cues import VisionCues
+from services.qlearner.ground import Rigid
 from services.qlearner.movers import MoverGuard, guarded
 from sim.core import SimCore
+from sim.lens import Lens
 
 MOVER = "shuttle"
 
 
+def eye_pose(core: SimCore) -> tuple[np.ndarray, float]:
+    """The point on the floor under the robot's lens and the camera's heading (its floor
+    frame's origin and axis), from the sim."""
+    eye, axes = core.robots[ROBOT].body.camera_pose()
+    return np.asarray(eye[:2]), math.atan2(axes[1, 0], axes[0, 0])
+
+
+def to_floor_frame(yaw: float) -> np.ndarray:
+    """The world's xy into a floor frame heading ``yaw`` (ahead, left)."""
+    return np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])
+
+
 class Truth:
     """The shuttle's motion in the robot's floor frame (ahead, left of the point under its
-    lens), from the sim; ``in_view_only`` keeps what was last seen instead, carried on."""
+    lens), from the sim; with ``sight`` what was last seen through it instead, carried on."""
 
-    def __init__(self, core: SimCore, experimenter: Experimenter, in_view_only: bool) -> None:
-        self.core, self.experimenter, self.in_view_only = core, experimenter, in_view_only
+    def __init__(self, core: SimCore, sight: Sight | None) -> None:
+        self.core, self.sight = core, sight
         self.last: tuple[float, np.ndarray, np.ndarray] | None = None
 
     def movers(self, t_s: float, keep_s: float) -> list[tuple[np.ndarray, np.ndarray]]:
-        robot = self.core.robots[ROBOT]
-        eye, axes = robot.body.camera_pose()
-        yaw = math.atan2(axes[1, 0], axes[0, 0])
-        to_robot = np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])
+        eye, yaw = eye_pose(self.core)
         shuttle = self.core.world.obstacles[MOVER]
         xy = shuttle.xy_at(shuttle.elapsed_s)
         velocity = (shuttle.xy_at(shuttle.elapsed_s + 0.05) - xy) / 0.05
         poses = {p.name: p for p in self.core.referee.poses()}
-        if not self.in_view_only or self.experimenter.sight.in_view(poses[ROBOT], poses[MOVER]):
+        if self.sight is None or self.sight.in_view(poses[ROBOT], poses[MOVER]):
             self.last = (t_s, xy, velocity)
         if self.last is None or t_s - self.last[0] > keep_s:
             return []
         seen_s, seen_xy, seen_velocity = self.last
         at = seen_xy + seen_velocity * (t_s - seen_s)
-        return [(to_robot @ (at - eye[:2]), to_robot @ seen_velocity)]
+        to_robot = to_floor_frame(yaw)
+        return [(to_robot @ (at - eye), to_robot @ seen_velocity)]
 
 
 class TruthGuard(MoverGuard):
-    """The guard with :class:`Truth` for its movers (``truth`` is set before episodes run)."""
+    """The guard with :class:`Truth` for its movers, or (``truth`` None) its own tracks
+    carried by the robot's true motion when ``core`` is set (both are set before episodes
+    run)."""
 
     truth: Truth | None = None
+    core: SimCore | None = None
+    pose: tuple[np.ndarray, float] | None = None
 
     def reset(self) -> None:
         super().reset()
+        TruthGuard.pose = None
         if TruthGuard.truth is not None:
             TruthGuard.truth.last = None
 
+    def _motion(self, last: int, frames: float) -> Rigid:
+        """The robot's motion since the last decision (its new floor frame in its old)."""
+        if TruthGuard.core is None:
+            return self.motions[last].scaled(frames)
+        before, TruthGuard.pose = TruthGuard.pose, eye_pose(TruthGuard.core)
+        if before is None:
+            return self.motions[last].scaled(frames)
+        shift = to_floor_frame(before[1]) @ (TruthGuard.pose[0] - before[0])
+        turn = math.remainder(TruthGuard.pose[1] - before[1], math.tau)
+        return Rigid(turn, (float(shift[0]), float(shift[1])))
+
     def decide(self, intended: int, last: int, frames: float, cues: VisionCues | None) -> int:
-        self.tracks.moved(self.motions[last].scaled(frames))
-        if cues is None or TruthGuard.truth is None:
+        self.tracks.moved(self._motion(last, frames))
+        if cues is None:
             return intended
         self.tracks.saw(cues.blobs, cues.stamp_s)
         config = self.tracks.config
-        movers = TruthGuard.truth.movers(cues.stamp_s, config.keep_s)
+        if TruthGuard.truth is None:
+            movers = self.tracks.movers(cues.stamp_s)
+        else:
+            movers = TruthGuard.truth.movers(cues.stamp_s, config.keep_s)
         statics = self.tracks.statics(cues.stamp_s)
         return guarded(intended, self.paths, self.rates, movers, config, statics)
+
+
+def sight_of(experimenter: Experimenter, view_deg: float | None) -> Sight:
+    """The robot's sight, or one through a pinhole ``view_deg`` wide at the same height."""
+    if view_deg is None:
+        return experimenter.sight
+    lens = experimenter.sight.lens
+    return dataclasses.replace(
+        experimenter.sight, lens=Lens("pinhole", view_deg, lens.width_px, lens.height_px)
+    )
 
 
 def main() -> None:
@@ -85,13 +135,25 @@ def main() -> None:
     parser.add_argument("run_dir", type=Path, help="a run folder with models/ in it")
     parser.add_argument("--seed", type=int, required=True, help="the run's seed")
     parser.add_argument("--episodes", type=int, default=20)
-    parser.add_argument("--knows", choices=("always", "in-view"), default="always")
+    parser.add_argument("--knows", choices=("always", "in-view", "own"), default="always")
+    parser.add_argument(
+        "--view-deg", type=float, help="with --knows in-view: a pinhole this wide, not the robot's"
+    )
+    parser.add_argument(
+        "--odometry", choices=("own", "true"), default="own", help="what carries the tracks"
+    )
     args = parser.parse_args()
+    if args.view_deg is not None and not (args.knows == "in-view" and 0 < args.view_deg < 170):
+        parser.error("--view-deg goes with --knows in-view, between 0 and 170")
     agent_module.MoverGuard = TruthGuard  # type: ignore[misc]  # the agent builds this guard
     try:
         with copied_models(args.run_dir) as work, local_experimenter(work, args.seed) as runs:
             ex, local = runs
-            TruthGuard.truth = Truth(local.core, ex, args.knows == "in-view")
+            if args.knows != "own":
+                sight = sight_of(ex, args.view_deg) if args.knows == "in-view" else None
+                TruthGuard.truth = Truth(local.core, sight)
+            if args.odometry == "true":
+                TruthGuard.core = local.core
             budget = Budget(eval_episodes=args.episodes)
             evaluation = evaluate(ex, args.seed, budget, quiet, ("coordination",))
     except FileNotFoundError as exc:
@@ -103,6 +165,8 @@ def main() -> None:
                 "run": str(args.run_dir),
                 "seed": args.seed,
                 "knows": args.knows,
+                "view_deg": args.view_deg,
+                "odometry": args.odometry,
                 "coordination": coordination,
             }
         )
