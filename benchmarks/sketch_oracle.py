@@ -3,10 +3,10 @@
 Not a result of the robot's: the sim's ground truth reaches the brain here, and only here.
 ``--knows always``: the guard's rule (:func:`services.qlearner.movers.guarded`) gets the
 shuttle's true position and velocity in place of the robot's own tracks of it at every
-decision; ``--knows in-view`` only while the shuttle shows in the camera, or in a camera
-``--view-deg`` wide (a pinhole at the same height, a view the robot does not have), carried
-on at its last velocity out of view for the guard's ``keep_s``, as the tracks are; the
-standing box stays the robot's own track. ``--knows own --odometry true`` keeps the robot's
+decision; ``--knows in-view`` only while the shuttle shows in the camera, or in the same
+camera with a pinhole lens ``--view-deg`` wide (a view the robot does not have), carried on
+at its last velocity out of view for the guard's ``keep_s``, as the tracks are; the standing
+box stays the robot's own track. ``--knows own --odometry true`` keeps the robot's
 own tracks but carries them by its true motion from the sim, not by the motion stage 1's
 flows give each action. Why: it splits what is left of the coordination goal between what
 the robot sees of the mover, how it follows it, and what its rule does with it. It replays
@@ -121,7 +121,8 @@ class TruthGuard(MoverGuard):
 
 
 def sight_of(experimenter: Experimenter, view_deg: float | None) -> Sight:
-    """The robot's sight, or one through a pinhole ``view_deg`` wide at the same height."""
+    """The robot's sight, or the same camera's with a pinhole lens ``view_deg`` wide (the
+    image as many pixels across)."""
     if view_deg is None:
         return experimenter.sight
     lens = experimenter.sight.lens
