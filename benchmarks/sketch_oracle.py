@@ -35,9 +35,8 @@ from orchestrator.sketch.experiment import Experimenter
 from orchestrator.sketch.phases import Budget, evaluate, evaluation_summary
 from orchestrator.sketch.run import ROBOT, copied_models, local_experimenter, quiet
 from orchestrator.sketch.sight import Sight
-from schemas.cues import VisionCues
 from services.qlearner.ground import Rigid
-from services.qlearner.movers import MoverGuard, guarded
+from services.qlearner.movers import MoverGuard
 from sim.core import SimCore
 from sim.lens import Lens
 
@@ -81,43 +80,35 @@ class Truth:
 
 
 class TruthGuard(MoverGuard):
-    """The guard with :class:`Truth` for its movers, or (``truth`` None) its own tracks
-    carried by the robot's true motion when ``core`` is set (both are set before episodes
-    run)."""
+    """The guard with :class:`Truth` for its movers when ``truth`` is set, and carried by the
+    robot's true motion when ``core`` is set (both set before episodes run); else the
+    guard itself."""
 
     truth: Truth | None = None
     core: SimCore | None = None
     pose: tuple[np.ndarray, float] | None = None
+    """Where the lens was at the last decision (this guard's own, from ``core``)."""
 
     def reset(self) -> None:
         super().reset()
-        TruthGuard.pose = None
+        self.pose = None
         if TruthGuard.truth is not None:
             TruthGuard.truth.last = None
 
-    def _motion(self, last: int, frames: float) -> Rigid:
-        """The robot's motion since the last decision (its new floor frame in its old)."""
+    def motion(self, last: int, frames: float) -> Rigid:
         if TruthGuard.core is None:
-            return self.motions[last].scaled(frames)
-        before, TruthGuard.pose = TruthGuard.pose, eye_pose(TruthGuard.core)
+            return super().motion(last, frames)
+        before, self.pose = self.pose, eye_pose(TruthGuard.core)
         if before is None:
-            return self.motions[last].scaled(frames)
-        shift = to_floor_frame(before[1]) @ (TruthGuard.pose[0] - before[0])
-        turn = math.remainder(TruthGuard.pose[1] - before[1], math.tau)
+            return super().motion(last, frames)
+        shift = to_floor_frame(before[1]) @ (self.pose[0] - before[0])
+        turn = math.remainder(self.pose[1] - before[1], math.tau)
         return Rigid(turn, (float(shift[0]), float(shift[1])))
 
-    def decide(self, intended: int, last: int, frames: float, cues: VisionCues | None) -> int:
-        self.tracks.moved(self._motion(last, frames))
-        if cues is None:
-            return intended
-        self.tracks.saw(cues.blobs, cues.stamp_s)
-        config = self.tracks.config
+    def movers(self, t_s: float) -> list[tuple[np.ndarray, np.ndarray]]:
         if TruthGuard.truth is None:
-            movers = self.tracks.movers(cues.stamp_s)
-        else:
-            movers = TruthGuard.truth.movers(cues.stamp_s, config.keep_s)
-        statics = self.tracks.statics(cues.stamp_s)
-        return guarded(intended, self.paths, self.rates, movers, config, statics)
+            return super().movers(t_s)
+        return TruthGuard.truth.movers(t_s, self.tracks.config.keep_s)
 
 
 def sight_of(experimenter: Experimenter, view_deg: float | None) -> Sight:

@@ -278,14 +278,24 @@ class MoverGuard:
         """A new episode: nothing seen yet."""
         self.tracks = Tracks(self.tracks.floor, self.tracks.config)
 
+    def motion(self, last: int, frames: float) -> Rigid:
+        """How the robot moved while ``last`` ran for ``frames`` frames (its new floor frame in
+        its old one). A seam, like :meth:`movers`: ``benchmarks/sketch_oracle.py`` puts the
+        sim's truth here to bound what the guard could do."""
+        return self.motions[last].scaled(frames)
+
+    def movers(self, t_s: float) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The movers kept clear of at ``t_s``: the tracks' (:meth:`Tracks.movers`)."""
+        return self.tracks.movers(t_s)
+
     def decide(self, intended: int, last: int, frames: float, cues: VisionCues | None) -> int:
         """The action to run instead of ``intended`` (itself where it is safe), after ``last``
         ran for ``frames`` frames and ``cues`` came of its end."""
-        self.tracks.moved(self.motions[last].scaled(frames))
+        self.tracks.moved(self.motion(last, frames))
         if cues is None:
             return intended
         self.tracks.saw(cues.blobs, cues.stamp_s)
-        movers = self.tracks.movers(cues.stamp_s)
+        movers = self.movers(cues.stamp_s)
         config = self.tracks.config
         statics = self.tracks.statics(cues.stamp_s)
         return guarded(intended, self.paths, self.rates, movers, config, statics)
