@@ -18,6 +18,11 @@ class CameraImage(Message):
     last_of_command: bool = Field(
         default=False, description="True for the last frame of the finished primitive."
     )
+    placed: bool = Field(
+        default=False,
+        description="True for the first frame after the robot was placed or the world reset: "
+        "the view jumped, so nothing in it follows from the frame before.",
+    )
     lens_id: str = Field(description="Lens model of the camera (see the robot description).")
     image: NDArray = Field(description="H×W×3 uint8 RGB image.")
 

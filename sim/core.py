@@ -62,6 +62,8 @@ class _Robot:
     firmware: Firmware
     description: RobotDescription
     frame_index: int = -1
+    placed: bool = True
+    """The next frame is the first since the robot was put where it is."""
     next_frame_sim_s: float = math.inf
     next_proprio_sim_s: float = math.inf
     fallen: bool = False
@@ -190,6 +192,7 @@ class SimCore:
         image = r.body.camera_image()
         self.render_s.append(time.perf_counter() - started)
         r.frame_index += 1
+        placed, r.placed = r.placed, False
         return self._msg(
             keys.camera(self.world_name, r.name),
             CameraImage,
@@ -197,6 +200,7 @@ class SimCore:
             frame_index=r.frame_index,
             command_seq=self.lockstep.slots[r.name].command_seq,
             last_of_command=last,
+            placed=placed,
             lens_id=r.spec.camera.lens_id,
             image=image,
         )
@@ -287,6 +291,7 @@ class SimCore:
                 r.firmware.stop()
                 r.body.place((f.x_m, f.y_m), f.yaw_rad)
                 r.fallen = False
+                r.placed = True
             else:
                 for r in self.robots.values():
                     out += self._interrupt(r, "reset")

@@ -100,10 +100,20 @@ class VisionCore:
         self.refused: Counter[str] = Counter()
         self._static_flow: dict[str, np.ndarray] = {}
         self._primitive_by_seq: dict[int, str] = {}
-        self._trackers = {label: FiveWindowTracker(label) for label in self.config.tracked_labels}
+        self._trackers: dict[str, FiveWindowTracker] = {}
         self._prev_gray: np.ndarray | None = None
         self._prev_blobs: list[Blob] = []
+        self._forget()
         self._produced = 0
+
+    def _forget(self) -> None:
+        """Nothing seen before: no previous frame to match, no blobs, trackers not started.
+
+        Why at a placement too: the first frame after it was matched against the last one of
+        the previous episode, and the trackers went on from there, so an episode's cues (and
+        the evaluation's figures) depended on the episode run before it."""
+        self._trackers = {label: FiveWindowTracker(label) for label in self.config.tracked_labels}
+        self._prev_gray, self._prev_blobs = None, []
 
     def on_status(self, status: PrimitiveStatus) -> None:
         """Remember which primitive each command seq runs, to compensate its frames."""
@@ -143,6 +153,8 @@ class VisionCore:
         """Cues of one frame, stamped with its own time; raises FrameError for a bad frame."""
         started_s = self.clock()
         rgb = self._checked(image)
+        if image.placed:
+            self._forget()
         gray = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
         hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)
         matched = gray if self._prev_gray is None else self._prev_gray

@@ -9,6 +9,7 @@ import pybullet as pb
 import pytest
 
 from schemas.commands import SimFixture
+from schemas.sensors import CameraImage
 from sim.core import SimCore
 from sim.firmware.wheels import action_names
 from sim.world import load_world
@@ -59,6 +60,19 @@ def test_quick_is_faster_than_slow(core: SimCore) -> None:
         run_command(core, "mobile", name, seq)
         travelled[name] = body.base_pose()[0][0] + 1.0
     assert travelled["qf_qf"] > 1.5 * travelled["sf_sf"] > 0
+
+
+def test_the_first_frame_after_a_placement_says_so(core: SimCore) -> None:
+    """Vision forgets what it saw at a frame flagged ``placed``: only the first frame after a
+    placement (or the world's first) is."""
+
+    def placed(out: list[tuple[str, object]]) -> list[bool]:
+        return [m.placed for _, m in out if isinstance(m, CameraImage)]
+
+    assert placed(run_command(core, "mobile", "sf_sf", 1)) == [True, False]
+    assert placed(run_command(core, "mobile", "sf_sf", 2)) == [False, False]
+    core.fixture(SimFixture(seq=3, action="place_robot", target="mobile", x_m=-1.0))
+    assert placed(run_command(core, "mobile", "sf_sf", 4)) == [True, False]
 
 
 def test_a_ball_pushed_at_1_m_s_rolls_1_to_3_m_straight_and_stops() -> None:

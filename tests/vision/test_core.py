@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from schemas.commands import CameraInfo, PrimitiveStatus, RobotDescription
+from schemas.cues import VisionCues
 from schemas.sensors import CameraImage
 from services.vision.core import FrameError, VisionCore
 from tests.vision.vision_scenes import texture
@@ -28,11 +29,12 @@ def _description(body_kind: str = "mobile", width_px: int = 160, height_px: int 
     )
 
 
-def _frame(rgb: np.ndarray, index: int, command_seq: int = 0) -> CameraImage:
+def _frame(rgb: np.ndarray, index: int, command_seq: int = 0, placed: bool = False) -> CameraImage:
     return CameraImage(
         robot="r1",
         frame_index=index,
         command_seq=command_seq,
+        placed=placed,
         lens_id="pinhole",
         image=rgb,
         stamp_s=0.1 * index,
@@ -135,6 +137,37 @@ def test_no_tracker_report_off_a_target_cut_by_the_frame_edge(rng: np.random.Gen
     blob = cues.blob("target")
     assert blob is not None and blob.center_px[0] > 150
     assert cues.targets == []
+
+
+def test_a_placement_starts_vision_afresh(rng: np.random.Generator) -> None:
+    """After a frame flagged ``placed`` the cues are those of a vision that never saw the
+    frames before it: no flow against the last frame of the previous episode, no tracker
+    carried over (an episode's outcome depended on the one before it)."""
+
+    def scene(dx: int, target_x: int) -> np.ndarray:
+        rgb = _scene(rng, dx, 0, (60, 90))
+        rgb[30:50, target_x : target_x + 20] = (0, 60, 220)
+        return rgb
+
+    before = [scene(dx, 40 + 3 * dx) for dx in (0, 2, 4)]
+    after = [scene(dx, 100 + 3 * dx) for dx in (0, 3)]
+
+    def cues(frames: list[np.ndarray], placed_at: int | None) -> list[VisionCues]:
+        core = VisionCore(_description(), clock=lambda: 0.0)
+        return [
+            core.on_image(_frame(rgb, i, placed=i == placed_at)) for i, rgb in enumerate(frames)
+        ]
+
+    def comparable(c: VisionCues) -> dict[str, object]:
+        return c.model_dump(exclude={"seq", "frame_index", "stamp_s"})
+
+    fresh = cues(after, None)
+    placed = cues(before + after, len(before))[len(before) :]
+    carried = cues(before + after, None)[len(before) :]
+    assert np.isnan(placed[0].flow_px).all()
+    for got, want in zip(placed, fresh, strict=True):
+        np.testing.assert_equal(comparable(got), comparable(want))
+    assert np.isfinite(carried[0].flow_px).any()  # unflagged, it matched the frame before
 
 
 def test_bad_frames_are_refused_and_counted(rng: np.random.Generator) -> None:

@@ -45,7 +45,9 @@ def _flow_after(dx_m: float, dyaw_rad: float) -> tuple[np.ndarray, float]:
         after = [
             m for _, m in run_command(core, "mobile", "st_st", 2) if isinstance(m, CameraImage)
         ]
-        flow = vision.on_image(after[0]).flow_px
+        # The placement is the known motion here: the frame after it goes on from the one
+        # before (unflagged), where an episode's placement makes vision forget.
+        flow = vision.on_image(after[0].model_copy(update={"placed": False})).flow_px
     finally:
         core.close()
     assert np.isfinite(flow).all(axis=1).mean() > 0.3, "flow mostly NaN on rendered frames"
