@@ -147,11 +147,15 @@ class Experimenter:
         )
 
     def place(self, start: Start) -> None:
+        """The robot first: placing it ends the action it still runs from the episode before,
+        so the sim stands still until its first command. Placed last, the sim ticked on
+        between the shuttle's placement and the robot's for the rest of that action, and the
+        shuttle started its beat up to 0.04 s ahead, by an amount the episode before set."""
+        x, y = start.robot_xy_m
+        self.fixture("place_robot", self.robot, x_m=x, y_m=y, yaw_rad=start.robot_yaw_rad)
         for name, xy in PARKED.items():
             x, y, speed, heading = start.obstacles.get(name, (*xy, 0.0, 0.0))
             self.fixture("place_obstacle", name, x_m=x, y_m=y, speed_m_s=speed, heading_rad=heading)
-        x, y = start.robot_xy_m
-        self.fixture("place_robot", self.robot, x_m=x, y_m=y, yaw_rad=start.robot_yaw_rad)
 
     # -- stage 1 -------------------------------------------------------------------------------
     def wander(self, actions: int, seed: int, tick: Callable[[int], None]) -> TaskReport:

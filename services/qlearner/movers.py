@@ -30,6 +30,11 @@ from services.qlearner.ground import IDENTITY, Floor, Rigid
 
 #: Actions turning at least this fast show where the robot turns about.
 TURNING_RAD_S = 0.2
+#: Ages compared with ``fit_s`` and ``keep_s`` get this much slack. Why: they are multiples of
+#: the frame period, so a sighting is often exactly that old, and whether it counted was left
+#: to the rounding of sim stamps, which depends on how long the sim had run: a part of the
+#: evaluation gave other figures after another part than alone.
+STAMP_SLACK_S = 1e-6
 
 
 @dataclass(frozen=True)
@@ -86,7 +91,7 @@ class Track:
     def add(self, t_s: float, xy: np.ndarray, config: GuardConfig) -> None:
         self.sightings.append((t_s, xy))
         self.missed = 0
-        recent = [(t, p) for t, p in self.sightings if t >= t_s - config.fit_s]
+        recent = [(t, p) for t, p in self.sightings if t_s - t <= config.fit_s + STAMP_SLACK_S]
         if len(recent) >= config.fit_least and recent[-1][0] - recent[0][0] > 1e-6:
             times = np.array([t for t, _ in recent])
             points = np.array([p for _, p in recent])
@@ -143,7 +148,8 @@ class Tracks:
         self.tracks = [
             tr
             for tr in self.tracks
-            if tr.missed < self.config.missed_drop and t_s - tr.last_s <= self.config.keep_s
+            if tr.missed < self.config.missed_drop
+            and t_s - tr.last_s <= self.config.keep_s + STAMP_SLACK_S
         ]
 
     def movers(self, t_s: float) -> list[tuple[np.ndarray, np.ndarray]]:

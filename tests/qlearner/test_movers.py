@@ -127,3 +127,42 @@ def test_a_static_box_whose_base_row_wobbles_is_no_mover() -> None:
         )
         assert tracks.movers(0.3 * k) == []
     assert len(tracks.tracks) == 1
+
+
+def _sim_stamps(start_ticks: int, decisions: int) -> list[float]:
+    """Decision stamps as the sim makes them: its clock sums 1/120 s ticks, an action (two
+    frames) takes 36 of them, after ``start_ticks`` ticks of earlier episodes."""
+    t = 0.0
+    for _ in range(start_ticks):
+        t += 1.0 / 120.0
+    stamps = []
+    for _ in range(decisions):
+        for _ in range(36):
+            t += 1.0 / 120.0
+        stamps.append(t)
+    return stamps
+
+
+def test_tracks_do_not_depend_on_how_long_the_sim_ran_before() -> None:
+    """A sighting exactly ``fit_s`` or ``keep_s`` old (a multiple of the action period) counts
+    whatever the rounding of the stamps: the same episode after another one gave other
+    decisions when it was left to the rounding."""
+
+    def history(start_ticks: int) -> list[tuple[int, float]]:
+        tracks, seen = Tracks(FLOOR, CONFIG), []
+        stamps = _sim_stamps(start_ticks, 30)
+        for k, t_s in enumerate(stamps):
+            # A mover crossing to the left (its base wobbling), seen for 8 decisions.
+            wobbly = np.array([0.8 + 0.02 * (-1) ** k, 0.2 + 0.045 * k])
+            blobs = [_blob_at(wobbly)] if k < 8 else []
+            tracks.saw(blobs, t_s)
+            speed = float(np.linalg.norm(tracks.tracks[0].velocity)) if tracks.tracks else 0.0
+            seen.append((len(tracks.tracks), round(speed, 9)))
+        return seen
+
+    first = history(0)
+    assert first[7][1] == pytest.approx(0.15, abs=0.01)
+    assert first[-1][0] == 0
+    # Without the slack these starts (among 86 of 200 tried) fitted other sightings.
+    for start in (7_976, 14_955, 122_631):
+        assert history(start) == first, start
