@@ -100,9 +100,6 @@ class VisionCore:
         self.refused: Counter[str] = Counter()
         self._static_flow: dict[str, np.ndarray] = {}
         self._primitive_by_seq: dict[int, str] = {}
-        self._trackers: dict[str, FiveWindowTracker] = {}
-        self._prev_gray: np.ndarray | None = None
-        self._prev_blobs: list[Blob] = []
         self._forget()
         self._produced = 0
 
@@ -113,7 +110,8 @@ class VisionCore:
         the previous episode, and the trackers went on from there, so an episode's cues (and
         the evaluation's figures) depended on the episode run before it."""
         self._trackers = {label: FiveWindowTracker(label) for label in self.config.tracked_labels}
-        self._prev_gray, self._prev_blobs = None, []
+        self._prev_gray: np.ndarray | None = None
+        self._prev_blobs: list[Blob] = []
 
     def on_status(self, status: PrimitiveStatus) -> None:
         """Remember which primitive each command seq runs, to compensate its frames."""
