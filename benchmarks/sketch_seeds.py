@@ -22,7 +22,8 @@ import numpy as np
 from rich.console import Console
 
 from orchestrator.sketch.phases import SHUTTLE_M_S, Budget, evaluation_parts
-from orchestrator.sketch.run import DEFAULT_COMPOSE, evaluate_stored, execute
+from orchestrator.sketch.run import evaluate_stored, execute
+from orchestrator.zenoh_graph import DEFAULT_COMPOSE
 
 #: The parts whose success this compares across seeds (the baselines: ``sketch_rerun.py``).
 PARTS = ("pursuit", "avoidance", "coordination")

@@ -78,19 +78,19 @@ processes:
       timeout_seconds: 5
   vision-approach:
     description: colour blobs and block-matching flow of the approaching humanoid
-    command: visuomotor vision --world pass --robot "${VM_APPROACH_ROBOT:-hoap1}" --store-dir runs/approach/models
+    command: visuomotor vision --world pass --robot "${VM_APPROACH_ROBOT:-hoap1}" --store-dir "${VM_APPROACH_STORE_DIR:-runs/approach/models}"
     depends_on:
       sim-approach:
         condition: process_healthy
   learner-approach:
     description: babbling, forward/inverse nets, SOM and m_ij of the approaching humanoid
-    command: visuomotor learner --world pass --robot "${VM_APPROACH_ROBOT:-hoap1}" --store-dir runs/approach/models
+    command: visuomotor learner --world pass --robot "${VM_APPROACH_ROBOT:-hoap1}" --store-dir "${VM_APPROACH_STORE_DIR:-runs/approach/models}"
     depends_on:
       sim-approach:
         condition: process_healthy
   selector-approach:
     description: primitive selector, eqs. 8-12 of seed 000, for the approaching humanoid
-    command: visuomotor selector --world pass --robot "${VM_APPROACH_ROBOT:-hoap1}" --store-dir runs/approach/models
+    command: visuomotor selector --world pass --robot "${VM_APPROACH_ROBOT:-hoap1}" --store-dir "${VM_APPROACH_STORE_DIR:-runs/approach/models}"
     depends_on:
       sim-approach:
         condition: process_healthy

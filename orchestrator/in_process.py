@@ -1,11 +1,9 @@
 """A scenario's services in one process on the in-memory bus, stepped in turn by one thread.
 
-The same service adapters as the compose graph, so an experiment runs deterministically and
-with no zenoh (tests; ``--in-process``). The sim's lockstep clock is the count of rounds, not
-the wall clock: a brain busy for one long round (the humanoid learner training its maps: 9 s
-on an idle core, more under load, against the sim's 10 s silent timeout) is not silent, so
-whether a safe hold comes in between no longer depends on how loaded the machine is; with the
-wall clock the same seed gave approach baselines 0.05–0.1 apart.
+The same service adapters as the compose graph, so an experiment gives the bytes the zenoh
+graph gives for a seed, with no zenoh (tests; ``--in-process``). Every node declares its
+liveliness token at once, so the sim waits for every brain however long it takes, as over
+zenoh; the sim's wall clock for robots without a brain is the count of rounds.
 """
 
 from __future__ import annotations
@@ -14,7 +12,7 @@ from services.runtime import MemoryBroker, MemoryBus, Node
 from sim.service import SimService, SimSettings, build_core
 
 ROUND_S = 0.001
-"""One round on the sim's lockstep clock (its 10 s silent timeout: 10 k rounds)."""
+"""One round on the sim's wall clock (its 10 s silent timeout: 10 k rounds)."""
 
 
 class InProcessGraph:
@@ -31,6 +29,7 @@ class InProcessGraph:
     def node(self, service: str, robot: str) -> Node:
         """A new service instance on this graph's bus."""
         made = Node(MemoryBus(self.broker), service, robot, self.world)
+        made.ready()
         self.nodes.append(made)
         return made
 

@@ -54,5 +54,5 @@ def decode(payload: bytes | bytearray | memoryview, model: type[M]) -> M:
         return model.model_validate(obj)
     except ValidationError as exc:
         first = exc.errors()[0]
-        where = ".".join(str(p) for p in first["loc"]) or model.__name__
-        raise DecodeError("invalid", f"{model.__name__}.{where}: {first['msg']}") from None
+        where = ".".join([model.__name__, *(str(p) for p in first["loc"])])
+        raise DecodeError("invalid", f"{where}: {first['msg']}") from None

@@ -21,7 +21,7 @@ class PrimitiveCommand(Message):
     params: dict[str, float] = Field(default_factory=dict, description="Parameter by name.")
 
 
-PrimitiveState = Literal["running", "done", "refused", "timeout", "fallen"]
+PrimitiveState = Literal["queued", "running", "done", "refused", "timeout", "fallen"]
 
 
 class PrimitiveStatus(Message):
@@ -131,7 +131,16 @@ class SimClock(Message):
     waiting_robots: list[str] = Field(default_factory=list)
 
 
-FixtureAction = Literal["place_ball", "roll_ball", "place_robot", "place_obstacle", "reset"]
+FixtureAction = Literal[
+    "place_ball",
+    "roll_ball",
+    "place_robot",
+    "place_obstacle",
+    "reset",
+    "gate_robot",
+    "release_robot",
+    "ungate_robot",
+]
 
 
 class SimFixture(Message):

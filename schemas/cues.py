@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import numpy as np
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from schemas.base import Message, Name, Part
-from schemas.ndarray import NDArray
+from schemas.ndarray import Array, check_named_dims
+
+#: N×2 pixel vectors, one row per flow window; NaN rows mark an ambiguous match.
+_FlowRows = Annotated[np.ndarray, Array(("N", 2), allow_nan=True)]
 
 
 class Blob(Part):
@@ -42,18 +47,27 @@ class VisionCues(Message):
     command_seq: int = Field(ge=0)
     last_of_command: bool = False
     blobs: list[Blob] = Field(default_factory=list)
-    flow_centers_px: NDArray = Field(description="N×2 window centres (x, y) in pixels.")
-    flow_px: NDArray = Field(description="N×2 block-matching flow since the previous frame.")
-    compensated_flow_px: NDArray = Field(
+    flow_centers_px: Annotated[np.ndarray, Array(("N", 2))] = Field(
+        description="N×2 window centres (x, y) in pixels."
+    )
+    flow_px: _FlowRows = Field(
+        description="N×2 block-matching flow since the previous frame (NaN: ambiguous)."
+    )
+    compensated_flow_px: _FlowRows = Field(
         description="N×2 flow minus the static-environment flow of the running primitive."
     )
-    flow_texture_px: NDArray = Field(
+    flow_texture_px: Annotated[np.ndarray, Array(("N",), may_be_empty=True)] = Field(
         default_factory=lambda: np.zeros(0),
         description="N grey-level standard deviation of each flow window's block in the frame "
         "it was matched from (0: a flat surface); empty when not measured.",
     )
     targets: list[TrackedTarget] = Field(default_factory=list)
     latency_s: float = Field(ge=0.0, description="Wall-clock processing time of this frame.")
+
+    @model_validator(mode="after")
+    def _one_row_per_window(self) -> VisionCues:
+        check_named_dims(self)
+        return self
 
     def blob(self, label: str) -> Blob | None:
         """The largest blob with ``label``, if seen."""

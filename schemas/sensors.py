@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import numpy as np
-from pydantic import Field, field_validator
+from pydantic import Field, field_validator, model_validator
 
 from schemas.base import Message, Name
-from schemas.ndarray import NDArray
+from schemas.ndarray import Array, check_named_dims
+
+#: The smallest frame a camera may send, per side.
+MIN_IMAGE_SIDE_PX = 8
 
 
 class CameraImage(Message):
@@ -24,14 +29,14 @@ class CameraImage(Message):
         "the view jumped, so nothing in it follows from the frame before.",
     )
     lens_id: str = Field(description="Lens model of the camera (see the robot description).")
-    image: NDArray = Field(description="H×W×3 uint8 RGB image.")
+    image: Annotated[np.ndarray, Array(("H", "W", 3), dtypes=("|u1",))] = Field(
+        description="H×W×3 uint8 RGB image."
+    )
 
     @field_validator("image")
     @classmethod
-    def _rgb_uint8(cls, image: np.ndarray) -> np.ndarray:
-        if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] != 3:
-            raise ValueError(f"image must be H×W×3 uint8, got {image.dtype} {image.shape}")
-        if image.shape[0] < 8 or image.shape[1] < 8:
+    def _large_enough(cls, image: np.ndarray) -> np.ndarray:
+        if min(image.shape[:2]) < MIN_IMAGE_SIDE_PX:
             raise ValueError(f"image of {image.shape[:2]} pixels is too small")
         return image
 
@@ -41,20 +46,22 @@ class Proprioception(Message):
 
     robot: Name
     command_seq: int = Field(ge=0)
-    joint_angles_rad: NDArray = Field(description="One angle per actuated joint, spec order.")
-    joint_velocities_rad_s: NDArray = Field(description="One velocity per actuated joint.")
-    foot_forces_n: NDArray = Field(
-        description="feet × sensors normal forces (humanoids: 2×4, left foot first); 0×4 if none."
+    joint_angles_rad: Annotated[np.ndarray, Array(("J",))] = Field(
+        description="One angle per actuated joint, spec order."
     )
-    cop_in_foot_m: NDArray = Field(
+    joint_velocities_rad_s: Annotated[np.ndarray, Array(("J",))] = Field(
+        description="One velocity per actuated joint."
+    )
+    foot_forces_n: Annotated[np.ndarray, Array(("F", 4))] = Field(
+        description="feet × 4 sensors normal forces (humanoids: 2×4, left foot first); 0×4 if none."
+    )
+    cop_in_foot_m: Annotated[np.ndarray, Array(("F", 2))] = Field(
         description="feet × 2 centre of pressure (x forward, y left) in each foot's frame."
     )
     torso_roll_rad: float = 0.0
     torso_pitch_rad: float = 0.0
 
-    @field_validator("joint_angles_rad", "joint_velocities_rad_s")
-    @classmethod
-    def _vector(cls, values: np.ndarray) -> np.ndarray:
-        if values.ndim != 1 or not np.isfinite(values).all():
-            raise ValueError("joint vectors must be 1-D and finite")
-        return values
+    @model_validator(mode="after")
+    def _one_value_per_joint_and_foot(self) -> Proprioception:
+        check_named_dims(self)
+        return self

@@ -47,6 +47,7 @@ CONTROL_DT_S = 1.0 / CONTROL_HZ
 #: primitives per humanoid compared), no falls.
 SOLVER_ITERATIONS = 40
 _EPS_S = 1e-9
+_GATE_ACTIONS = ("gate_robot", "release_robot", "ungate_robot")
 
 Outgoing = list[tuple[str, Message]]
 
@@ -67,6 +68,8 @@ class _Robot:
     next_frame_sim_s: float = math.inf
     next_proprio_sim_s: float = math.inf
     fallen: bool = False
+    queued: PrimitiveCommand | None = None
+    """A gated robot's next command, waiting for the experimenter's release."""
 
 
 class SimCore:
@@ -256,14 +259,52 @@ class SimCore:
             return [self._status(target, cmd.seq, cmd.primitive, "refused", wrong)]
         r = self.robots[target]
         reason = self.lockstep.busy_reason(target) or r.description.refuse(cmd)
+        if r.queued is not None:
+            reason = f"busy: command {r.queued.seq} waits for the experimenter's release"
         if reason:
             return [self._status(target, cmd.seq, cmd.primitive, "refused", reason)]
         slot = self.lockstep.slots[target]
+        if slot.gated and not slot.released:
+            r.queued = cmd
+            return [self._status(target, cmd.seq, cmd.primitive, "queued")]
+        return self._start(r, cmd)
+
+    def _start(self, r: _Robot, cmd: PrimitiveCommand) -> Outgoing:
+        """Run an accepted command now (ending any hold)."""
+        slot = self.lockstep.slots[r.name]
+        slot.released = False
         if slot.phase is Phase.HOLDING:
             r.firmware.stop()
         r.firmware.start(cmd.primitive, dict(cmd.params))
         self._begin(r, cmd.seq, cmd.primitive)
-        return [self._status(target, cmd.seq, cmd.primitive, "running")]
+        return [self._status(r.name, cmd.seq, cmd.primitive, "running")]
+
+    def _gate(self, r: _Robot, action: str) -> Outgoing:
+        """The experimenter's gate on a robot's commands (DESIGN.md contract 4).
+
+        A gated robot's command waits, queued, until the experimenter releases it; meanwhile
+        the world stands still (the robot waits), so the experimenter decides on exactly the
+        state at the end of the primitive before, however long it and the bus take.
+        """
+        slot = self.lockstep.slots[r.name]
+        if action == "gate_robot":
+            slot.gated = True
+            return []
+        if action == "ungate_robot":
+            slot.gated = False
+        queued, r.queued = r.queued, None
+        if queued is None:
+            slot.released = action == "release_robot"
+            return []
+        return self._start(r, queued)
+
+    def _cancel_queued(self, r: _Robot, why: str) -> Outgoing:
+        """Drop a queued command (the experimenter moved the robot instead of releasing it)."""
+        slot = self.lockstep.slots[r.name]
+        queued, r.queued, slot.released = r.queued, None, False
+        if queued is None:
+            return []
+        return [self._status(r.name, queued.seq, queued.primitive, "refused", f"cancelled: {why}")]
 
     def _begin(self, r: _Robot, seq: int, primitive: str) -> None:
         self.lockstep.start(r.name, seq, primitive, self.sim_time_s)
@@ -275,9 +316,13 @@ class SimCore:
         """Apply an experimenter's fixture; answer with an ack (and end interrupted primitives)."""
         out: Outgoing = []
         try:
-            if f.action != "reset" and not self.world.inside((f.x_m, f.y_m)):
+            if f.action in _GATE_ACTIONS:
+                if f.target not in self.robots:
+                    raise ValueError(f"no robot {f.target!r} (known: {sorted(self.robots)})")
+                out += self._gate(self.robots[f.target], f.action)
+            elif f.action != "reset" and not self.world.inside((f.x_m, f.y_m)):
                 raise ValueError(f"({f.x_m}, {f.y_m}) is off the field")
-            if f.action == "place_ball":
+            elif f.action == "place_ball":
                 self.world.place_ball((f.x_m, f.y_m), 0.0, 0.0)
             elif f.action == "roll_ball":
                 self.world.place_ball((f.x_m, f.y_m), f.speed_m_s, f.heading_rad)
@@ -286,15 +331,15 @@ class SimCore:
             elif f.action == "place_robot":
                 if f.target not in self.robots:
                     raise ValueError(f"no robot {f.target!r} (known: {sorted(self.robots)})")
-                out += self._interrupt(self.robots[f.target], "place_robot")
                 r = self.robots[f.target]
+                out += self._interrupt(r, "place_robot") + self._cancel_queued(r, "place_robot")
                 r.firmware.stop()
                 r.body.place((f.x_m, f.y_m), f.yaw_rad)
                 r.fallen = False
                 r.placed = True
             else:
                 for r in self.robots.values():
-                    out += self._interrupt(r, "reset")
+                    out += self._interrupt(r, "reset") + self._cancel_queued(r, "reset")
                 self._build()
         except ValueError as exc:
             return [
@@ -307,12 +352,18 @@ class SimCore:
                     reason=str(exc),
                 ),
             ]
-        out.append(self._event("fixture", f.target, f.action))
-        out.append(
-            self._msg(keys.fixture_ack(self.world_name), FixtureAck, fixture_seq=f.seq, ok=True)
-        )
+        if f.action in _GATE_ACTIONS:
+            return [*out, self._ack(f.seq)]
+        # The state before the ack: once the experimenter has its ack, it knows the world.
         out.append(self.referee_state())
+        out.append(self._event("fixture", f.target, f.action))
+        out.append(self._ack(f.seq))
         return out
+
+    def _ack(self, fixture_seq: int) -> tuple[str, Message]:
+        return self._msg(
+            keys.fixture_ack(self.world_name), FixtureAck, fixture_seq=fixture_seq, ok=True
+        )
 
     def _interrupt(self, r: _Robot, why: str) -> Outgoing:
         """End a running primitive or hold early, with its last frame and a done status."""
@@ -365,6 +416,14 @@ class SimCore:
                 finished[name] = ("timeout", f"ran past {self.lockstep.max_primitive_s} s")
             elif self.lockstep.hold_over(name, self.sim_time_s):
                 finished[name] = ("timeout", "brain silent: held a safe stop")
+        # Contacts, and the ground truth when a primitive ended, come before the statuses:
+        # an experimenter deciding at the end of a primitive has them all by then.
+        for kind, robot, thing in self.referee.new_contacts():
+            out.append(self._event(kind, robot, thing))
+        if finished or self.sim_time_s >= self._next_referee_sim_s - _EPS_S:
+            if self.sim_time_s >= self._next_referee_sim_s - _EPS_S:
+                self._next_referee_sim_s += self.referee_period_s
+            out.append(self.referee_state())
         for name, r in self.robots.items():
             slot = self.lockstep.slots[name]
             if name in finished:
@@ -380,11 +439,6 @@ class SimCore:
             if self.sim_time_s >= r.next_proprio_sim_s - _EPS_S:
                 r.next_proprio_sim_s += r.spec.proprio_period_s
                 out.append(self._proprio(r))
-        for kind, robot, thing in self.referee.new_contacts():
-            out.append(self._event(kind, robot, thing))
-        if self.sim_time_s >= self._next_referee_sim_s - _EPS_S:
-            self._next_referee_sim_s += self.referee_period_s
-            out.append(self.referee_state())
         out.append(
             self._msg(
                 keys.clock(self.world_name),

@@ -1,14 +1,20 @@
 """The lockstep scheduler (DESIGN.md contract 4), pure: who runs, who waits, who timed out.
 
 A robot is *waiting* from the moment its primitive ends until its brain sends the next
-command; the sim advances only while no robot waits. A brain silent for ``silent_timeout_s``
-of wall-clock time (``startup_timeout_s`` before its first command, since brains take a while
-to start) gets a safe stop held for ``hold_s`` of sim time, and then waits again. A primitive
-that runs past ``max_primitive_s`` of sim time is stopped. The wall clock is injected.
+command; the sim advances only while no robot waits. While every brain of the robot that has
+announced itself is alive (:class:`Attendance`, from liveliness tokens), the sim waits for it
+as long as it takes: a slow or loaded machine makes a run slower, never different. Only a
+robot whose brain is gone (or that never had one) is silent after ``silent_timeout_s`` of
+wall-clock time (``startup_timeout_s`` before its first command) and gets a safe stop held for
+``hold_s`` of sim time, and then waits again. A primitive that runs past ``max_primitive_s``
+of sim time is stopped. The wall clock is injected.
 """
 
 from __future__ import annotations
 
+import math
+import threading
+from collections import defaultdict
 from collections.abc import Callable
 from dataclasses import dataclass
 from enum import Enum
@@ -33,6 +39,41 @@ class Slot:
     waiting_since_wall_s: float = 0.0
     hold_until_sim_s: float = 0.0
     commanded: bool = False
+    gated: bool = False
+    """Each command waits (queued) until the experimenter releases it."""
+    released: bool = False
+    """The experimenter released the robot before its next command arrived."""
+
+
+class Attendance:
+    """Which robots have every brain that announced itself alive (thread-safe: liveliness
+    changes arrive in the transport's thread, the lockstep reads them in the sim's)."""
+
+    def __init__(self, wall_clock_s: Callable[[], float]) -> None:
+        self.wall_clock_s = wall_clock_s
+        self._lock = threading.Lock()
+        self._live: defaultdict[str, set[str]] = defaultdict(set)
+        self._gone: defaultdict[str, set[str]] = defaultdict(set)
+        self._since: dict[str, float] = {}
+
+    def update(self, robot: str, service: str, alive: bool) -> None:
+        """A brain of ``robot`` appeared (``alive``) or went away."""
+        with self._lock:
+            if alive:
+                self._live[robot].add(service)
+                self._gone[robot].discard(service)
+            elif service in self._live[robot]:
+                self._live[robot].discard(service)
+                self._gone[robot].add(service)
+                self._since[robot] = self.wall_clock_s()
+
+    def unattended_since(self, robot: str) -> float | None:
+        """None while the robot's brains are all alive; else the wall time one went (-inf when
+        it never had one)."""
+        with self._lock:
+            if self._live[robot] and not self._gone[robot]:
+                return None
+            return self._since.get(robot, -math.inf) if self._gone[robot] else -math.inf
 
 
 class Lockstep:
@@ -45,8 +86,10 @@ class Lockstep:
         startup_timeout_s: float = 60.0,
         max_primitive_s: float = 20.0,
         hold_s: float = 0.5,
+        attendance: Attendance | None = None,
     ) -> None:
         self.wall_clock_s = wall_clock_s
+        self.attendance = attendance or Attendance(wall_clock_s)
         self.silent_timeout_s = silent_timeout_s
         self.startup_timeout_s = startup_timeout_s
         self.max_primitive_s = max_primitive_s
@@ -90,12 +133,17 @@ class Lockstep:
         slot.hold_until_sim_s = now_sim_s + self.hold_s
 
     def silent(self) -> list[str]:
-        """Waiting robots whose brain has been silent past its timeout."""
+        """Waiting robots with no live brain, silent past their timeout."""
         now = self.wall_clock_s()
         late = []
         for robot, slot in self.slots.items():
+            if slot.phase is not Phase.WAITING:
+                continue
+            gone = self.attendance.unattended_since(robot)
+            if gone is None:
+                continue
             limit = self.silent_timeout_s if slot.commanded else self.startup_timeout_s
-            if slot.phase is Phase.WAITING and now - slot.waiting_since_wall_s >= limit:
+            if now - max(slot.waiting_since_wall_s, gone) >= limit:
                 late.append(robot)
         return late
 

@@ -2,7 +2,9 @@
 
 Commands and fixtures are handled between control ticks in the sim's own thread, so the core
 needs no locks; while a robot waits for its brain the loop blocks on the bus instead of
-spinning. ``--realtime`` sleeps so that sim time never runs ahead of the wall clock.
+spinning. The brains' liveliness tokens tell the lockstep which robots have a live brain to
+wait for (:class:`sim.lockstep.Attendance`). ``--realtime`` sleeps so that sim time never runs
+ahead of the wall clock.
 """
 
 from __future__ import annotations
@@ -93,6 +95,7 @@ class SimService:
             node.subscribe(keys.cmd(world, robot), PrimitiveCommand, self._on_command(robot))
             node.serve(keys.description(world, robot), partial(core.description, robot))
         node.subscribe(keys.fixture(world), SimFixture, self._on_fixture)
+        node.bus.watch_alive(keys.alive(world, "*", "*"), self._on_alive)
         self._wall_start_s = time.monotonic()
         self._sim_start_s = core.sim_time_s
         self.publish([core.referee_state()])
@@ -102,6 +105,12 @@ class SimService:
             self.publish(self.core.command(cmd, robot))
 
         return handle
+
+    def _on_alive(self, key: str, alive: bool) -> None:
+        """A service's liveliness token came or went (in the transport's thread)."""
+        *_, service, robot = key.split("/")
+        if robot in self.core.robots and service != "sim":
+            self.core.lockstep.attendance.update(robot, service, alive)
 
     def _on_fixture(self, fixture: SimFixture) -> None:
         self.publish(self.core.fixture(fixture))
@@ -133,6 +142,7 @@ class SimService:
 
     def run(self) -> None:
         """Until the node is stopped (SIGINT/SIGTERM)."""
+        self.node.ready()
         while not self.node.stop_event.is_set():
             self.run_once()
 

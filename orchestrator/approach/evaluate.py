@@ -2,15 +2,19 @@
 placements with the selector and with both baselines on the same placements; figures and one
 JSON object.
 
-The graph is the sim, vision, learner and selector service adapters on the in-memory bus in one
-process (:mod:`orchestrator.approach.graph`): the same code as the compose graph's processes,
-deterministic for a seed and without a zenoh hop per frame on two shared cores.
+The graph is the compose file's approach processes (sim, vision, learner and selector of one
+humanoid) on a private zenoh router (:mod:`orchestrator.zenoh_graph`); with ``--in-process`` the
+same service adapters run in this process on the in-memory bus
+(:mod:`orchestrator.approach.graph`). A seed gives the same maps and figures either way
+(``benchmarks/determinism.py``).
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import statistics
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Annotated
 
@@ -23,6 +27,7 @@ import typer
 from rich.progress import Progress
 
 from orchestrator.approach.experiment import (
+    ExperimentError,
     Rig,
     Trial,
     approach_trial,
@@ -30,6 +35,8 @@ from orchestrator.approach.experiment import (
     random_placement,
 )
 from orchestrator.approach.graph import WORLD, in_process
+from orchestrator.zenoh_graph import DEFAULT_COMPOSE, zenoh_graph
+from schemas.commands import CameraInfo
 from services.learner.approach_maps import ApproachMaps
 from services.learner.approach_service import MAPS_MODEL
 from services.runtime.model_store import ModelStore
@@ -93,19 +100,46 @@ def trajectory_figure(
     plt.close(fig)
 
 
+PROCESSES = ["sim-approach", "vision-approach", "learner-approach", "selector-approach"]
+
+
+@contextlib.contextmanager
+def rig_on_graph(
+    robot: str, seed: int, run_dir: Path, local: bool
+) -> Iterator[tuple[Rig, CameraInfo]]:
+    """The experimenter's rig on the zenoh graph (or the in-process one), and the camera."""
+    store_dir = run_dir / "models"
+    if local:
+        with in_process(robot, seed, store_dir) as graph:
+            camera = graph.core.description(robot).camera
+            yield Rig(graph.orchestrator, WORLD, robot, graph.pump, camera.height_px), camera
+        return
+    env = dict(VM_SIM_SEED=str(seed), VM_APPROACH_ROBOT=robot, VM_APPROACH_STORE_DIR=str(store_dir))
+    services = [("sim", "all"), *((name, robot) for name in ("vision", "learner", "selector"))]
+    with zenoh_graph(DEFAULT_COMPOSE, run_dir, WORLD, robot, PROCESSES, services, env) as node:
+        camera = node.robot_description().camera
+        yield Rig(node, WORLD, robot, lambda: node.spin_once(0.02), camera.height_px), camera
+
+
 def run(
-    robot: str, trials: int, seed: int, babble: int, run_dir: Path, max_primitives: int
+    robot: str,
+    trials: int,
+    seed: int,
+    babble: int,
+    run_dir: Path,
+    max_primitives: int,
+    local: bool = False,
 ) -> dict[str, object]:
     """Learn unless the run folder's store has maps, then every controller on every placement."""
-    store_dir = run_dir / "models"
-    store = ModelStore(store_dir)
-    with in_process(robot, seed, store_dir) as graph:
-        camera = graph.core.description(robot).camera
-        rig = Rig(graph.orchestrator, WORLD, robot, graph.pump, float(camera.height_px))
+    store = ModelStore(run_dir / "models")
+    with rig_on_graph(robot, seed, run_dir, local) as (rig, camera):
         samples, learn_wall_s = 0, 0.0
-        if store.latest(robot, MAPS_MODEL) is None:
+        stored = store.latest(robot, MAPS_MODEL, ApproachMaps.from_bytes)
+        if stored is None:
             samples, learn_wall_s = learn(rig, babble, seed)
-        maps = ApproachMaps.from_bytes(store.latest(robot, MAPS_MODEL) or b"")
+        maps = stored or store.latest(robot, MAPS_MODEL, ApproachMaps.from_bytes)
+        if maps is None:
+            raise ExperimentError(f"the learner stored no {MAPS_MODEL}")
         samples = samples or int(maps.metrics.get("samples", 0))
         rig.own_px = maps.own_px
         rng = np.random.default_rng(seed + 1)
@@ -175,10 +209,16 @@ def register(eval_app: typer.Typer) -> None:
         as_json: Annotated[
             bool, typer.Option("--json", help="Print only the JSON object.")
         ] = False,
+        local: Annotated[
+            bool,
+            typer.Option(
+                "--in-process", help="The same services in this process, on the in-memory bus."
+            ),
+        ] = False,
     ) -> None:
         """Learn a humanoid's approach maps, then walk to the kicking position (seed 000 §3.1)."""
         folder = run_dir or Path("runs") / f"approach-{robot}-{seed}"
-        result = run(robot, trials, seed, babble, folder, max_primitives)
+        result = run(robot, trials, seed, babble, folder, max_primitives, local)
         if not as_json:
             typer.echo(f"figures and trials in {folder}")
         typer.echo(json.dumps(result))

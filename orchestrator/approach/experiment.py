@@ -8,7 +8,9 @@ fall, on the selector stopping elsewhere (arrived, search) or after 30 primitive
 reads ground truth.
 
 :class:`Rig` is bus-agnostic: ``pump`` lets time pass (a spin of the orchestrator's node over
-zenoh, or one round of an in-process graph in tests).
+zenoh, or one round of an in-process graph). Every decision is taken at the robot's gate
+(:mod:`orchestrator.gate`): at the end of a primitive, with the world standing still, so a
+seed gives one run over any bus.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from orchestrator.gate import Gate
 from schemas import keys
 from schemas.commands import FixtureAck, FixtureAction, PrimitiveStatus, SimFixture
 from schemas.cues import VisionCues
@@ -136,7 +139,7 @@ class Rig:
         node: Node,
         world: str,
         robot: str,
-        pump: Callable[[], None],
+        pump: Callable[[], object],
         height_px: float,
         timeout_s: float = 120.0,
     ) -> None:
@@ -163,6 +166,8 @@ class Rig:
         node.subscribe(keys.decision(world, robot), SelectorDecision, self.decisions.append)
         node.subscribe(keys.primitive_status(world, robot), PrimitiveStatus, self._on_status)
         node.subscribe(keys.cues(world, robot), VisionCues, self._on_cues)
+        self.gate = Gate(node, self.fixtures, world, robot)
+        self._gated = False
 
     # --- eyes ---------------------------------------------------------------------------
     def _on_state(self, state: RefereeState) -> None:
@@ -176,7 +181,7 @@ class Rig:
             self.falls += 1
 
     def _on_status(self, status: PrimitiveStatus) -> None:
-        if status.state != "running":
+        if status.state not in ("running", "queued"):
             self.statuses.append(status)
 
     def _on_cues(self, cues: VisionCues) -> None:
@@ -206,7 +211,10 @@ class Rig:
             raise ExperimentError(f"{action} refused: {self.acks[message.seq].reason}")
 
     def place(self, placement: Placement) -> None:
-        """The robot at HOME facing +x, then the ball and the partner."""
+        """The robot at HOME facing +x, then the ball and the partner (its commands gated)."""
+        if not self._gated:
+            self.fixture("gate_robot", *HOME, target=self.robot)
+            self._gated = True
         self.fixture("place_robot", *HOME, target=self.robot)
         self.fixture("place_ball", *in_world(placement.ball_xy_m))
         self.fixture("place_obstacle", *in_world(placement.partner_xy_m), target=PARTNER)
@@ -224,7 +232,8 @@ class Rig:
                 seed=seed,
             )
         )
-        self.wait(lambda: len(self.reports) > before, f"the learner's {task} report")
+        reported = lambda: len(self.reports) > before  # noqa: E731
+        self.gate.run(self.pump, reported, reported, self.timeout_s, f"the learner's {task}")
         return self.reports[-1]
 
     def request(self, module: str) -> None:
@@ -260,10 +269,10 @@ def learn(rig: Rig, primitives: int, seed: int, per_episode: int = 8) -> tuple[i
 
 
 def approach_trial(rig: Rig, module: str, placement: Placement, max_primitives: int = 30) -> Trial:
-    """One approach: place, request, then judge after every primitive until an end.
+    """One approach: place, request, then judge at the end of every primitive until an end.
 
-    The verdict uses the newest ground truth (published every 0.05 s of sim time), because a
-    selector that has stopped leaves the lockstep sim waiting, with no newer state to come.
+    The verdict uses the ground truth the sim publishes as each primitive ends; the gate holds
+    the next primitive until the verdict is taken.
     """
     trial = Trial(module, placement)
     rig.place(placement)
@@ -274,14 +283,14 @@ def approach_trial(rig: Rig, module: str, placement: Placement, max_primitives: 
         len(rig.tracks),
     )
     first_decision = decisions
-    rig.request(module)
-    while not trial.ended:
-        rig.wait(
-            lambda s=statuses, d=decisions: len(rig.statuses) > s or len(rig.decisions) > d,
-            "the selector",
-        )
-        new = rig.decisions[decisions:]
-        stopped = next((d for d in new if not d.chosen), None)
+
+    def stopped() -> SelectorDecision | None:
+        return next((d for d in rig.decisions[decisions:] if not d.chosen), None)
+
+    def judged() -> bool:
+        """The verdict at the end of a primitive: in position, fallen, stopped or out of time."""
+        nonlocal decisions, statuses
+        new, stop = rig.decisions[decisions:], stopped()
         decisions = len(rig.decisions)
         for status in rig.statuses[statuses:]:
             trial.primitives += status.primitive in WALKING
@@ -301,10 +310,14 @@ def approach_trial(rig: Rig, module: str, placement: Placement, max_primitives: 
             trial.ended = "fell"
         elif trial.success:
             trial.ended = "in position"
-        elif stopped is not None:
-            trial.ended = f"selector: {stopped.reason}"
+        elif stop is not None:
+            trial.ended = f"selector: {stop.reason}"
         elif trial.primitives >= max_primitives:
             trial.ended = f"{max_primitives} primitives"
+        return bool(trial.ended)
+
+    rig.request(module)
+    rig.gate.run(rig.pump, judged, lambda: stopped() is not None, rig.timeout_s, "the selector")
     trial.decisions = rig.decisions[first_decision:]
     trial.ball_track_px = [b for b, _ in rig.tracks[tracks:] if b is not None]
     trial.receiver_track_px = [r for _, r in rig.tracks[tracks:] if r is not None]

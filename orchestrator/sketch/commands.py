@@ -12,7 +12,7 @@ import typer
 from rich.console import Console
 
 from orchestrator.sketch.phases import SHUTTLE_M_S, Budget
-from orchestrator.sketch.run import DEFAULT_COMPOSE
+from orchestrator.zenoh_graph import DEFAULT_COMPOSE
 
 run_app = typer.Typer(help="Run a scenario end to end and write its report.", no_args_is_help=True)
 eval_app = typer.Typer(

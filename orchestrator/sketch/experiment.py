@@ -4,6 +4,8 @@ Only this side reads ground truth (referee poses and events, contract 1): it pla
 and obstacles between episodes, decides success and collisions, and measures each action's
 true yaw rate and forward speed to check stage 1's components. The brains only get task
 requests, and the episode ends when the referee says so (or the robot reports its own end).
+Every decision is taken at the robot's gate (:mod:`orchestrator.gate`): at the end of a
+primitive, with the world standing still, so a seed gives one run over any bus.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from orchestrator.gate import Gate
 from orchestrator.sketch.sight import REACT_S, Sample, Sight
 from schemas import keys
 from schemas.commands import FixtureAck, PrimitiveStatus, SimFixture
@@ -75,7 +78,7 @@ class Experimenter:
         world: str,
         robot: str,
         log: Path | None = None,
-        pump: Callable[[], None] | None = None,
+        pump: Callable[[], object] | None = None,
     ) -> None:
         """``pump`` runs one round of an in-process graph (which runs this node's handlers
         too); without it the handlers wait on the bus."""
@@ -83,7 +86,7 @@ class Experimenter:
         layout = load_world(world)
         body = next(r.spec for r in layout.robots if r.name == robot)
         self.sight = Sight.of(spec.load(body), layout)
-        self.pump = pump
+        self.pump = pump or (lambda: node.spin_once(0.02))
         self.log = log
         self.poses: dict[str, BodyPose] = {}
         self.sim_s = 0.0
@@ -98,12 +101,18 @@ class Experimenter:
         node.subscribe(keys.task_report(world, robot), TaskReport, self.reports.append)
         node.subscribe(keys.fixture_ack(world), FixtureAck, self._on_ack)
         node.subscribe(keys.primitive_status(world, robot), PrimitiveStatus, self._on_status)
+        self.gate = Gate(node, self._fixtures, world, robot)
+        self._gated = False
         self.episode_index = 0
+        self.seen: list[Sample] | None = None
+        """Every ground-truth state while an episode runs (its trajectory and sightings)."""
 
     # -- handlers ------------------------------------------------------------------------------
     def _on_state(self, state: RefereeState) -> None:
         self.poses = {b.name: b for b in state.bodies}
         self.sim_s = max(self.sim_s, state.stamp_s)
+        if self.seen is not None:
+            self.seen.append((self.sim_s, self.poses))
 
     def _on_ack(self, ack: FixtureAck) -> None:
         self.acks[ack.fixture_seq] = ack
@@ -118,11 +127,14 @@ class Experimenter:
         while not done():
             if time.monotonic() > end:
                 return False
-            if self.pump is None:
-                self.node.spin_once(0.02)
-            else:
-                self.pump()
+            self.pump()
         return True
+
+    def _gate(self) -> None:
+        """Hold the robot's commands for the experimenter's release (once per run)."""
+        if not self._gated:
+            self.fixture("gate_robot", self.robot)
+            self._gated = True
 
     # -- fixtures and tasks --------------------------------------------------------------------
     def fixture(self, action: str, target: str = "", **values: float) -> None:
@@ -151,6 +163,7 @@ class Experimenter:
         so the sim stands still until its first command. Placed last, the sim ticked on
         between the shuttle's placement and the robot's for the rest of that action, and the
         shuttle started its beat up to 0.04 s ahead, by an amount the episode before set."""
+        self._gate()
         x, y = start.robot_xy_m
         self.fixture("place_robot", self.robot, x_m=x, y_m=y, yaw_rad=start.robot_yaw_rad)
         for name, xy in PARKED.items():
@@ -160,17 +173,11 @@ class Experimenter:
     # -- stage 1 -------------------------------------------------------------------------------
     def wander(self, actions: int, seed: int, tick: Callable[[int], None]) -> TaskReport:
         """Stage 1 in the learner; returns its report once the basis is announced."""
+        self._gate()
         self.statuses.clear()
         self.reports.clear()
         self.request("wander", max_actions=actions, seed=seed)
         done = lambda: any(r.task == "wander" and r.finished for r in self.reports)  # noqa: E731
-        # The first request of a run can reach the router before the learner's subscription
-        # does (its liveliness token may come first); once, under load, the robot then never
-        # moved and the run waited out its timeout. Ask again until the robot starts.
-        for _ in range(5):
-            if self.spin_until(lambda: bool(self.statuses) or done(), 10.0):
-                break
-            self.request("wander", max_actions=actions, seed=seed)
         last = [0]
 
         def progress() -> bool:
@@ -180,8 +187,7 @@ class Experimenter:
                 last[0] = count
             return done()
 
-        if not self.spin_until(progress, 600.0):
-            raise TimeoutError("stage 1 did not finish")
+        self.gate.run(self.pump, progress, done, 600.0, "stage 1")
         return next(r for r in self.reports if r.task == "wander")
 
     def true_motion(self) -> dict[str, tuple[float, float]]:
@@ -221,33 +227,26 @@ class Experimenter:
         self.reports.clear()
         self.statuses.clear()
         t0 = self.sim_s
-        trajectory: list[tuple[float, float]] = []
+        seen: list[Sample] = []
+        self.seen = seen
         self.request(task, learn=learn, epsilon=epsilon, seed=seed)
         number = self.episode_index
         wanted = "collision" if task == "track_obstacle" else "target_touch"
         outcome = ["timeout"]
-
         touched_at = [math.inf]
-        seen: list[Sample] = []
+        ended = lambda: any(r.finished for r in self.reports)  # noqa: E731
 
         def over() -> bool:
-            # Poses from the first status on: the referee's state of the placement can come
-            # after the fixture's ack, so the pose before it may still be the last episode's.
-            pose = self.poses.get(self.robot) if self.statuses else None
-            if pose is not None and (not trajectory or trajectory[-1] != (pose.x_m, pose.y_m)):
-                trajectory.append((pose.x_m, pose.y_m))
-                seen.append((self.sim_s, self.poses))
             mine = [e for e in self.events if e.robot == self.robot]
             if any(e.kind == wanted for e in mine):
                 # A learner must see the touch itself (its reward is what it perceives): give
                 # it the rest of the action and one more before the episode is called.
                 touched_at[0] = min(touched_at[0], self.sim_s)
                 outcome[0] = "touch"
-                robot_saw_it = any(r.finished for r in self.reports)
-                return not learn or robot_saw_it or self.sim_s - touched_at[0] > 0.7
+                return not learn or ended() or self.sim_s - touched_at[0] > 0.7
             elif stop_on_collision and any(e.kind == "collision" for e in mine):
                 outcome[0] = "collision"
-            elif any(r.finished for r in self.reports):
+            elif ended():
                 outcome[0] = "robot_end"
             elif self.sim_s - t0 >= max_sim_s:
                 outcome[0] = "timeout"
@@ -255,12 +254,15 @@ class Experimenter:
                 return False
             return True
 
-        if not self.spin_until(over, 300.0):
-            raise TimeoutError(f"episode of {task} got stuck at sim {self.sim_s:.1f} s")
+        self.gate.run(self.pump, over, ended, 300.0, f"the episode of {task}")
+        self.seen = None
+        trajectory = [(p.x_m, p.y_m) for _, poses in seen if (p := poses.get(self.robot))]
+        trajectory = [xy for i, xy in enumerate(trajectory) if i == 0 or xy != trajectory[i - 1]]
         self.request("idle")
         # The robot reports an episode the idle request ended (its decisions by mode).
         mine = lambda: [r for r in self.reports if r.finished and r.episode == number]  # noqa: E731
-        self.spin_until(lambda: bool(mine()), 5.0)
+        if not self.spin_until(lambda: bool(mine()), 300.0):
+            raise TimeoutError(f"the robot did not report episode {number}")
         kinds = {e.kind for e in self.events if e.robot == self.robot}
         contacts = [e for e in self.events if e.robot == self.robot and e.kind == "collision"]
         hits = [e.detail for e in contacts]
@@ -292,5 +294,5 @@ class Experimenter:
         """Ask the qlearner to store its Q-tables; wait for its report."""
         self.reports.clear()
         self.request("save")
-        if not self.spin_until(lambda: any(r.task == "save" for r in self.reports), 30.0):
+        if not self.spin_until(lambda: any(r.task == "save" for r in self.reports), 300.0):
             raise TimeoutError("the qlearner did not save")

@@ -285,10 +285,10 @@ def run_sketch(
     learn_started = time.monotonic()
     ex.place(Start((-1.0, 0.0), 0.0))
     ex.wander(budget.wander_actions, seed, progress("stage 1: wander", budget.wander_actions))
-    payload = store.latest(ex.robot, BASIS_MODEL)
-    if payload is None:
+    basis = store.latest(ex.robot, BASIS_MODEL, MotionBasis.from_bytes)
+    if basis is None:
         raise RuntimeError("the learner announced no basis")
-    results = SketchResults(check_basis(MotionBasis.from_bytes(payload), ex.true_motion()))
+    results = SketchResults(check_basis(basis, ex.true_motion()))
     results.shuttle_m_s = budget.shuttle_m_s
     results.wall_s["stage1"] = time.monotonic() - learn_started
 

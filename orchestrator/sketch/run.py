@@ -1,21 +1,15 @@
 """`visuomotor run sketch` / `eval sketch`: start the graph, drive the phases, write the run.
 
-The compose graph's mobile-robot processes are started by the launcher (in a thread of this
-process, each service its own process) on a zenoh router at a free loopback port, so a run
-never meets another run's bus; the model store is the run's own ``models/`` folder. With
-``--in-process`` the same services run in this process on the in-memory bus: one seed then
-gives one result (over zenoh, message timing differs from run to run).
+The compose graph's mobile-robot processes run on a private router
+(:mod:`orchestrator.zenoh_graph`); the model store is the run's own ``models/`` folder. With
+``--in-process`` the same services run in this process on the in-memory bus; a seed gives the
+same models and figures either way (``benchmarks/determinism.py``).
 """
 
 from __future__ import annotations
 
-import os
 import shutil
-import signal
-import socket
 import tempfile
-import threading
-import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -23,10 +17,8 @@ from pathlib import Path
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from orchestrator import compose
 from orchestrator.envs.sketch import MOBILE_VISION
 from orchestrator.in_process import InProcessGraph
-from orchestrator.launcher import Launcher
 from orchestrator.sketch.experiment import Experimenter
 from orchestrator.sketch.phases import (
     EVALUATIONS,
@@ -37,66 +29,27 @@ from orchestrator.sketch.phases import (
     evaluation_summary,
     run_sketch,
 )
-from schemas import keys
+from orchestrator.zenoh_graph import zenoh_graph
+from services.learner.motion_basis import MotionBasis
 from services.learner.service import BASIS_MODEL, LearnerSettings, MobileLearnerService
 from services.qlearner.service import QLearnerService, QLearnerSettings
-from services.runtime import Node, ZenohBus, zenoh_config
+from services.runtime import Node
 from services.runtime.model_store import ModelStore
 from services.vision.service import VisionSettings, attach
 from sim.service import SimSettings
 
 WORLD, ROBOT = "sketch", "mobile"
-DEFAULT_COMPOSE = Path(__file__).resolve().parents[2] / "compose" / "process-compose.yaml"
 PROCESSES = ["sim-sketch", "vision-mobile", "learner-mobile", "qlearner-mobile"]
 SERVICES = [("sim", "all"), ("vision", ROBOT), ("learner", ROBOT), ("qlearner", ROBOT)]
-
-
-def _interrupt(*_: object) -> None:
-    raise KeyboardInterrupt
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 @contextmanager
 def graph(compose_file: Path, run_dir: Path, seed: int) -> Iterator[Node]:
     """The mobile robot's processes on a private router; yields the orchestrator's node."""
-    models = run_dir / "models"
-    os.environ.update(
-        VM_ZENOH_ENDPOINT=f"tcp/127.0.0.1:{_free_port()}",
-        VM_SIM_SEED=str(seed),
-        VM_LEARNER_STORE_DIR=str(models),
-        VM_QLEARNER_STORE_DIR=str(models),
-    )
-    log = (run_dir / "services.log").open("w")
-    lock = threading.Lock()
-
-    def write(line: str) -> None:
-        with lock:
-            log.write(line + "\n")
-            log.flush()
-
-    launcher = Launcher(compose.load(compose_file), only=PROCESSES, out=write)
-    thread = threading.Thread(target=launcher.run, daemon=True)
-    signal.signal(signal.SIGTERM, _interrupt)  # unwind through the finally below: no orphans
-    thread.start()
-    node = Node(ZenohBus(zenoh_config.client_config()), "orchestrator", ROBOT, WORLD)
-    try:
-        end = time.monotonic() + 120.0
-        for service, robot in SERVICES:
-            while not node.bus.alive(keys.alive(WORLD, service, robot), timeout_s=1.0):
-                if time.monotonic() > end or not thread.is_alive():
-                    raise RuntimeError(f"{service} did not come up (see {run_dir}/services.log)")
+    models = str(run_dir / "models")
+    env = dict(VM_SIM_SEED=str(seed), VM_LEARNER_STORE_DIR=models, VM_QLEARNER_STORE_DIR=models)
+    with zenoh_graph(compose_file, run_dir, WORLD, ROBOT, PROCESSES, SERVICES, env) as node:
         yield node
-    finally:
-        node.close()
-        launcher.stop()
-        thread.join(timeout=30.0)
-        launcher.shutdown()  # whatever a stuck thread left: every process group is stopped
-        log.close()
 
 
 class SketchGraph(InProcessGraph):
@@ -154,7 +107,8 @@ def copied_models(run_dir: Path) -> Iterator[Path]:
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         shutil.copytree(run_dir / "models", work / "models")
-        if ModelStore(work / "models").latest(ROBOT, BASIS_MODEL) is None:
+        stored = ModelStore(work / "models").latest(ROBOT, BASIS_MODEL, MotionBasis.from_bytes)
+        if stored is None:
             raise FileNotFoundError(f"{run_dir} has no {BASIS_MODEL} model")
         yield work
 

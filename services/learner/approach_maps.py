@@ -297,29 +297,57 @@ class ApproachMaps:
 
     @classmethod
     def from_bytes(cls, payload: bytes) -> ApproachMaps:
+        """The maps :meth:`to_bytes` wrote; ValueError when a net, the SOM, m_ij or a point
+        list does not have the shape the primitives and the nets' layers call for."""
         state = torch.load(io.BytesIO(payload), weights_only=True)
+        primitives = [str(p) for p in state["primitives"]]
 
-        def nets(states: dict[str, dict[str, torch.Tensor]]) -> dict[str, nn.Module]:
-            loaded = {}
-            for name, weights in states.items():
+        def nets(kind: str) -> dict[str, nn.Module]:
+            loaded: dict[str, nn.Module] = {}
+            for name, weights in state[kind].items():
+                if name not in primitives:
+                    raise ValueError(f"approach maps: {kind} net of unknown primitive {name!r}")
                 net = _mlp()
-                net.load_state_dict(weights)
+                try:
+                    net.load_state_dict(weights)
+                except RuntimeError as exc:  # missing, unexpected or misshapen weights
+                    message = " ".join(str(exc).split())
+                    raise ValueError(f"approach maps: {kind} net of {name}: {message}") from exc
                 loaded[name] = net.eval()
             return loaded
 
+        def points(name: str) -> np.ndarray:
+            array = state[name].numpy()
+            if array.ndim != 2 or array.shape[1] != 2:
+                raise ValueError(f"approach maps: {name} has shape {array.shape}, not N×2")
+            return array
+
+        som_codebook, m = state["som_codebook"].numpy(), state["m"].numpy().astype(bool)
+        if som_codebook.ndim != 3 or som_codebook.shape[2] != 4:
+            raise ValueError(f"approach maps: SOM codebook has shape {som_codebook.shape}")
+        if m.shape != (*som_codebook.shape[:2], len(primitives)):
+            raise ValueError(
+                f"approach maps: m has shape {m.shape} for a {som_codebook.shape[:2]} SOM "
+                f"and {len(primitives)} primitives"
+            )
+        ball_r_px, ball_dr_px = points("ball_r_px"), points("ball_dr_px")
+        if len(ball_r_px) != len(ball_dr_px):
+            raise ValueError(
+                f"approach maps: {len(ball_r_px)} ball positions, {len(ball_dr_px)} flows"
+            )
         return cls(
-            primitives=list(state["primitives"]),
+            primitives=primitives,
             image_size_px=(float(state["image_size_px"][0]), float(state["image_size_px"][1])),
             dr_scale_px=float(state["dr_scale_px"]),
             dr_max_px=float(state["dr_max_px"]),
-            forward=nets(state["forward"]),
-            inverse=nets(state["inverse"]),
-            som_codebook=state["som_codebook"].numpy(),
-            m=state["m"].numpy().astype(bool),
-            kick_targets_px=state["kick_targets_px"].numpy().reshape(-1, 2),
-            own_px=state["own_px"].numpy().reshape(-1, 2),
-            ball_r_px=state["ball_r_px"].numpy().reshape(-1, 2),
-            ball_dr_px=state["ball_dr_px"].numpy().reshape(-1, 2),
+            forward=nets("forward"),
+            inverse=nets("inverse"),
+            som_codebook=som_codebook,
+            m=m,
+            kick_targets_px=points("kick_targets_px"),
+            own_px=points("own_px"),
+            ball_r_px=ball_r_px,
+            ball_dr_px=ball_dr_px,
             metrics={k: float(v) for k, v in state["metrics"].items()},
         )
 

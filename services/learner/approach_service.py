@@ -20,6 +20,7 @@ from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription
 from schemas.cues import VisionCues
 from schemas.learning import ModelAnnouncement
 from schemas.tasks import TaskReport, TaskRequest
+from services.learner.approach_maps import ApproachMaps
 from services.learner.babbling import ApproachBabbler, Dataset, Out, Trained
 from services.runtime import Node
 from services.runtime.model_store import ModelStore
@@ -38,8 +39,15 @@ def static_flow_bytes(flows: dict[str, np.ndarray]) -> bytes:
 
 
 def static_flow_from_bytes(payload: bytes) -> dict[str, np.ndarray]:
-    with np.load(io.BytesIO(payload)) as data:
-        return {name: data[name] for name in data.files}
+    """The static flows :func:`static_flow_bytes` wrote; ValueError unless each is N×2 over
+    the same N windows."""
+    with np.load(io.BytesIO(payload), allow_pickle=False) as data:
+        flows = {name: data[name] for name in data.files}
+    shapes = {flow.shape for flow in flows.values()}
+    if len(shapes) > 1 or any(len(shape) != 2 or shape[1] != 2 for shape in shapes):
+        found = ", ".join(f"{name} {flow.shape}" for name, flow in flows.items())
+        raise ValueError(f"static flows must be N×2 over the same N windows: {found}")
+    return flows
 
 
 def dataset_path(store_dir: Path, robot: str) -> Path:
@@ -71,8 +79,12 @@ class HumanoidLearnerService:
         node.subscribe(keys.primitive_status(world, robot), PrimitiveStatus, self._on_status)
         node.subscribe(keys.cues(world, robot), VisionCues, self._on_cues)
         self.announced: dict[str, ModelAnnouncement] = {}
-        for name in (STATIC_FLOW_MODEL, MAPS_MODEL):
-            stored = self.store.latest_announcement(robot, name)
+        validators = {
+            STATIC_FLOW_MODEL: static_flow_from_bytes,
+            MAPS_MODEL: ApproachMaps.from_bytes,
+        }
+        for name, validator in validators.items():
+            stored = self.store.latest_announcement(robot, name, validator)
             if stored is not None:
                 self._announce(stored)
 

@@ -145,9 +145,10 @@ class MotionBasis:
 
     @classmethod
     def from_bytes(cls, payload: bytes) -> MotionBasis:
-        """The basis :meth:`to_bytes` wrote."""
+        """The basis :meth:`to_bytes` wrote; ValueError when its arrays' shapes do not fit
+        together (A actions, N windows, rank R), so a bad basis is refused on load."""
         with np.load(io.BytesIO(payload), allow_pickle=False) as data:
-            return cls(
+            basis = cls(
                 actions=tuple(str(a) for a in data["actions"]),
                 flows_px=data["flows_px"],
                 singular_values=data["singular_values"],
@@ -159,6 +160,24 @@ class MotionBasis:
                 noise_scale_px=data.get("noise_scale_px"),
                 unmatched=data.get("unmatched"),
             )
+        a, n, rank = len(basis.actions), len(basis.centers_px), len(basis.singular_values)
+        expected = {
+            "centers_px": (n, 2),
+            "flows_px": (a, 2 * n),
+            "singular_values": (rank,),
+            "components": (rank, 2 * n),
+            "coefficients": (a, rank),
+            "error_px": (rank,),
+            "noise_scale_px": (a, n),
+            "unmatched": (a, n),
+        }
+        for name, shape in expected.items():
+            array = getattr(basis, name)
+            if array is not None and array.shape != shape:
+                raise ValueError(f"motion basis {name} has shape {array.shape}, not {shape}")
+        if not 1 <= basis.k <= rank:
+            raise ValueError(f"motion basis keeps K={basis.k} of {rank} components")
+        return basis
 
 
 def delta_error(error_px: np.ndarray) -> np.ndarray:

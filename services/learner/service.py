@@ -55,9 +55,9 @@ class MobileLearnerService:
         node.subscribe(keys.task(world, robot), TaskRequest, self._on_task)
         node.subscribe(keys.primitive_status(world, robot), PrimitiveStatus, self._on_status)
         node.subscribe(keys.cues(world, robot), VisionCues, self._on_cues)
-        latest = self.store.latest(robot, BASIS_MODEL)
+        latest = self.store.latest(robot, BASIS_MODEL, MotionBasis.from_bytes)
         if latest is not None:
-            log.info("learner: basis of K=%d in the store", MotionBasis.from_bytes(latest).k)
+            log.info("learner: basis of K=%d in the store", latest.k)
 
     def _on_task(self, request: TaskRequest) -> None:
         self.episode = request.episode

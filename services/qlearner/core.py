@@ -497,17 +497,26 @@ class QTable:
         return buffer.getvalue()
 
     @classmethod
-    def from_bytes(cls, payload: bytes) -> QTable:
+    def from_bytes(cls, payload: bytes, actions: int | None = None) -> QTable:
+        """The table :meth:`to_bytes` wrote; ValueError when its arrays do not have the shapes
+        of one table (of ``actions`` actions, when given), so a wrong table is refused on load
+        instead of failing every decision."""
         with np.load(io.BytesIO(payload), allow_pickle=False) as data:
-            table = cls(
-                actions=data["q"].shape[1],
-                gamma=float(data["gamma"]),
-                alpha=float(data["alpha"]),
-                min_visits=int(data["min_visits"]),
-            )
-            table.q, table.visits = data["q"].copy(), data["visits"].copy()
-            table.coarse_q = data["coarse_q"].copy()
-            table.coarse_visits = data["coarse_visits"].copy()
+            arrays = {name: data[name] for name in ("q", "visits", "coarse_q", "coarse_visits")}
+            gamma, alpha = float(data["gamma"]), float(data["alpha"])
+            min_visits = int(data["min_visits"])
+        q = arrays["q"]
+        if q.ndim != 2 or q.shape[1] < 1:
+            raise ValueError(f"Q-table q has shape {q.shape}, not states × actions")
+        found = q.shape[1]
+        if actions is not None and found != actions:
+            raise ValueError(f"Q-table has {found} actions, expected {actions}")
+        table = cls(actions=found, gamma=gamma, alpha=alpha, min_visits=min_visits)
+        for name, array in arrays.items():
+            expected = getattr(table, name).shape
+            if array.shape != expected:
+                raise ValueError(f"Q-table {name} has shape {array.shape}, not {expected}")
+            setattr(table, name, array)
         return table
 
 

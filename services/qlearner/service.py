@@ -62,18 +62,22 @@ class QLearnerService:
         node.subscribe(keys.cues(world, robot), VisionCues, self._on_cues)
 
     def _reload(self) -> None:
-        basis = self.store.latest(self.robot, BASIS_MODEL)
+        basis = self.store.latest(self.robot, BASIS_MODEL, MotionBasis.from_bytes)
         if basis is not None:
-            self.agent.set_basis(MotionBasis.from_bytes(basis))
+            self.agent.set_basis(basis)
         for task in TABLES:
-            table = self.store.latest(self.robot, q_model(task))
+            table = self.store.latest(self.robot, q_model(task), self._table)
             if table is not None:
-                self.agent.tables[task] = QTable.from_bytes(table)
+                self.agent.tables[task] = table
                 log.info("qlearner: reloaded %s", q_model(task))
+
+    def _table(self, payload: bytes) -> QTable:
+        """A stored Q-table, refused unless it has this robot's actions."""
+        return QTable.from_bytes(payload, actions=len(self.agent.actions))
 
     def _on_model(self, announcement: ModelAnnouncement) -> None:
         if announcement.model_name == BASIS_MODEL:
-            self.agent.set_basis(MotionBasis.from_bytes(self.store.read(announcement)))
+            self.agent.set_basis(self.store.read(announcement, MotionBasis.from_bytes))
             log.info("qlearner: basis v%d", announcement.version)
 
     def _on_task(self, request: TaskRequest) -> None:

@@ -48,7 +48,7 @@ class ActionDriver:
     def on_status(self, status: PrimitiveStatus) -> Finished | None:
         if self.pending is None or status.command_seq != self.pending.seq:
             return None
-        if status.state == "running":
+        if status.state in ("running", "queued"):
             return None
         self._status = status
         return self._ready()

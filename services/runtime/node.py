@@ -5,17 +5,26 @@ own thread runs the handlers in arrival order (``spin``), so cores need no locks
 lockstep, no frame is lost or reordered. A payload that does not decode or validate is dropped,
 counted and logged once per key and reason (DESIGN.md contract 3); an exception in a handler is
 counted and logged, and the loop goes on.
+
+The inbox is one FIFO (arrival order across keys is what lockstep relies on) bounded per
+subscription: at most ``backlog`` messages of one subscription wait at a time. When a lossless
+subscription (the default: sensors, statuses, cues, tasks, acks) is full, the transport's
+callback waits for the service to catch up, so a flood slows its sender (zenoh publishers
+block rather than drop, see ``ZenohBus``) and nothing is lost; a lossy subscription drops the
+newcomer and counts it in ``dropped_by_key``. Memory stays bounded either way. The one thread
+that may not wait is the one running the handlers (the in-memory bus delivers in the
+publisher's thread, and the in-process graph publishes and drains in one thread): it queues
+past the bound instead of waiting for itself.
 """
 
 from __future__ import annotations
 
 import logging
 import os
-import queue
 import signal
 import threading
 import time
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Callable
 from typing import Any, Generic, TypeVar
 
@@ -28,6 +37,53 @@ from services.runtime.bus import Bus
 
 M = TypeVar("M", bound=Message)
 log = logging.getLogger("visuomotor")
+
+#: Messages of one subscription that may wait in a node's inbox (about 15 MB of camera frames).
+DEFAULT_BACKLOG = 256
+
+_Handler = Callable[[Any], None]
+
+
+class _Inbox:
+    """One FIFO in arrival order, with a bound on how many messages of one subscription wait."""
+
+    def __init__(self, backlog: int, stop: threading.Event) -> None:
+        self.backlog, self._stop = backlog, stop
+        self._queue: deque[tuple[str, _Handler, Message]] = deque()
+        self._waiting: Counter[str] = Counter()
+        self._ready = threading.Condition()
+        self._consumer = threading.get_ident()  # services build their node where they spin it
+
+    def put(self, subscription: str, handler: _Handler, message: Message, lossless: bool) -> bool:
+        """Queue ``message``; False when a lossy subscription is full and it was not queued.
+
+        A full lossless subscription waits (polling, so ``stop`` from a signal handler, which
+        cannot notify, still releases it) unless the caller is the consumer thread itself.
+        """
+        with self._ready:
+            while self._waiting[subscription] >= self.backlog:
+                if not lossless:
+                    return False
+                if self._stop.is_set() or threading.get_ident() == self._consumer:
+                    break
+                self._ready.wait(0.1)
+            self._waiting[subscription] += 1
+            self._queue.append((subscription, handler, message))
+            self._ready.notify_all()
+            return True
+
+    def get(self, timeout_s: float) -> tuple[_Handler, Message] | None:
+        """The oldest message and its handler, or None when nothing came within ``timeout_s``."""
+        with self._ready:
+            self._consumer = threading.get_ident()
+            if not self._queue and timeout_s > 0:
+                self._ready.wait(timeout_s)
+            if not self._queue:
+                return None
+            subscription, handler, message = self._queue.popleft()
+            self._waiting[subscription] -= 1
+            self._ready.notify_all()
+            return handler, message
 
 
 class Publisher(Generic[M]):
@@ -59,28 +115,40 @@ class Node:
         robot: str,
         world: str,
         clock: Callable[[], float] = time.monotonic,
+        backlog: int = DEFAULT_BACKLOG,
     ) -> None:
         self.bus, self.service, self.robot, self.world = bus, service, robot, world
         self.clock = clock
         self.started_s = clock()
         self.received = self.published = self.dropped_invalid = self.handler_errors = 0
+        self.dropped_backlog = 0
         self.last_error = ""
         self.dropped_by_key: Counter[str] = Counter()
         self._logged: set[tuple[str, str]] = set()
-        self._inbox: queue.SimpleQueue[tuple[Callable[[Any], None], Message]] = queue.SimpleQueue()
         self.stop_event = threading.Event()
-        bus.token(keys.alive(world, service, robot))
+        self._inbox = _Inbox(backlog, self.stop_event)
+        self._token: object | None = None
         self.serve(keys.health(world, service, robot), self.health)
 
     # -- receiving -------------------------------------------------------------------------
-    def subscribe(self, key: str, model: type[M], handler: Callable[[M], None]) -> None:
-        """Queue every valid ``model`` on ``key`` for ``handler``; drop and count the rest."""
+    def subscribe(
+        self, key: str, model: type[M], handler: Callable[[M], None], lossless: bool = True
+    ) -> None:
+        """Queue every valid ``model`` on ``key`` for ``handler``; drop and count the rest.
+
+        ``lossless`` subscriptions hold their sender back when their backlog is full; others
+        drop what does not fit (see the module's docstring).
+        """
 
         def on_sample(sample_key: str, payload: bytes) -> None:
             self.received += 1
             message = self.decode_or_drop(sample_key, payload, model)
-            if message is not None:
-                self._inbox.put((handler, message))
+            if message is not None and not self._inbox.put(key, handler, message, lossless):
+                self.dropped_backlog += 1
+                self.dropped_by_key[sample_key] += 1
+                self._note_error(
+                    sample_key, "backlog_full", f"backlog full, {self._inbox.backlog} messages wait"
+                )
 
         self.bus.subscribe(key, on_sample)
 
@@ -102,10 +170,10 @@ class Node:
 
     def spin_once(self, timeout_s: float = 0.1) -> bool:
         """Run the next queued handler; False when nothing arrived within ``timeout_s``."""
-        try:
-            handler, message = self._inbox.get(timeout=timeout_s)
-        except queue.Empty:
+        queued = self._inbox.get(timeout_s)
+        if queued is None:
             return False
+        handler, message = queued
         try:
             handler(message)
         except Exception as exc:  # a bad message must not stop the service
@@ -121,8 +189,19 @@ class Node:
             count += 1
         return count
 
+    def ready(self) -> None:
+        """Declare the liveliness token, once the service has subscribed to all it needs.
+
+        Readiness probes and the experimenter wait for this token, so a service declared alive
+        before its subscriptions could miss the first frames or the first task of a run.
+        """
+        if self._token is None:
+            self._token = self.bus.token(keys.alive(self.world, self.service, self.robot))
+
     def spin(self) -> None:
-        """Run handlers until ``stop`` (or SIGINT/SIGTERM through ``install_signal_handlers``)."""
+        """Declare the service ready, then run handlers until ``stop`` (or SIGINT/SIGTERM
+        through ``install_signal_handlers``)."""
+        self.ready()
         while not self.stop_event.is_set():
             self.spin_once()
 
@@ -181,7 +260,9 @@ class Node:
         )
 
     def close(self) -> None:
-        """Undeclare everything (the transport tracks what was declared) and close it."""
+        """Stop, so no transport callback waits on the inbox, then undeclare everything (the
+        transport tracks what was declared) and close it."""
+        self.stop()
         self.bus.close()
 
     def __enter__(self) -> Node:

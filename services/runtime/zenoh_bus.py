@@ -1,4 +1,17 @@
-"""The Bus interface over one zenoh session."""
+"""The Bus interface over one zenoh session.
+
+Every subscription's callback runs in zenoh's own receiving thread (``indirect=False``), so
+samples reach the node in the order they arrived on the link, across keys: what one sender
+published in order (the sim's ground truth before a primitive's status, a status before its
+frames) is handled in that order. With zenoh-python's default, each subscription has its own
+Python thread and samples of different keys race.
+
+Publishers block rather than drop when the network or a subscriber falls behind, so a node's
+lossless back-pressure (see ``services.runtime.node``) slows the sender instead of losing
+frames. A sample larger than the codec's limit is not copied out of zenoh: the callback gets
+an empty stand-in of the same length, which the node's decode refuses as too large, counts and
+logs like any other bad payload.
+"""
 
 from __future__ import annotations
 
@@ -6,9 +19,30 @@ import logging
 
 import zenoh
 
+from schemas.codec import MAX_PAYLOAD_BYTES
 from services.runtime.bus import AliveCallback, Answer, SampleCallback
 
 log = logging.getLogger(__name__)
+
+
+class OversizePayload(bytes):
+    """An empty stand-in for a payload too large to copy; ``len`` is the payload's size."""
+
+    def __new__(cls, size: int) -> OversizePayload:
+        made = super().__new__(cls)
+        made.size = size
+        return made
+
+    size: int
+
+    def __len__(self) -> int:
+        return self.size
+
+
+def _payload(zbytes: zenoh.ZBytes) -> bytes:
+    """The bytes of a sample or reply, or an OversizePayload if they exceed the codec's limit."""
+    size = len(zbytes)
+    return OversizePayload(size) if size > MAX_PAYLOAD_BYTES else zbytes.to_bytes()
 
 
 class ZenohBus:
@@ -26,15 +60,18 @@ class ZenohBus:
     def put(self, key: str, payload: bytes) -> None:
         publisher = self._publishers.get(key)
         if publisher is None:
-            publisher = self.session.declare_publisher(key)
+            publisher = self.session.declare_publisher(
+                key, congestion_control=zenoh.CongestionControl.BLOCK
+            )
             self._publishers[key] = publisher
         publisher.put(payload)
 
     def subscribe(self, key: str, callback: SampleCallback) -> zenoh.Subscriber:
         def on_sample(sample: zenoh.Sample) -> None:
-            callback(str(sample.key_expr), sample.payload.to_bytes())
+            callback(str(sample.key_expr), _payload(sample.payload))
 
-        return self._keep(self.session.declare_subscriber(key, on_sample))  # type: ignore[return-value]
+        handler = zenoh.handlers.Callback(on_sample, indirect=False)
+        return self._keep(self.session.declare_subscriber(key, handler))  # type: ignore[return-value]
 
     def queryable(self, key: str, answer: Answer) -> zenoh.Queryable:
         def on_query(query: zenoh.Query) -> None:
@@ -50,7 +87,7 @@ class ZenohBus:
 
     def get(self, key: str, timeout_s: float) -> list[tuple[str, bytes]]:
         replies = self.session.get(key, timeout=timeout_s)
-        return [(str(r.ok.key_expr), r.ok.payload.to_bytes()) for r in replies if r.ok]
+        return [(str(r.ok.key_expr), _payload(r.ok.payload)) for r in replies if r.ok]
 
     def token(self, key: str) -> zenoh.LivelinessToken:
         return self._keep(self.session.liveliness().declare_token(key))  # type: ignore[return-value]

@@ -54,14 +54,14 @@ class SelectorService:
         node.subscribe(keys.primitive_status(world, robot), PrimitiveStatus, self._on_status)
         node.subscribe(keys.cues(world, robot), VisionCues, self._on_cues)
         node.subscribe(keys.models(world, robot), ModelAnnouncement, self._on_model)
-        stored = self.store.latest_announcement(robot, MAPS_MODEL)
+        stored = self.store.latest_announcement(robot, MAPS_MODEL, ApproachMaps.from_bytes)
         if stored is not None:
             self._on_model(stored)
 
     def _on_model(self, announcement: ModelAnnouncement) -> None:
         if announcement.model_name != MAPS_MODEL or announcement.version <= self.maps_version:
             return
-        self.core.set_maps(ApproachMaps.from_bytes(self.store.read(announcement)))
+        self.core.set_maps(self.store.read(announcement, ApproachMaps.from_bytes))
         self.maps_version = announcement.version
         log.info("selector: approach maps v%d", announcement.version)
 

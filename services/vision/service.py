@@ -48,7 +48,7 @@ def attach(node: Node, settings: VisionSettings, description: RobotDescription) 
 
     def on_model(announcement: ModelAnnouncement) -> None:
         if announcement.model_name == STATIC_FLOW_MODEL:
-            for primitive, flow in static_flow_from_bytes(store.read(announcement)).items():
+            for primitive, flow in store.read(announcement, static_flow_from_bytes).items():
                 core.set_static_flow(primitive, flow)
 
     node.subscribe(keys.models(world, robot), ModelAnnouncement, on_model)

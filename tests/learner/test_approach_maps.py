@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import torch
+from torch import nn
 
 from services.learner.approach_maps import (
     ApproachMaps,
@@ -172,3 +175,18 @@ def test_som_neighbours_widen_the_candidates() -> None:
     dr = x[2:] * maps.dr_scale_px
     assert maps.candidates(r, dr) == ["a"]
     assert maps.candidates(r, dr, radius=1) == ["a", "b"]
+
+
+def test_maps_of_inconsistent_shapes_are_refused_on_load() -> None:
+    maps = train_maps(
+        linear_samples(["a"], {"a": np.eye(2)}, 20), ["a"], SIZE, np.zeros((0, 2)), steps=5
+    )
+    with pytest.raises(ValueError, match=r"m has shape \(15, 15, 1\) for .* and 2 primitives"):
+        ApproachMaps.from_bytes(replace(maps, primitives=["a", "b"]).to_bytes())
+    with pytest.raises(ValueError, match="forward net of unknown primitive 'c'"):
+        ApproachMaps.from_bytes(replace(maps, forward={"c": maps.forward["a"]}).to_bytes())
+    wide = nn.Sequential(nn.Linear(4, 3))
+    with pytest.raises(ValueError, match="inverse net of a: Error"):
+        ApproachMaps.from_bytes(replace(maps, inverse={"a": wide}).to_bytes())
+    with pytest.raises(ValueError, match=r"own_px has shape \(3,\), not N×2"):
+        ApproachMaps.from_bytes(replace(maps, own_px=np.zeros(3)).to_bytes())

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import torch
 
 from schemas import keys
@@ -13,6 +14,8 @@ from services.learner.approach_service import (
     STATIC_FLOW_MODEL,
     HumanoidLearnerService,
     dataset_path,
+    static_flow_bytes,
+    static_flow_from_bytes,
 )
 from services.learner.babbling import Dataset
 from services.runtime import MemoryBroker, MemoryBus, Node
@@ -67,3 +70,12 @@ def test_a_restarted_learner_serves_the_same_versions(tmp_path) -> None:  # type
             first[name].version,
             first[name].sha256,
         )
+
+
+def test_static_flows_of_other_shapes_are_refused_on_load() -> None:
+    flows = {"walk": np.ones((24, 2)), "turn": np.zeros((24, 2))}
+    assert static_flow_from_bytes(static_flow_bytes(flows)).keys() == flows.keys()
+    with pytest.raises(ValueError, match=r"same N windows: walk \(24, 2\), turn \(23, 2\)"):
+        static_flow_from_bytes(static_flow_bytes(flows | {"turn": np.zeros((23, 2))}))
+    with pytest.raises(ValueError, match=r"walk \(24, 3\)"):
+        static_flow_from_bytes(static_flow_bytes({"walk": np.ones((24, 3))}))

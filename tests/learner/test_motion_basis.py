@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
+import pytest
 
 from services.learner.motion_basis import (
     MotionBasis,
@@ -88,3 +91,13 @@ def test_floor_noise_is_measured_per_action_and_window_and_kept() -> None:
     again = MotionBasis.from_bytes(noisy.to_bytes()).floor_noise("a3")
     assert again is not None
     np.testing.assert_allclose(again.scale_px, noise.scale_px)
+
+
+def test_a_basis_whose_arrays_do_not_fit_together_is_refused_on_load() -> None:
+    flows = np.random.default_rng(1).normal(size=(25, len(GRID), 2))
+    basis = fit_basis([f"a{i}" for i in range(25)], flows, GRID)
+    short = replace(basis, coefficients=basis.coefficients[:24])
+    with pytest.raises(ValueError, match=r"coefficients has shape \(24, 25\), not \(25, 25\)"):
+        MotionBasis.from_bytes(short.to_bytes())
+    with pytest.raises(ValueError, match="keeps K=0 of 25"):
+        MotionBasis.from_bytes(replace(basis, k=0).to_bytes())

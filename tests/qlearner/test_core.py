@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from schemas.commands import CameraInfo
 from schemas.cues import Blob, TrackedTarget, VisionCues
@@ -272,3 +273,14 @@ def test_values_from_a_sample_or_two_neither_win_the_policy_nor_the_bootstrap() 
     assert table.greedy(there, np.random.default_rng(0), coarse_only=True) == 1
     np.testing.assert_allclose(table.coarse_q[0, 2], 0.9 * 0.5)  # not 0.9 × 0.9
     np.testing.assert_allclose(table.q[here, 2], 0.9 * 0.9)  # the full state tried both
+
+
+def test_a_q_table_of_another_shape_is_refused_on_load() -> None:
+    payload = QTable(actions=9).to_bytes()
+    assert QTable.from_bytes(payload, actions=9).q.shape == (83 * 9, 9)
+    with pytest.raises(ValueError, match="Q-table has 9 actions, expected 25"):
+        QTable.from_bytes(payload, actions=25)
+    table = QTable(actions=9)
+    table.coarse_visits = np.zeros((11, 8), dtype=np.int64)
+    with pytest.raises(ValueError, match=r"coarse_visits has shape \(11, 8\), not \(11, 9\)"):
+        QTable.from_bytes(table.to_bytes())

@@ -86,6 +86,9 @@ def test_frames_are_handled_in_order(pair) -> None:
 
 def test_health_and_liveliness_on_the_memory_bus(pair) -> None:
     sender, receiver = pair
+    assert receiver.bus.alive(keys.alive("w", "*", "*"), 0.1) == [], "alive only once ready"
+    sender.ready()
+    receiver.ready()
     alive = receiver.bus.alive(keys.alive("w", "*", "*"), 0.1)
     assert alive == [keys.alive("w", "sim", "all"), keys.alive("w", "vision", "hoap1")]
     from schemas.health import ServiceHealth

@@ -39,6 +39,8 @@ def test_clients_talk_through_the_loopback_router(free_port: int, monkeypatch) -
         b = Node(ZenohBus(zenoh_config.load()), "b", "r", "w")
         got: list[ModuleRequest] = []
         b.subscribe(keys.module_request("w", "r"), ModuleRequest, got.append)
+        a.ready()
+        b.ready()
         time.sleep(0.5)
         a.publisher(keys.module_request("w", "r"), ModuleRequest).put(
             ModuleRequest(robot="r", module="approach")

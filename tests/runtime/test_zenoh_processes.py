@@ -81,6 +81,7 @@ def test_a_bad_payload_over_zenoh_is_counted(free_port: int) -> None:
     try:
         got: list[ModuleRequest] = []
         b.subscribe(keys.module_request("t", "r"), ModuleRequest, got.append)
+        b.ready()
         assert _wait(lambda: bool(a.bus.alive(keys.alive("t", "b", "r"), 0.5)))
         time.sleep(0.3)
         a.bus.put(keys.module_request("t", "r"), b"\x93\x01")

@@ -23,9 +23,9 @@ def _wander(run_dir: Path, seed: int) -> MotionBasis:
         assert report.finished and report.metrics["K"] >= 1
     finally:
         graph.close()
-    payload = ModelStore(run_dir / "models").latest(ROBOT, BASIS_MODEL)
-    assert payload is not None
-    return MotionBasis.from_bytes(payload)
+    basis = ModelStore(run_dir / "models").latest(ROBOT, BASIS_MODEL, MotionBasis.from_bytes)
+    assert basis is not None
+    return basis
 
 
 def test_stage_one_in_process_is_the_same_for_the_same_seed(tmp_path: Path) -> None:

@@ -12,7 +12,8 @@ import pytest
 
 from orchestrator.sketch.experiment import Experimenter, Start
 from orchestrator.sketch.phases import pursuit_start
-from orchestrator.sketch.run import DEFAULT_COMPOSE, ROBOT, WORLD, graph
+from orchestrator.sketch.run import ROBOT, WORLD, graph
+from orchestrator.zenoh_graph import DEFAULT_COMPOSE
 
 
 @pytest.mark.slow

@@ -1,0 +1,71 @@
+"""The experimenter's gate on one robot: every decision of the experiment is taken at the end of
+a primitive, with the world standing still.
+
+The sim queues each command of a gated robot (status ``queued``) until the experimenter
+releases it (fixture ``release_robot``). While a command waits the robot waits, so the sim
+does not advance: when the experimenter sees the queued status it has every frame, status,
+contact and ground-truth pose up to the end of the primitive before, and the brain that sent
+the command has already acted on that primitive's cues. Whether an episode ends, a trial is
+judged or the next command runs is thus decided on one fixed state, however long the bus and
+the machine take: over zenoh and in process, a seed gives the same run (DESIGN.md contract 12).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+from schemas import keys
+from schemas.commands import PrimitiveStatus, SimFixture
+from services.runtime import Node, Publisher
+
+
+class GateTimeout(TimeoutError):
+    """The graph did not reach the next decision within the wall-clock limit (a stuck service)."""
+
+
+class Gate:
+    """Holds one robot's commands for the experimenter's say-so."""
+
+    def __init__(self, node: Node, fixtures: Publisher[SimFixture], world: str, robot: str):
+        self.fixtures, self.robot = fixtures, robot
+        self.held: PrimitiveStatus | None = None
+        """The command waiting for a release, if any."""
+        node.subscribe(keys.primitive_status(world, robot), PrimitiveStatus, self._on_status)
+
+    def _on_status(self, status: PrimitiveStatus) -> None:
+        if status.state == "queued":
+            self.held = status
+        elif self.held is not None and status.command_seq == self.held.command_seq:
+            self.held = None  # cancelled (the robot was placed) or started
+
+    def release(self) -> None:
+        """Let the held command run."""
+        self.held = None
+        self.fixtures.put(
+            SimFixture(seq=self.fixtures.next_seq(), action="release_robot", target=self.robot)
+        )
+
+    def run(
+        self,
+        pump: Callable[[], object],
+        over: Callable[[], bool],
+        resting: Callable[[], bool],
+        wall_timeout_s: float,
+        what: str,
+    ) -> None:
+        """Pump until ``over()`` holds at a decision point, releasing every command before.
+
+        A decision point is a held command, or a brain ``resting`` (it said it is done and
+        sends no command). ``over`` is asked only there, so it sees one fixed state.
+        """
+        end = time.monotonic() + wall_timeout_s
+        while True:
+            if self.held is not None or resting():
+                if over():
+                    return
+                if self.held is not None:
+                    self.release()
+            if time.monotonic() > end:
+                raise GateTimeout(f"timed out waiting for {what}")
+            pump()
