@@ -1,7 +1,9 @@
 # The process graph, in process-compose's own format (https://f1bonacc1.github.io/process-compose/).
 # `visuomotor up` runs it with the built-in launcher; `process-compose -f compose/process-compose.yaml up`
-# runs the same file where process-compose is installed. Every service is a client of the loopback
-# router; set VM_ZENOH_CONFIG (see compose/zenoh/) to point a service at a router on another machine.
+# runs the same file where process-compose is installed. Every service is restarted when it
+# dies (a brain reloads its newest stored models; the experimenter runs the cut step again).
+# Every service is a client of the loopback router; set VM_ZENOH_CONFIG (see compose/zenoh/)
+# to point a service at a router on another machine.
 version: "0.5"
 environment:
   - PYTHONUNBUFFERED=1
@@ -18,11 +20,15 @@ processes:
     availability:
       restart: on_failure
       backoff_seconds: 1
-      max_restarts: 3
+      max_restarts: 20
   # --- the motion sketch (seed 001): the mobile robot on world "sketch" ---------------------
   sim-sketch:
     description: pybullet sim of the sketch layout (mobile robot, target, static and moving obstacle)
     command: visuomotor sim --world sketch --layout sketch --seed "${VM_SIM_SEED:-0}"
+    availability:
+      restart: on_failure
+      backoff_seconds: 1
+      max_restarts: 20
     depends_on:
       router:
         condition: process_healthy
@@ -34,6 +40,10 @@ processes:
   vision-mobile:
     description: block-matching flow, colour blobs and the five-window tracker of the mobile robot
     command: visuomotor vision --world sketch --robot mobile --search-px 48 --min-contrast-per-px 0.5
+    availability:
+      restart: on_failure
+      backoff_seconds: 1
+      max_restarts: 20
     depends_on:
       sim-sketch:
         condition: process_healthy
@@ -45,6 +55,10 @@ processes:
   learner-mobile:
     description: stage 1 of the motion sketch (flow basis by LMedS and SVD) for the mobile robot
     command: visuomotor learner --world sketch --robot mobile
+    availability:
+      restart: on_failure
+      backoff_seconds: 1
+      max_restarts: 20
     depends_on:
       sim-sketch:
         condition: process_healthy
@@ -56,6 +70,10 @@ processes:
   qlearner-mobile:
     description: stages 2-4 of the motion sketch (Q-learning pursuit, avoidance, coordination)
     command: visuomotor qlearner --world sketch --robot mobile
+    availability:
+      restart: on_failure
+      backoff_seconds: 1
+      max_restarts: 20
     depends_on:
       sim-sketch:
         condition: process_healthy
@@ -68,6 +86,10 @@ processes:
   sim-approach:
     description: pybullet sim of the approach layout (one humanoid, the ball, a post for the partner)
     command: visuomotor sim --world pass --layout approach --robots "${VM_APPROACH_ROBOT:-hoap1}=${VM_APPROACH_ROBOT:-hoap1}" --seed "${VM_SIM_SEED:-0}"
+    availability:
+      restart: on_failure
+      backoff_seconds: 1
+      max_restarts: 20
     depends_on:
       router:
         condition: process_healthy
@@ -79,18 +101,30 @@ processes:
   vision-approach:
     description: colour blobs and block-matching flow of the approaching humanoid
     command: visuomotor vision --world pass --robot "${VM_APPROACH_ROBOT:-hoap1}" --store-dir "${VM_APPROACH_STORE_DIR:-runs/approach/models}"
+    availability:
+      restart: on_failure
+      backoff_seconds: 1
+      max_restarts: 20
     depends_on:
       sim-approach:
         condition: process_healthy
   learner-approach:
     description: babbling, forward/inverse nets, SOM and m_ij of the approaching humanoid
     command: visuomotor learner --world pass --robot "${VM_APPROACH_ROBOT:-hoap1}" --store-dir "${VM_APPROACH_STORE_DIR:-runs/approach/models}"
+    availability:
+      restart: on_failure
+      backoff_seconds: 1
+      max_restarts: 20
     depends_on:
       sim-approach:
         condition: process_healthy
   selector-approach:
     description: primitive selector, eqs. 8-12 of seed 000, for the approaching humanoid
     command: visuomotor selector --world pass --robot "${VM_APPROACH_ROBOT:-hoap1}" --store-dir "${VM_APPROACH_STORE_DIR:-runs/approach/models}"
+    availability:
+      restart: on_failure
+      backoff_seconds: 1
+      max_restarts: 20
     depends_on:
       sim-approach:
         condition: process_healthy

@@ -16,9 +16,10 @@ from rich.console import Console
 from rich.live import Live
 from rich.table import Table
 
-from orchestrator import compose, inspect
+from orchestrator import compose, inspect, replay
 from orchestrator.approach import evaluate as approach_commands
 from orchestrator.launcher import Launcher
+from orchestrator.record import BusRecording, Recorder
 from orchestrator.sketch import commands as sketch_commands
 from schemas import keys
 from services.runtime import ZenohBus, zenoh_config
@@ -217,6 +218,70 @@ def echo(
         pass
     finally:
         bus.close()
+
+
+@app.command()
+def record(
+    out: Annotated[Path, typer.Argument(help="MCAP file to write.")],
+    world: WorldOpt = "*",
+    duration_s: Annotated[
+        float, typer.Option("--duration-s", help="Stop after this long (0: at Ctrl-C).")
+    ] = 0.0,
+    zenoh: ZenohOpt = None,
+) -> None:
+    """Record every key of WORLD into an MCAP file (see docs/record-replay.md)."""
+    if not out.parent.is_dir():
+        typer.echo(f"record: {out.parent} is not a folder", err=True)
+        raise typer.Exit(2)
+    bus = _bus(zenoh)
+    recorder = Recorder(out)
+    recording = BusRecording(recorder, bus, world)
+    end = time.monotonic() + duration_s if duration_s > 0 else float("inf")
+    try:
+        while time.monotonic() < end:
+            time.sleep(min(0.5, max(0.0, end - time.monotonic())))
+            recording.describe()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        recording.close()
+        bus.close()
+        recorder.close()
+    table = Table("key", "messages")
+    for key, count in sorted(recorder.written.items()):
+        table.add_row(key, str(count))
+    console.print(table)
+    skipped = sum(recorder.skipped.values())
+    console.print(f"wrote {sum(recorder.written.values())} messages to {out}, skipped {skipped}")
+
+
+@app.command("replay")
+def replay_command(
+    file: Annotated[Path, typer.Argument(help="MCAP recording.")],
+    only: Annotated[
+        str, typer.Option(help="A compose process (vision-mobile) or SERVICE-ROBOT to replay.")
+    ],
+    store_dir: Annotated[
+        Path | None,
+        typer.Option(help="The run's models folder, for a service that reads announced models."),
+    ] = None,
+    compose_file: Annotated[
+        Path, typer.Option("--file", "-f", help="Compose file naming the processes.")
+    ] = DEFAULT_COMPOSE,
+) -> None:
+    """Feed one service its recorded inputs; print per output key whether it said the same.
+
+    Exit 0 when every output is identical, 1 when one differs (see docs/record-replay.md).
+    """
+    try:
+        recording = replay.read(file)
+        target = replay.target(only, compose_file, recording)
+        result = replay.replay(recording, target, store_dir)
+    except ValueError as exc:  # ReplayError, or a recording or name that does not validate
+        typer.echo(f"replay: {exc}", err=True)
+        raise typer.Exit(2) from None
+    print(json.dumps(result))
+    raise typer.Exit(0 if result["identical"] else 1)
 
 
 @app.command()

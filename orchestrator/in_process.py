@@ -8,6 +8,8 @@ zenoh; the sim's wall clock for robots without a brain is the count of rounds.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from services.runtime import MemoryBroker, MemoryBus, Node
 from sim.service import SimService, SimSettings, build_core
 
@@ -22,6 +24,7 @@ class InProcessGraph:
         self.broker = MemoryBroker()
         self.world = sim_settings.world
         self.nodes: list[Node] = []
+        self.builds: dict[str, tuple[str, Callable[[Node], object]]] = {}
         self.rounds = 0
         self.core = build_core(sim_settings, wall_clock_s=lambda: self.rounds * ROUND_S)
         self.sim = SimService(self.node("sim", "all"), self.core)
@@ -32,6 +35,22 @@ class InProcessGraph:
         made.ready()
         self.nodes.append(made)
         return made
+
+    def brain(self, service: str, robot: str, build: Callable[[Node], object]) -> None:
+        """A service built by ``build(node)`` on a new node (and again by :meth:`restart`)."""
+        self.builds[service] = (robot, build)
+        build(self.node(service, robot))
+
+    def kill(self, service: str) -> None:
+        """Stop a service as a crash would: its token and subscriptions go, its state is lost."""
+        node = next(n for n in self.nodes if n.service == service)
+        self.nodes.remove(node)
+        node.close()
+
+    def restart(self, service: str) -> None:
+        """Start a killed service afresh (it reloads what it stored, as a restarted process)."""
+        robot, build = self.builds[service]
+        build(self.node(service, robot))
 
     def pump(self) -> None:
         """One round: the sim ticks once if it may, then every service handles what arrived."""

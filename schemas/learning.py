@@ -23,6 +23,9 @@ class ModuleRequest(Message):
 
     robot: Name
     module: Name
+    trial: int = Field(
+        default=0, ge=0, description="The experimenter's trial (it seeds a random baseline)."
+    )
 
 
 class SelectorDecision(Message):

@@ -36,6 +36,12 @@ class TaskRequest(Message):
     epsilon: float = Field(default=0.0, ge=0.0, le=1.0, description="ε of ε-greedy.")
     max_actions: int = Field(default=0, ge=0, description="Stop after this many (0: never).")
     seed: int = Field(default=0, ge=0)
+    attempt: int = Field(
+        default=0,
+        ge=0,
+        description="0, or how many times the episode was cut (a service restarted) and is "
+        "run again; a repeated episode starts from the robot's state before its first try.",
+    )
 
 
 class TaskReport(Message):
@@ -49,3 +55,4 @@ class TaskReport(Message):
     finished: bool = False
     reason: str = ""
     metrics: dict[str, float] = Field(default_factory=dict)
+    attempt: int = Field(default=0, ge=0, description="The request's attempt this reports on.")

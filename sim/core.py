@@ -259,15 +259,16 @@ class SimCore:
             return [self._status(target, cmd.seq, cmd.primitive, "refused", wrong)]
         r = self.robots[target]
         reason = self.lockstep.busy_reason(target) or r.description.refuse(cmd)
-        if r.queued is not None:
-            reason = f"busy: command {r.queued.seq} waits for the experimenter's release"
         if reason:
             return [self._status(target, cmd.seq, cmd.primitive, "refused", reason)]
+        # A newer command replaces a queued one: its brain has moved on (a new task, or a
+        # brain restarted after the command it had sent was queued).
+        out = self._cancel_queued(r, f"superseded by command {cmd.seq}")
         slot = self.lockstep.slots[target]
         if slot.gated and not slot.released:
             r.queued = cmd
-            return [self._status(target, cmd.seq, cmd.primitive, "queued")]
-        return self._start(r, cmd)
+            return [*out, self._status(target, cmd.seq, cmd.primitive, "queued")]
+        return out + self._start(r, cmd)
 
     def _start(self, r: _Robot, cmd: PrimitiveCommand) -> Outgoing:
         """Run an accepted command now (ending any hold)."""
@@ -299,9 +300,8 @@ class SimCore:
         return self._start(r, queued)
 
     def _cancel_queued(self, r: _Robot, why: str) -> Outgoing:
-        """Drop a queued command (the experimenter moved the robot instead of releasing it)."""
-        slot = self.lockstep.slots[r.name]
-        queued, r.queued, slot.released = r.queued, None, False
+        """Drop a queued command (the robot was moved instead, or a newer command came)."""
+        queued, r.queued = r.queued, None
         if queued is None:
             return []
         return [self._status(r.name, queued.seq, queued.primitive, "refused", f"cancelled: {why}")]
@@ -333,6 +333,7 @@ class SimCore:
                     raise ValueError(f"no robot {f.target!r} (known: {sorted(self.robots)})")
                 r = self.robots[f.target]
                 out += self._interrupt(r, "place_robot") + self._cancel_queued(r, "place_robot")
+                self.lockstep.slots[r.name].released = False
                 r.firmware.stop()
                 r.body.place((f.x_m, f.y_m), f.yaw_rad)
                 r.fallen = False
@@ -340,6 +341,7 @@ class SimCore:
             else:
                 for r in self.robots.values():
                     out += self._interrupt(r, "reset") + self._cancel_queued(r, "reset")
+                    self.lockstep.slots[r.name].released = False
                 self._build()
         except ValueError as exc:
             return [

@@ -149,9 +149,11 @@ def run(
             for name, module in MODULES.items():
                 task = progress.add_task(f"{robot} {name}", total=trials)
                 results[name] = []
-                for placement in placements:
-                    results[name].append(approach_trial(rig, module, placement, max_primitives))
+                for i, placement in enumerate(placements):
+                    trial = approach_trial(rig, module, placement, max_primitives, i)
+                    results[name].append(trial)
                     progress.advance(task)
+        restarts = {"services_gone": rig.restarts.gone, "steps_run_again": rig.restarts.replays}
     ours = results["approach"]
     run_dir.mkdir(parents=True, exist_ok=True)
     som_figure(maps, run_dir / f"som_{robot}.png")
@@ -181,6 +183,7 @@ def run(
         "falls": sum(t.fell for t in ours),
         "samples_used": samples,
         "learn_wall_s": round(learn_wall_s, 1),
+        "restarts": restarts,
         "baselines": {
             "random": rate(results["random"]),
             "proportional": rate(results["proportional"]),

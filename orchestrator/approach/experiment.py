@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from orchestrator.gate import Gate
+from orchestrator.restarts import Restarts
 from schemas import keys
 from schemas.commands import FixtureAck, FixtureAction, PrimitiveStatus, SimFixture
 from schemas.cues import VisionCues
@@ -143,7 +144,7 @@ class Rig:
         height_px: float,
         timeout_s: float = 120.0,
     ) -> None:
-        self.node, self.world, self.robot, self.pump = node, world, robot, pump
+        self.node, self.world, self.robot, self._pump = node, world, robot, pump
         self.timeout_s, self.height_px = timeout_s, height_px
         self.fixtures = node.publisher(keys.fixture(world), SimFixture)
         self.tasks = node.publisher(keys.task(world, robot), TaskRequest)
@@ -167,7 +168,12 @@ class Rig:
         node.subscribe(keys.primitive_status(world, robot), PrimitiveStatus, self._on_status)
         node.subscribe(keys.cues(world, robot), VisionCues, self._on_cues)
         self.gate = Gate(node, self.fixtures, world, robot)
+        self.restarts = Restarts(node, world, self._pump)
         self._gated = False
+
+    def pump(self) -> None:
+        """Let the graph work a little (Interrupted when a service went away meanwhile)."""
+        self.restarts.pump()
 
     # --- eyes ---------------------------------------------------------------------------
     def _on_state(self, state: RefereeState) -> None:
@@ -219,26 +225,49 @@ class Rig:
         self.fixture("place_ball", *in_world(placement.ball_xy_m))
         self.fixture("place_obstacle", *in_world(placement.partner_xy_m), target=PARTNER)
 
-    def task(self, task: Task, episode: int, max_actions: int = 0, seed: int = 0) -> TaskReport:
-        """Ask the learner for a task and wait for its report."""
-        before = len(self.reports)
-        self.tasks.put(
-            TaskRequest(
-                seq=self.tasks.next_seq(),
-                robot=self.robot,
-                task=task,
-                episode=episode,
-                max_actions=max_actions,
-                seed=seed,
-            )
-        )
-        reported = lambda: len(self.reports) > before  # noqa: E731
-        self.gate.run(self.pump, reported, reported, self.timeout_s, f"the learner's {task}")
-        return self.reports[-1]
+    def task(
+        self,
+        task: Task,
+        episode: int,
+        placement: Placement | None = None,
+        max_actions: int = 0,
+        seed: int = 0,
+    ) -> TaskReport:
+        """Place (when given) and ask the learner for a task; its report (the episode is run
+        again from the placement if a restart cuts it)."""
+        tries = [-1]
 
-    def request(self, module: str) -> None:
+        def attempt() -> TaskReport:
+            tries[0] += 1
+            if placement is not None:
+                self.place(placement)
+            self.tasks.put(
+                TaskRequest(
+                    seq=self.tasks.next_seq(),
+                    robot=self.robot,
+                    task=task,
+                    episode=episode,
+                    max_actions=max_actions,
+                    seed=seed,
+                    attempt=tries[0],
+                )
+            )
+            found = lambda: next(  # noqa: E731
+                (r for r in self.reports if r.episode == episode and r.attempt == tries[0]), None
+            )
+            reported = lambda: found() is not None  # noqa: E731
+            self.gate.run(self.pump, reported, reported, self.timeout_s, f"the learner's {task}")
+            report = found()
+            assert report is not None
+            return report
+
+        return self.restarts.run(f"the learner's {task} {episode}", attempt)
+
+    def request(self, module: str, trial: int = 0) -> None:
         self.requests.put(
-            ModuleRequest(seq=self.requests.next_seq(), robot=self.robot, module=module)
+            ModuleRequest(
+                seq=self.requests.next_seq(), robot=self.robot, module=module, trial=trial
+            )
         )
 
 
@@ -250,30 +279,36 @@ def learn(rig: Rig, primitives: int, seed: int, per_episode: int = 8) -> tuple[i
     started = time.monotonic()
     rng = np.random.default_rng(seed)
     for episode, side in enumerate((1.0, -1.0)):
-        rig.place(Placement((KICK_SPOT_X_M, side * FOOT_Y_M), (2.0, 0.0)))
-        rig.task("calibrate", episode)
+        rig.task("calibrate", episode, Placement((KICK_SPOT_X_M, side * FOOT_Y_M), (2.0, 0.0)))
     done, episode = 0, 2
     while done < primitives:
-        rig.place(random_placement(rng, BABBLE_BALL_RANGE_M, BABBLE_BEARING_RAD))
-        report = rig.task("babble", episode, min(per_episode, primitives - done), seed)
+        placement = random_placement(rng, BABBLE_BALL_RANGE_M, BABBLE_BEARING_RAD)
+        report = rig.task("babble", episode, placement, min(per_episode, primitives - done), seed)
         done += report.actions
         episode += 1
-    models_before = len(rig.models)
     rig.task("save", episode, seed=seed)
-    rig.wait(
-        lambda: any(m.model_name == "approach_maps" for m in rig.models[models_before:]),
-        "the approach maps",
-    )
+    rig.wait(lambda: any(m.model_name == "approach_maps" for m in rig.models), "the approach maps")
     maps = next(m for m in reversed(rig.models) if m.model_name == "approach_maps")
     return int(maps.metrics.get("samples", 0)), time.monotonic() - started
 
 
-def approach_trial(rig: Rig, module: str, placement: Placement, max_primitives: int = 30) -> Trial:
-    """One approach: place, request, then judge at the end of every primitive until an end.
+def approach_trial(
+    rig: Rig, module: str, placement: Placement, max_primitives: int = 30, index: int = 0
+) -> Trial:
+    """Trial ``index``: place, request, then judge at the end of every primitive until an end
+    (run again from the placement if a restart cuts it).
 
     The verdict uses the ground truth the sim publishes as each primitive ends; the gate holds
     the next primitive until the verdict is taken.
     """
+    return rig.restarts.run(
+        f"{module} trial {index}",
+        lambda: _trial(rig, module, placement, max_primitives, index),
+    )
+
+
+def _trial(rig: Rig, module: str, placement: Placement, max_primitives: int, index: int) -> Trial:
+    """One try of a trial."""
     trial = Trial(module, placement)
     rig.place(placement)
     falls, decisions, statuses, tracks = (
@@ -316,7 +351,7 @@ def approach_trial(rig: Rig, module: str, placement: Placement, max_primitives: 
             trial.ended = f"{max_primitives} primitives"
         return bool(trial.ended)
 
-    rig.request(module)
+    rig.request(module, index)
     rig.gate.run(rig.pump, judged, lambda: stopped() is not None, rig.timeout_s, "the selector")
     trial.decisions = rig.decisions[first_decision:]
     trial.ball_track_px = [b for b, _ in rig.tracks[tracks:] if b is not None]

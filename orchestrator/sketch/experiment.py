@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from orchestrator.gate import Gate
+from orchestrator.restarts import Restarts
 from orchestrator.sketch.sight import REACT_S, Sample, Sight
 from schemas import keys
 from schemas.commands import FixtureAck, PrimitiveStatus, SimFixture
@@ -86,7 +87,7 @@ class Experimenter:
         layout = load_world(world)
         body = next(r.spec for r in layout.robots if r.name == robot)
         self.sight = Sight.of(spec.load(body), layout)
-        self.pump = pump or (lambda: node.spin_once(0.02))
+        self._pump = pump or (lambda: node.spin_once(0.02))
         self.log = log
         self.poses: dict[str, BodyPose] = {}
         self.sim_s = 0.0
@@ -102,6 +103,7 @@ class Experimenter:
         node.subscribe(keys.fixture_ack(world), FixtureAck, self._on_ack)
         node.subscribe(keys.primitive_status(world, robot), PrimitiveStatus, self._on_status)
         self.gate = Gate(node, self._fixtures, world, robot)
+        self.restarts = Restarts(node, world, self._pump)
         self._gated = False
         self.episode_index = 0
         self.seen: list[Sample] | None = None
@@ -120,6 +122,10 @@ class Experimenter:
     def _on_status(self, status: PrimitiveStatus) -> None:
         self.sim_s = max(self.sim_s, status.stamp_s)
         self.statuses.append((status, self.poses.get(self.robot)))
+
+    def pump(self) -> None:
+        """Let the graph work a little (Interrupted when a service went away meanwhile)."""
+        self.restarts.pump()
 
     def spin_until(self, done: Callable[[], bool], wall_timeout_s: float) -> bool:
         """Run handlers until ``done()``; False on the wall-clock timeout (a stuck service)."""
@@ -146,17 +152,21 @@ class Experimenter:
         if not self.acks[seq].ok:
             raise RuntimeError(f"fixture {action} refused: {self.acks[seq].reason}")
 
-    def request(self, task: Task, **fields: object) -> None:
-        self.episode_index += 1
+    def request(self, task: Task, episode: int | None = None, **fields: object) -> int:
+        """Ask the robot for ``task`` in a new episode (or in ``episode`` again); its number."""
+        if episode is None:
+            self.episode_index += 1
+            episode = self.episode_index
         self._tasks.put(
             TaskRequest(
                 seq=self._tasks.next_seq(),
                 robot=self.robot,
                 task=task,
-                episode=self.episode_index,
+                episode=episode,
                 **fields,  # type: ignore[arg-type]
             )
         )
+        return episode
 
     def place(self, start: Start) -> None:
         """The robot first: placing it ends the action it still runs from the episode before,
@@ -171,24 +181,36 @@ class Experimenter:
             self.fixture("place_obstacle", name, x_m=x, y_m=y, speed_m_s=speed, heading_rad=heading)
 
     # -- stage 1 -------------------------------------------------------------------------------
-    def wander(self, actions: int, seed: int, tick: Callable[[int], None]) -> TaskReport:
-        """Stage 1 in the learner; returns its report once the basis is announced."""
-        self._gate()
-        self.statuses.clear()
-        self.reports.clear()
-        self.request("wander", max_actions=actions, seed=seed)
-        done = lambda: any(r.task == "wander" and r.finished for r in self.reports)  # noqa: E731
-        last = [0]
+    def wander(
+        self, start: Start, actions: int, seed: int, tick: Callable[[int], None]
+    ) -> TaskReport:
+        """Stage 1 in the learner from ``start``; returns its report once the basis is
+        announced (run again from the start if a restart cuts it)."""
+        shown = [0]
 
-        def progress() -> bool:
-            count = sum(1 for s, _ in self.statuses if s.state == "done")
-            if count != last[0]:
-                tick(count - last[0])
-                last[0] = count
-            return done()
+        def attempt(number: int, tries: list[int]) -> TaskReport:
+            tries[0] += 1
+            self.place(start)
+            self.statuses.clear()
+            self.reports.clear()
+            self.request("wander", number, max_actions=actions, seed=seed, attempt=tries[0])
+            done = lambda: any(  # noqa: E731
+                r.task == "wander" and r.finished and r.attempt == tries[0] for r in self.reports
+            )
 
-        self.gate.run(self.pump, progress, done, 600.0, "stage 1")
-        return next(r for r in self.reports if r.task == "wander")
+            def progress() -> bool:
+                count = sum(1 for s, _ in self.statuses if s.state == "done")
+                if count > shown[0]:
+                    tick(count - shown[0])
+                    shown[0] = count
+                return done()
+
+            self.gate.run(self.pump, progress, done, 600.0, "stage 1")
+            return next(r for r in self.reports if r.task == "wander" and r.attempt == tries[0])
+
+        self.episode_index += 1
+        number, tries = self.episode_index, [-1]
+        return self.restarts.run("stage 1", lambda: attempt(number, tries))
 
     def true_motion(self) -> dict[str, tuple[float, float]]:
         """Per primitive, the mean true (yaw rate rad/s, forward speed m/s) while it ran."""
@@ -221,7 +243,37 @@ class Experimenter:
         seed: int = 0,
         stop_on_collision: bool = True,
     ) -> Episode:
-        """One episode from ``start``; ends at touch, collision, robot's own end or timeout."""
+        """One episode from ``start``; ends at touch, collision, robot's own end or timeout
+        (run again from the start if a restart cuts it)."""
+        self.episode_index += 1
+        number, tries = self.episode_index, [-1]
+
+        def attempt() -> Episode:
+            tries[0] += 1
+            return self._episode(
+                task, start, max_sim_s, learn, epsilon, seed, stop_on_collision, number, tries[0]
+            )
+
+        episode = self.restarts.run(f"episode {number}", attempt)
+        if self.log is not None:
+            with self.log.open("a") as handle:
+                summary = {k: v for k, v in asdict(episode).items() if k != "trajectory_xy_m"}
+                handle.write(json.dumps(summary) + "\n")
+        return episode
+
+    def _episode(
+        self,
+        task: Task,
+        start: Start,
+        max_sim_s: float,
+        learn: bool,
+        epsilon: float,
+        seed: int,
+        stop_on_collision: bool,
+        number: int,
+        attempt: int,
+    ) -> Episode:
+        """One try of episode ``number``."""
         self.place(start)
         self.events.clear()
         self.reports.clear()
@@ -229,12 +281,14 @@ class Experimenter:
         t0 = self.sim_s
         seen: list[Sample] = []
         self.seen = seen
-        self.request(task, learn=learn, epsilon=epsilon, seed=seed)
-        number = self.episode_index
+        self.request(task, number, learn=learn, epsilon=epsilon, seed=seed, attempt=attempt)
         wanted = "collision" if task == "track_obstacle" else "target_touch"
         outcome = ["timeout"]
         touched_at = [math.inf]
-        ended = lambda: any(r.finished for r in self.reports)  # noqa: E731
+        mine = lambda: [  # noqa: E731
+            r for r in self.reports if r.finished and r.episode == number and r.attempt == attempt
+        ]
+        ended = lambda: bool(mine())  # noqa: E731
 
         def over() -> bool:
             mine = [e for e in self.events if e.robot == self.robot]
@@ -260,17 +314,16 @@ class Experimenter:
         trajectory = [xy for i, xy in enumerate(trajectory) if i == 0 or xy != trajectory[i - 1]]
         self.request("idle")
         # The robot reports an episode the idle request ended (its decisions by mode).
-        mine = lambda: [r for r in self.reports if r.finished and r.episode == number]  # noqa: E731
         if not self.spin_until(lambda: bool(mine()), 300.0):
             raise TimeoutError(f"the robot did not report episode {number}")
         kinds = {e.kind for e in self.events if e.robot == self.robot}
         contacts = [e for e in self.events if e.robot == self.robot and e.kind == "collision"]
         hits = [e.detail for e in contacts]
         report = next(iter(mine()), None)
-        episode = Episode(
+        return Episode(
             task=task,
             outcome=outcome[0],
-            sim_s=self.sim_s - t0,
+            sim_s=round(self.sim_s - t0, 6),  # sim stamps carry float rounding
             actions=sum(1 for s, _ in self.statuses if s.state == "done"),
             collided="collision" in kinds,
             touched="target_touch" in kinds,
@@ -284,15 +337,14 @@ class Experimenter:
                 else None
             ),
         )
-        if self.log is not None:
-            with self.log.open("a") as handle:
-                summary = {k: v for k, v in asdict(episode).items() if k != "trajectory_xy_m"}
-                handle.write(json.dumps(summary) + "\n")
-        return episode
 
     def save_models(self) -> None:
         """Ask the qlearner to store its Q-tables; wait for its report."""
-        self.reports.clear()
-        self.request("save")
-        if not self.spin_until(lambda: any(r.task == "save" for r in self.reports), 300.0):
-            raise TimeoutError("the qlearner did not save")
+
+        def save() -> None:
+            self.reports.clear()
+            self.request("save")
+            if not self.spin_until(lambda: any(r.task == "save" for r in self.reports), 300.0):
+                raise TimeoutError("the qlearner did not save")
+
+        self.restarts.run("saving the Q-tables", save)

@@ -183,6 +183,8 @@ class SketchResults:
     learn_wall_s: float = 0.0
     wall_s: dict[str, float] = field(default_factory=dict)
     shuttle_m_s: float = SHUTTLE_M_S
+    restarts: dict[str, int] = field(default_factory=dict)
+    """Services that went away during the run, and the steps run again for them."""
 
     def summary(self) -> dict[str, object]:
         """The eval JSON."""
@@ -198,6 +200,7 @@ class SketchResults:
             "shuttle_m_s": self.shuttle_m_s,
             "learn_wall_s": round(self.learn_wall_s, 1),
             "wall_s": {k: round(v, 1) for k, v in self.wall_s.items()},
+            "restarts": self.restarts,
         }
 
 
@@ -283,8 +286,8 @@ def run_sketch(
     """Learn stages 1–3 from scratch, then evaluate pursuit, avoidance and coordination."""
     rng = np.random.default_rng(seed)
     learn_started = time.monotonic()
-    ex.place(Start((-1.0, 0.0), 0.0))
-    ex.wander(budget.wander_actions, seed, progress("stage 1: wander", budget.wander_actions))
+    advance = progress("stage 1: wander", budget.wander_actions)
+    ex.wander(Start((-1.0, 0.0), 0.0), budget.wander_actions, seed, advance)
     basis = store.latest(ex.robot, BASIS_MODEL, MotionBasis.from_bytes)
     if basis is None:
         raise RuntimeError("the learner announced no basis")
@@ -324,6 +327,7 @@ def run_sketch(
     ex.save_models()
     results.learn_wall_s = time.monotonic() - learn_started
     results.evaluation = evaluate(ex, seed, budget, progress, wall_s=results.wall_s)
+    results.restarts = {"services_gone": ex.restarts.gone, "steps_run_again": ex.restarts.replays}
     return results
 
 

@@ -63,11 +63,11 @@ class SketchGraph(InProcessGraph):
         vision = VisionSettings(
             world=WORLD, robot=ROBOT, store_dir=store, **MOBILE_VISION.model_dump()
         )
-        attach(self.node("vision", ROBOT), vision, description)
+        self.brain("vision", ROBOT, lambda node: attach(node, vision, description))
         learner = LearnerSettings(world=WORLD, robot=ROBOT, store_dir=store)
-        MobileLearnerService(self.node("learner", ROBOT), learner, description)
+        self.brain("learner", ROBOT, lambda node: MobileLearnerService(node, learner, description))
         qlearner = QLearnerSettings(world=WORLD, robot=ROBOT, store_dir=store)
-        QLearnerService(self.node("qlearner", ROBOT), qlearner, description)
+        self.brain("qlearner", ROBOT, lambda node: QLearnerService(node, qlearner, description))
         self.orchestrator = self.node("orchestrator", ROBOT)
 
 

@@ -61,11 +61,23 @@ class Dataset:
 
     def __init__(self, path: Path) -> None:
         self.path = path
+        self.episode = 0
         path.parent.mkdir(parents=True, exist_ok=True)
+
+    def begin(self, episode: int) -> None:
+        """Records from now on belong to ``episode``; what an earlier try of it or a later
+        episode recorded is dropped, so an episode run again (a service restarted) leaves the
+        dataset as one uninterrupted try would."""
+        self.episode = episode
+        kept = [r for r in self.records() if r.get("episode", -1) < episode]
+        if len(kept) != len(self.records()):
+            temp = self.path.with_suffix(".tmp")
+            temp.write_text("".join(json.dumps(r) + "\n" for r in kept))
+            os.replace(temp, self.path)
 
     def append(self, record: dict[str, object]) -> None:
         with self.path.open("a") as handle:
-            handle.write(json.dumps(record) + "\n")
+            handle.write(json.dumps({**record, "episode": self.episode}) + "\n")
             handle.flush()
             os.fsync(handle.fileno())
 
@@ -144,6 +156,7 @@ class ApproachBabbler:
         if request.task not in ("babble", "calibrate"):
             return []
         self.request = request
+        self.dataset.begin(request.episode)
         self.rng = np.random.default_rng([request.seed, request.episode])
         return [self._command(LOOK_PRIMITIVE, {})]
 
@@ -247,6 +260,7 @@ class ApproachBabbler:
             actions=self.done,
             finished=finished,
             reason=reason,
+            attempt=request.attempt,
         )
 
     # --- training -----------------------------------------------------------------------

@@ -51,7 +51,7 @@ class MobileLearnerService:
         self.cmd = node.publisher(keys.cmd(world, robot), PrimitiveCommand)
         self.models = node.publisher(keys.models(world, robot), ModelAnnouncement)
         self.report = node.publisher(keys.task_report(world, robot), TaskReport)
-        self.episode = 0
+        self.episode = self.attempt = 0
         node.subscribe(keys.task(world, robot), TaskRequest, self._on_task)
         node.subscribe(keys.primitive_status(world, robot), PrimitiveStatus, self._on_status)
         node.subscribe(keys.cues(world, robot), VisionCues, self._on_cues)
@@ -60,7 +60,7 @@ class MobileLearnerService:
             log.info("learner: basis of K=%d in the store", latest.k)
 
     def _on_task(self, request: TaskRequest) -> None:
-        self.episode = request.episode
+        self.episode, self.attempt = request.episode, request.attempt
         self._emit(self.core.on_task(request))
 
     def _on_status(self, status: PrimitiveStatus) -> None:
@@ -88,17 +88,23 @@ class MobileLearnerService:
                     finished=True,
                     reason=f"basis v{announcement.version} K={out.k}",
                     metrics=metrics,
+                    attempt=self.attempt,
                 )
             )
             log.info("learner: basis v%d, K=%d", announcement.version, out.k)
 
 
+def attach(
+    node: Node, settings: LearnerSettings, description: RobotDescription
+) -> HumanoidLearnerService | MobileLearnerService:
+    """The learner the body's kind calls for, bound to the node."""
+    if description.body_kind == "humanoid":
+        return HumanoidLearnerService(node, settings.world, description, settings.store_dir)
+    return MobileLearnerService(node, settings, description)
+
+
 def main(settings: LearnerSettings) -> None:
     """Wait for the description, then learn what the body's kind calls for."""
     with open_node("learner", settings) as node:
-        description = node.robot_description(settings.description_timeout_s)
-        if description.body_kind == "humanoid":
-            HumanoidLearnerService(node, settings.world, description, settings.store_dir)
-        else:
-            MobileLearnerService(node, settings, description)
+        attach(node, settings, node.robot_description(settings.description_timeout_s))
         node.spin()

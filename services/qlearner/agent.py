@@ -9,6 +9,7 @@ our extension, a small reward for perceived progress towards it (:class:`Shaping
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,6 +57,8 @@ class Output:
 
     command: PrimitiveCommand | None = None
     report: TaskReport | None = None
+    learned: str | None = None
+    """The table a learning episode that just ended changed (to be saved now)."""
 
 
 class SketchAgent:
@@ -96,6 +99,9 @@ class SketchAgent:
         self.taken = 0
         self.reward = 0.0
         self.modes = dict.fromkeys(MODES, 0)
+        self.learned: str | None = None
+        self._before: tuple[int, QTable] | None = None
+        """A learning episode's number and its table as it was before the episode."""
 
     # -- models --------------------------------------------------------------------------------
     def set_basis(self, basis: MotionBasis) -> None:
@@ -118,6 +124,9 @@ class SketchAgent:
         ended = self._finish("ended") if self.request is not None else None
         self.driver.cancel()
         self.request = request if request.task not in ("idle", "save", "wander") else None
+        if request.learn and request.task in TABLES:
+            self._begin_learning(request)
+        learned, self.learned = self.learned, None
         self.rng = np.random.default_rng(request.seed)
         self.target_q.reset()
         self.obstacle_q.reset()
@@ -129,9 +138,19 @@ class SketchAgent:
         if self.guard is not None:
             self.guard.reset()
         if self.request is None:
-            return Output(report=ended)
+            return Output(report=ended, learned=learned)
         first = self.driver.command(self.actions[int(self.rng.integers(25))])
-        return Output(command=first, report=ended)
+        return Output(command=first, report=ended, learned=learned)
+
+    def _begin_learning(self, request: TaskRequest) -> None:
+        """Keep the table as it is before a learning episode; an episode run again (after a
+        restart cut it) starts from that table, as its uninterrupted try did (and the store
+        gets that table back as its newest)."""
+        if self._before is not None and self._before[0] == request.episode:
+            self.tables[request.task] = copy.deepcopy(self._before[1])
+            self.learned = request.task
+        else:
+            self._before = (request.episode, copy.deepcopy(self.tables[request.task]))
 
     def on_status(self, status: PrimitiveStatus) -> Output:
         return self._decide(self.driver.on_status(status))
@@ -186,7 +205,7 @@ class SketchAgent:
                 self.percept_before = percept
                 if touched:
                     self.reward += 1.0
-                    return Output(report=self._finish("touch"))
+                    return self._ended("touch")
             action = self.tables[request.task].choose(
                 states[request.task], request.epsilon, self.rng, coarse_only=not request.learn
             )
@@ -207,8 +226,14 @@ class SketchAgent:
                     action, mode = (action, mode) if safe == action else (safe, "yield")
             self.modes[mode] += 1
         if request.max_actions and self.taken >= request.max_actions:
-            return Output(report=self._finish("max_actions"))
+            return self._ended("max_actions")
         return Output(command=self.driver.command(self.actions[action]))
+
+    def _ended(self, reason: str) -> Output:
+        """The episode ended itself: its report, and the table it learned."""
+        report = self._finish(reason)
+        learned, self.learned = self.learned, None
+        return Output(report=report, learned=learned)
 
     def _finish(self, reason: str) -> TaskReport:
         request = self.request
@@ -224,6 +249,7 @@ class SketchAgent:
             finished=True,
             reason=reason,
             metrics={f"{m}_actions": float(n) for m, n in self.modes.items()},
+            attempt=request.attempt,
         )
 
     def _end_learning(self) -> None:
@@ -231,4 +257,5 @@ class SketchAgent:
         request = self.request
         if request is not None and request.learn and request.task in TABLES:
             self.tables[request.task].replay(self.replay_sweeps)
+            self.learned = request.task
         self.previous = None

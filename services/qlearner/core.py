@@ -483,8 +483,13 @@ class QTable:
         return self.greedy(s, rng, coarse_only)
 
     def to_bytes(self) -> bytes:
+        """The values, counts and recorded transitions (the replay sweeps all of them, so a
+        reloaded table learns on as the one saved would), compressed: most states are never
+        visited, and the table is saved after every learning episode."""
         buffer = io.BytesIO()
-        np.savez(
+        # (s, a, reward, s', terminal) rows; float64 holds the indices exactly
+        rows = np.array(self.transitions, dtype=np.float64).reshape(-1, 5)
+        np.savez_compressed(
             buffer,
             q=self.q,
             visits=self.visits,
@@ -493,6 +498,7 @@ class QTable:
             gamma=self.gamma,
             alpha=self.alpha,
             min_visits=self.min_visits,
+            transitions=rows,
         )
         return buffer.getvalue()
 
@@ -505,6 +511,7 @@ class QTable:
             arrays = {name: data[name] for name in ("q", "visits", "coarse_q", "coarse_visits")}
             gamma, alpha = float(data["gamma"]), float(data["alpha"])
             min_visits = int(data["min_visits"])
+            rows = data["transitions"] if "transitions" in data.files else np.zeros((0, 5))
         q = arrays["q"]
         if q.ndim != 2 or q.shape[1] < 1:
             raise ValueError(f"Q-table q has shape {q.shape}, not states × actions")
@@ -517,6 +524,9 @@ class QTable:
             if array.shape != expected:
                 raise ValueError(f"Q-table {name} has shape {array.shape}, not {expected}")
             setattr(table, name, array)
+        if rows.ndim != 2 or rows.shape[1] != 5:
+            raise ValueError(f"Q-table transitions have shape {rows.shape}, not N × 5")
+        table.transitions = [(int(s), int(a), float(r), int(n), bool(t)) for s, a, r, n, t in rows]
         return table
 
 

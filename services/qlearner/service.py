@@ -83,13 +83,8 @@ class QLearnerService:
     def _on_task(self, request: TaskRequest) -> None:
         self._emit(self.agent.on_task(request))
         if request.task == "save":
-            for task, table in self.agent.tables.items():
-                visited = float((table.visits.sum(axis=1) > 0).sum())
-                self.models.put(
-                    self.store.save(
-                        self.robot, q_model(task), table.to_bytes(), metrics={"states": visited}
-                    )
-                )
+            for task in self.agent.tables:
+                self._save(task)
             self.report.put(
                 TaskReport(
                     robot=self.robot,
@@ -98,6 +93,7 @@ class QLearnerService:
                     actions=0,
                     finished=True,
                     reason="saved",
+                    attempt=request.attempt,
                 )
             )
 
@@ -108,10 +104,24 @@ class QLearnerService:
         self._emit(self.agent.on_cues(cues))
 
     def _emit(self, out: Output) -> None:
+        """A learned table is saved before the episode's report goes out, so a qlearner killed
+        after it loses nothing (a restart reloads it) and one killed before loses one episode,
+        which the experimenter runs again."""
+        if out.learned is not None:
+            self._save(out.learned)
         if out.command is not None:
             self.cmd.put(out.command)
         if out.report is not None:
             self.report.put(out.report)
+
+    def _save(self, task: str) -> None:
+        table = self.agent.tables[task]
+        visited = float((table.visits.sum(axis=1) > 0).sum())
+        self.models.put(
+            self.store.save(
+                self.robot, q_model(task), table.to_bytes(), metrics={"states": visited}
+            )
+        )
 
 
 def main(settings: QLearnerSettings) -> None:

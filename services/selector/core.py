@@ -221,6 +221,7 @@ class ApproachSelector:
         if request.module not in APPROACH_MODULES:
             return []
         self.module = request.module
+        self.rng = np.random.default_rng([self.config.seed, request.trial])
         if self.config.look_first or cues is None:
             return [self.driver.command(LOOK_PRIMITIVE, {"duration": self.config.look_s})]
         return self.decide(cues)

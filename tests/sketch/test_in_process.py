@@ -18,8 +18,7 @@ def _wander(run_dir: Path, seed: int) -> MotionBasis:
     graph = SketchGraph(run_dir, seed)
     try:
         ex = Experimenter(graph.orchestrator, WORLD, ROBOT, pump=graph.pump)
-        ex.place(Start((-1.0, 0.0), 0.0))
-        report = ex.wander(50, seed, lambda _: None)
+        report = ex.wander(Start((-1.0, 0.0), 0.0), 50, seed, lambda _: None)
         assert report.finished and report.metrics["K"] >= 1
     finally:
         graph.close()

@@ -22,8 +22,7 @@ def test_short_pursuit_reaches_the_target(tmp_path: Path) -> None:
     rng = np.random.default_rng(1)
     with graph(DEFAULT_COMPOSE, tmp_path, seed=1) as node:
         ex = Experimenter(node, WORLD, ROBOT)
-        ex.place(Start((-1.0, 0.0), 0.0))
-        report = ex.wander(100, 1, lambda _: None)
+        report = ex.wander(Start((-1.0, 0.0), 0.0), 100, 1, lambda _: None)
         assert report.finished and report.metrics["K"] >= 1
         episodes = [
             ex.episode("pursue", pursuit_start(rng, 0.0), 20.0, learn=True, epsilon=0.3)
