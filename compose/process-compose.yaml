@@ -13,7 +13,7 @@ processes:
     command: visuomotor router
     readiness_probe:
       exec:
-        command: visuomotor probe router
+        command: python -m orchestrator.probe router
       initial_delay_seconds: 0
       period_seconds: 1
       timeout_seconds: 5
@@ -34,7 +34,7 @@ processes:
         condition: process_healthy
     readiness_probe:
       exec:
-        command: visuomotor probe alive sim all --world sketch
+        command: python -m orchestrator.probe alive sim all --world sketch
       period_seconds: 1
       timeout_seconds: 5
   vision-mobile:
@@ -49,7 +49,7 @@ processes:
         condition: process_healthy
     readiness_probe:
       exec:
-        command: visuomotor probe alive vision mobile --world sketch
+        command: python -m orchestrator.probe alive vision mobile --world sketch
       period_seconds: 1
       timeout_seconds: 5
   learner-mobile:
@@ -64,7 +64,7 @@ processes:
         condition: process_healthy
     readiness_probe:
       exec:
-        command: visuomotor probe alive learner mobile --world sketch
+        command: python -m orchestrator.probe alive learner mobile --world sketch
       period_seconds: 1
       timeout_seconds: 5
   qlearner-mobile:
@@ -79,7 +79,7 @@ processes:
         condition: process_healthy
     readiness_probe:
       exec:
-        command: visuomotor probe alive qlearner mobile --world sketch
+        command: python -m orchestrator.probe alive qlearner mobile --world sketch
       period_seconds: 1
       timeout_seconds: 5
   # --- the approach (seed 000 §3.1): one humanoid and a post for the partner on world "pass" --
@@ -95,7 +95,7 @@ processes:
         condition: process_healthy
     readiness_probe:
       exec:
-        command: visuomotor probe alive sim all --world pass
+        command: python -m orchestrator.probe alive sim all --world pass
       period_seconds: 1
       timeout_seconds: 5
   vision-approach:

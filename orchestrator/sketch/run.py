@@ -59,7 +59,7 @@ class SketchGraph(InProcessGraph):
     def __init__(self, run_dir: Path, seed: int) -> None:
         super().__init__(SimSettings(world=WORLD, layout="sketch", seed=seed))
         description = self.core.description(ROBOT)
-        store = run_dir / "models"
+        store = self.store_dir = run_dir / "models"
         vision = VisionSettings(
             world=WORLD, robot=ROBOT, store_dir=store, **MOBILE_VISION.model_dump()
         )
