@@ -31,6 +31,10 @@ from services.runtime import Node
 from sim import spec
 from sim.world import load_world
 
+SLACK_S = 1e-6
+"""Slack on comparisons of sim-time spans: a span of whole actions (10 × 0.3 s) computed from
+two stamps lands a rounding error either side of its value, by how long the sim had run
+before (a run with restarts starts its episodes later)."""
 #: Where obstacles wait when a phase does not use them (corners of the 5 m field).
 PARKED = {"box": (-2.25, -2.25), "shuttle": (-2.25, 2.25)}
 
@@ -297,12 +301,12 @@ class Experimenter:
                 # it the rest of the action and one more before the episode is called.
                 touched_at[0] = min(touched_at[0], self.sim_s)
                 outcome[0] = "touch"
-                return not learn or ended() or self.sim_s - touched_at[0] > 0.7
+                return not learn or ended() or self.sim_s - touched_at[0] > 0.7 + SLACK_S
             elif stop_on_collision and any(e.kind == "collision" for e in mine):
                 outcome[0] = "collision"
             elif ended():
                 outcome[0] = "robot_end"
-            elif self.sim_s - t0 >= max_sim_s:
+            elif self.sim_s - t0 >= max_sim_s - SLACK_S:
                 outcome[0] = "timeout"
             else:
                 return False

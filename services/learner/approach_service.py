@@ -78,6 +78,8 @@ class HumanoidLearnerService:
         node.subscribe(keys.task(world, robot), TaskRequest, self._on_task)
         node.subscribe(keys.primitive_status(world, robot), PrimitiveStatus, self._on_status)
         node.subscribe(keys.cues(world, robot), VisionCues, self._on_cues)
+        driver = self.core.driver
+        node.after_error = driver.resumer(lambda: self.core.request is not None, self.cmd.put)
         self.announced: dict[str, ModelAnnouncement] = {}
         validators = {
             STATIC_FLOW_MODEL: static_flow_from_bytes,

@@ -55,6 +55,8 @@ class MobileLearnerService:
         node.subscribe(keys.task(world, robot), TaskRequest, self._on_task)
         node.subscribe(keys.primitive_status(world, robot), PrimitiveStatus, self._on_status)
         node.subscribe(keys.cues(world, robot), VisionCues, self._on_cues)
+        driver = self.core.driver
+        node.after_error = driver.resumer(lambda: self.core.request is not None, self.cmd.put)
         latest = self.store.latest(robot, BASIS_MODEL, MotionBasis.from_bytes)
         if latest is not None:
             log.info("learner: basis of K=%d in the store", latest.k)

@@ -60,6 +60,8 @@ class QLearnerService:
         node.subscribe(keys.task(world, robot), TaskRequest, self._on_task)
         node.subscribe(keys.primitive_status(world, robot), PrimitiveStatus, self._on_status)
         node.subscribe(keys.cues(world, robot), VisionCues, self._on_cues)
+        driver = self.agent.driver
+        node.after_error = driver.resumer(lambda: self.agent.request is not None, self.cmd.put)
 
     def _reload(self) -> None:
         basis = self.store.latest(self.robot, BASIS_MODEL, MotionBasis.from_bytes)

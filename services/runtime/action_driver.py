@@ -7,6 +7,7 @@ driver waits for both (a refused or stopped command ends without cues).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from schemas.commands import PrimitiveCommand, PrimitiveStatus
@@ -28,6 +29,7 @@ class ActionDriver:
     def __init__(self, robot: str) -> None:
         self.robot = robot
         self._seq = 0
+        self.last: PrimitiveCommand | None = None
         self.pending: PrimitiveCommand | None = None
         self._status: PrimitiveStatus | None = None
         self._cues: VisionCues | None = None
@@ -35,11 +37,24 @@ class ActionDriver:
     def command(self, primitive: str, params: dict[str, float] | None = None) -> PrimitiveCommand:
         """The next command to publish; it becomes the outstanding one."""
         self._seq += 1
-        self.pending = PrimitiveCommand(
+        self.pending = self.last = PrimitiveCommand(
             seq=self._seq, robot=self.robot, primitive=primitive, params=params or {}
         )
         self._status = self._cues = None
         return self.pending
+
+    def resumer(
+        self, active: Callable[[], bool], send: Callable[[PrimitiveCommand], None]
+    ) -> Callable[[], None]:
+        """What a brain does after a handler failed (``Node.after_error``): while its task is
+        ``active`` and no command is outstanding, it sends its last command again, so one bad
+        message never leaves the robot waiting for a command that will not come."""
+
+        def resume() -> None:
+            if active() and self.pending is None and self.last is not None:
+                send(self.command(self.last.primitive, dict(self.last.params)))
+
+        return resume
 
     def cancel(self) -> None:
         """Stop waiting (the task changed)."""

@@ -128,6 +128,8 @@ class Node:
         self.stop_event = threading.Event()
         self._inbox = _Inbox(backlog, self.stop_event)
         self._token: object | None = None
+        self.after_error: Callable[[], None] | None = None
+        """Called after a handler raised (a brain sends its next command from it)."""
         self.serve(keys.health(world, service, robot), self.health)
 
     # -- receiving -------------------------------------------------------------------------
@@ -180,6 +182,8 @@ class Node:
             self.handler_errors += 1
             self._note_error(type(message).__name__, type(exc).__name__, repr(exc))
             log.debug("handler failed", exc_info=True)
+            if self.after_error is not None:
+                self.after_error()
         return True
 
     def drain(self) -> int:

@@ -54,6 +54,8 @@ class SelectorService:
         node.subscribe(keys.primitive_status(world, robot), PrimitiveStatus, self._on_status)
         node.subscribe(keys.cues(world, robot), VisionCues, self._on_cues)
         node.subscribe(keys.models(world, robot), ModelAnnouncement, self._on_model)
+        driver = self.core.driver
+        node.after_error = driver.resumer(lambda: self.core.module is not None, self.cmd.put)
         stored = self.store.latest_announcement(robot, MAPS_MODEL, ApproachMaps.from_bytes)
         if stored is not None:
             self._on_model(stored)
