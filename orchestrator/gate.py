@@ -16,8 +16,14 @@ import time
 from collections.abc import Callable
 
 from schemas import keys
-from schemas.commands import PrimitiveStatus, SimFixture
+from schemas.commands import FixtureAck, PrimitiveStatus, SimFixture
 from services.runtime import Node, Publisher
+
+RESEND_S = 10.0
+"""Wall seconds after which an unanswered fixture or first request of a step is sent again:
+right after the router came back, a service's token can be seen before its subscriptions,
+and a message sent then is lost. Sending again is safe: until the experimenter releases the
+first command of a step, nothing in the world has moved, and brains ignore a repeated request."""
 
 
 class GateTimeout(TimeoutError):
@@ -29,9 +35,30 @@ class Gate:
 
     def __init__(self, node: Node, fixtures: Publisher[SimFixture], world: str, robot: str):
         self.fixtures, self.robot = fixtures, robot
+        self.acks: dict[int, FixtureAck] = {}
         self.held: PrimitiveStatus | None = None
         """The command waiting for a release, if any."""
         node.subscribe(keys.primitive_status(world, robot), PrimitiveStatus, self._on_status)
+        node.subscribe(keys.fixture_ack(world), FixtureAck, self._on_ack)
+
+    def _on_ack(self, ack: FixtureAck) -> None:
+        self.acks[ack.fixture_seq] = ack
+
+    def apply(
+        self, fixture: SimFixture, pump: Callable[[], object], wall_timeout_s: float = 120.0
+    ) -> FixtureAck:
+        """Put a fixture and pump until the sim acknowledges it (sent again while it does not)."""
+        end = resend = time.monotonic()
+        end += wall_timeout_s
+        while fixture.seq not in self.acks:
+            now = time.monotonic()
+            if now > end:
+                raise GateTimeout(f"the sim did not acknowledge the {fixture.action} fixture")
+            if now >= resend:
+                self.fixtures.put(fixture)
+                resend = now + RESEND_S
+            pump()
+        return self.acks.pop(fixture.seq)
 
     def _on_status(self, status: PrimitiveStatus) -> None:
         if status.state == "queued":
@@ -53,19 +80,28 @@ class Gate:
         resting: Callable[[], bool],
         wall_timeout_s: float,
         what: str,
+        resend: Callable[[], None] | None = None,
     ) -> None:
         """Pump until ``over()`` holds at a decision point, releasing every command before.
 
         A decision point is a held command, or a brain ``resting`` (it said it is done and
         sends no command). ``over`` is asked only there, so it sees one fixed state.
+        ``resend`` puts the step's request again while no command of it has come.
         """
         end = time.monotonic() + wall_timeout_s
+        again = time.monotonic() + RESEND_S
+        started = False
         while True:
             if self.held is not None or resting():
+                started = True
                 if over():
                     return
                 if self.held is not None:
                     self.release()
-            if time.monotonic() > end:
+            now = time.monotonic()
+            if now > end:
                 raise GateTimeout(f"timed out waiting for {what}")
+            if resend is not None and not started and now > again:
+                resend()
+                again = now + RESEND_S
             pump()

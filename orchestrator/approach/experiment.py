@@ -25,7 +25,7 @@ import numpy as np
 from orchestrator.gate import Gate
 from orchestrator.restarts import Restarts
 from schemas import keys
-from schemas.commands import FixtureAck, FixtureAction, PrimitiveStatus, SimFixture
+from schemas.commands import FixtureAction, PrimitiveStatus, SimFixture
 from schemas.cues import VisionCues
 from schemas.learning import ModelAnnouncement, ModuleRequest, SelectorDecision
 from schemas.referee import BodyPose, RefereeEvent, RefereeState
@@ -150,7 +150,6 @@ class Rig:
         self.tasks = node.publisher(keys.task(world, robot), TaskRequest)
         self.requests = node.publisher(keys.module_request(world, robot), ModuleRequest)
         self.poses: dict[str, BodyPose] = {}
-        self.acks: dict[int, FixtureAck] = {}
         self.reports: list[TaskReport] = []
         self.models: list[ModelAnnouncement] = []
         self.decisions: list[SelectorDecision] = []
@@ -161,7 +160,6 @@ class Rig:
         """Where the robot sees its own knees (its maps'), left out of the receiver track."""
         node.subscribe(keys.referee_state(world), RefereeState, self._on_state)
         node.subscribe(keys.referee_event(world), RefereeEvent, self._on_event)
-        node.subscribe(keys.fixture_ack(world), FixtureAck, self._on_ack)
         node.subscribe(keys.task_report(world, robot), TaskReport, self.reports.append)
         node.subscribe(keys.models(world, robot), ModelAnnouncement, self.models.append)
         node.subscribe(keys.decision(world, robot), SelectorDecision, self.decisions.append)
@@ -178,9 +176,6 @@ class Rig:
     # --- eyes ---------------------------------------------------------------------------
     def _on_state(self, state: RefereeState) -> None:
         self.poses = {b.name: b for b in state.bodies}
-
-    def _on_ack(self, ack: FixtureAck) -> None:
-        self.acks[ack.fixture_seq] = ack
 
     def _on_event(self, event: RefereeEvent) -> None:
         if event.kind == "fall" and event.robot == self.robot:
@@ -211,10 +206,9 @@ class Rig:
         message = SimFixture(
             seq=self.fixtures.next_seq(), action=action, target=target, x_m=x_m, y_m=y_m
         )
-        self.fixtures.put(message)
-        self.wait(lambda: message.seq in self.acks, f"the {action} fixture")
-        if not self.acks[message.seq].ok:
-            raise ExperimentError(f"{action} refused: {self.acks[message.seq].reason}")
+        ack = self.gate.apply(message, self.pump, self.timeout_s)
+        if not ack.ok:
+            raise ExperimentError(f"{action} refused: {ack.reason}")
 
     def place(self, placement: Placement) -> None:
         """The robot at HOME facing +x, then the ball and the partner (its commands gated)."""
@@ -241,22 +235,24 @@ class Rig:
             tries[0] += 1
             if placement is not None:
                 self.place(placement)
-            self.tasks.put(
-                TaskRequest(
-                    seq=self.tasks.next_seq(),
-                    robot=self.robot,
-                    task=task,
-                    episode=episode,
-                    max_actions=max_actions,
-                    seed=seed,
-                    attempt=tries[0],
-                )
+            request = TaskRequest(
+                robot=self.robot,
+                task=task,
+                episode=episode,
+                max_actions=max_actions,
+                seed=seed,
+                attempt=tries[0],
             )
+            ask = lambda: self.tasks.put(  # noqa: E731
+                request.model_copy(update={"seq": self.tasks.next_seq()})
+            )
+            ask()
             found = lambda: next(  # noqa: E731
                 (r for r in self.reports if r.episode == episode and r.attempt == tries[0]), None
             )
             reported = lambda: found() is not None  # noqa: E731
-            self.gate.run(self.pump, reported, reported, self.timeout_s, f"the learner's {task}")
+            what = f"the learner's {task}"
+            self.gate.run(self.pump, reported, reported, self.timeout_s, what, ask)
             report = found()
             assert report is not None
             return report
@@ -351,8 +347,11 @@ def _trial(rig: Rig, module: str, placement: Placement, max_primitives: int, ind
             trial.ended = f"{max_primitives} primitives"
         return bool(trial.ended)
 
-    rig.request(module, index)
-    rig.gate.run(rig.pump, judged, lambda: stopped() is not None, rig.timeout_s, "the selector")
+    ask = lambda: rig.request(module, index)  # noqa: E731
+    ask()
+    rig.gate.run(
+        rig.pump, judged, lambda: stopped() is not None, rig.timeout_s, "the selector", ask
+    )
     trial.decisions = rig.decisions[first_decision:]
     trial.ball_track_px = [b for b, _ in rig.tracks[tracks:] if b is not None]
     trial.receiver_track_px = [r for _, r in rig.tracks[tracks:] if r is not None]

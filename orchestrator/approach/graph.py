@@ -28,17 +28,15 @@ class ApproachGraph(InProcessGraph):
             SimSettings(world=WORLD, layout=LAYOUT, robots=[f"{robot}={robot}"], seed=seed)
         )
         description = self.core.description(robot)
-        attach(
-            self.node("vision", robot),
-            VisionSettings(world=WORLD, robot=robot, store_dir=store_dir),
-            description,
+        vision = VisionSettings(world=WORLD, robot=robot, store_dir=store_dir)
+        self.brain("vision", robot, lambda node: attach(node, vision, description))
+        self.brain(
+            "learner",
+            robot,
+            lambda node: HumanoidLearnerService(node, WORLD, description, store_dir),
         )
-        HumanoidLearnerService(self.node("learner", robot), WORLD, description, store_dir)
-        SelectorService(
-            self.node("selector", robot),
-            SelectorSettings(world=WORLD, robot=robot, store_dir=store_dir),
-            description,
-        )
+        selector = SelectorSettings(world=WORLD, robot=robot, store_dir=store_dir)
+        self.brain("selector", robot, lambda node: SelectorService(node, selector, description))
         self.orchestrator = self.node("orchestrator", robot)
 
 

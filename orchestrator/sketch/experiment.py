@@ -24,7 +24,7 @@ from orchestrator.gate import Gate
 from orchestrator.restarts import Restarts
 from orchestrator.sketch.sight import REACT_S, Sample, Sight
 from schemas import keys
-from schemas.commands import FixtureAck, PrimitiveStatus, SimFixture
+from schemas.commands import PrimitiveStatus, SimFixture
 from schemas.referee import BodyPose, RefereeEvent, RefereeState
 from schemas.tasks import Task, TaskReport, TaskRequest
 from services.runtime import Node
@@ -97,14 +97,12 @@ class Experimenter:
         self.sim_s = 0.0
         self.events: list[RefereeEvent] = []
         self.reports: list[TaskReport] = []
-        self.acks: dict[int, FixtureAck] = {}
         self.statuses: list[tuple[PrimitiveStatus, BodyPose | None]] = []
         self._fixtures = node.publisher(keys.fixture(world), SimFixture)
         self._tasks = node.publisher(keys.task(world, robot), TaskRequest)
         node.subscribe(keys.referee_state(world), RefereeState, self._on_state)
         node.subscribe(keys.referee_event(world), RefereeEvent, self.events.append)
         node.subscribe(keys.task_report(world, robot), TaskReport, self.reports.append)
-        node.subscribe(keys.fixture_ack(world), FixtureAck, self._on_ack)
         node.subscribe(keys.primitive_status(world, robot), PrimitiveStatus, self._on_status)
         self.gate = Gate(node, self._fixtures, world, robot)
         self.restarts = Restarts(node, world, self._pump)
@@ -119,9 +117,6 @@ class Experimenter:
         self.sim_s = max(self.sim_s, state.stamp_s)
         if self.seen is not None:
             self.seen.append((self.sim_s, self.poses))
-
-    def _on_ack(self, ack: FixtureAck) -> None:
-        self.acks[ack.fixture_seq] = ack
 
     def _on_status(self, status: PrimitiveStatus) -> None:
         self.sim_s = max(self.sim_s, status.stamp_s)
@@ -150,11 +145,10 @@ class Experimenter:
     def fixture(self, action: str, target: str = "", **values: float) -> None:
         """Apply a fixture and wait for the sim's ack."""
         seq = self._fixtures.next_seq()
-        self._fixtures.put(SimFixture(seq=seq, action=action, target=target, **values))  # type: ignore[arg-type]
-        if not self.spin_until(lambda: seq in self.acks, 30.0):
-            raise TimeoutError(f"the sim did not acknowledge fixture {action}")
-        if not self.acks[seq].ok:
-            raise RuntimeError(f"fixture {action} refused: {self.acks[seq].reason}")
+        fixture = SimFixture(seq=seq, action=action, target=target, **values)  # type: ignore[arg-type]
+        ack = self.gate.apply(fixture, self.pump)
+        if not ack.ok:
+            raise RuntimeError(f"fixture {action} refused: {ack.reason}")
 
     def request(self, task: Task, episode: int | None = None, **fields: object) -> int:
         """Ask the robot for ``task`` in a new episode (or in ``episode`` again); its number."""
@@ -197,7 +191,10 @@ class Experimenter:
             self.place(start)
             self.statuses.clear()
             self.reports.clear()
-            self.request("wander", number, max_actions=actions, seed=seed, attempt=tries[0])
+            ask = lambda: self.request(  # noqa: E731
+                "wander", number, max_actions=actions, seed=seed, attempt=tries[0]
+            )
+            ask()
             done = lambda: any(  # noqa: E731
                 r.task == "wander" and r.finished and r.attempt == tries[0] for r in self.reports
             )
@@ -209,7 +206,7 @@ class Experimenter:
                     shown[0] = count
                 return done()
 
-            self.gate.run(self.pump, progress, done, 600.0, "stage 1")
+            self.gate.run(self.pump, progress, done, 600.0, "stage 1", ask)
             return next(r for r in self.reports if r.task == "wander" and r.attempt == tries[0])
 
         self.episode_index += 1
@@ -285,7 +282,10 @@ class Experimenter:
         t0 = self.sim_s
         seen: list[Sample] = []
         self.seen = seen
-        self.request(task, number, learn=learn, epsilon=epsilon, seed=seed, attempt=attempt)
+        ask = lambda: self.request(  # noqa: E731
+            task, number, learn=learn, epsilon=epsilon, seed=seed, attempt=attempt
+        )
+        ask()
         wanted = "collision" if task == "track_obstacle" else "target_touch"
         outcome = ["timeout"]
         touched_at = [math.inf]
@@ -312,7 +312,7 @@ class Experimenter:
                 return False
             return True
 
-        self.gate.run(self.pump, over, ended, 300.0, f"the episode of {task}")
+        self.gate.run(self.pump, over, ended, 300.0, f"the episode of {task}", ask)
         self.seen = None
         trajectory = [(p.x_m, p.y_m) for _, poses in seen if (p := poses.get(self.robot))]
         trajectory = [xy for i, xy in enumerate(trajectory) if i == 0 or xy != trajectory[i - 1]]

@@ -24,6 +24,7 @@ from services.learner.approach_maps import ApproachMaps
 from services.learner.babbling import ApproachBabbler, Dataset, Out, Trained
 from services.runtime import Node
 from services.runtime.model_store import ModelStore
+from services.runtime.repeats import Repeats
 
 log = logging.getLogger("visuomotor.learner")
 
@@ -70,6 +71,7 @@ class HumanoidLearnerService:
         robot = description.robot
         self.robot = robot
         self.store = ModelStore(store_dir)
+        self.repeats = Repeats()
         dataset = Dataset(dataset_path(store_dir, robot))
         self.core = ApproachBabbler(description, dataset, train_steps=train_steps)
         self.cmd = node.publisher(keys.cmd(world, robot), PrimitiveCommand)
@@ -96,6 +98,8 @@ class HumanoidLearnerService:
         log.info("learner: %s v%d", announcement.model_name, announcement.version)
 
     def _on_task(self, request: TaskRequest) -> None:
+        if not self.repeats.fresh(request.task, request.episode, request.attempt):
+            return
         self._emit(self.core.on_task(request), request.stamp_s)
 
     def _on_status(self, status: PrimitiveStatus) -> None:

@@ -25,6 +25,7 @@ from services.learner.mobile import WanderLearner
 from services.learner.motion_basis import MotionBasis
 from services.runtime import BrainSettings, Node, open_node
 from services.runtime.model_store import ModelStore
+from services.runtime.repeats import Repeats
 
 log = logging.getLogger("visuomotor.learner")
 
@@ -47,6 +48,7 @@ class MobileLearnerService:
         world, robot = settings.world, settings.robot
         self.core = WanderLearner(description)
         self.store = ModelStore(settings.store_dir)
+        self.repeats = Repeats()
         self.robot = robot
         self.cmd = node.publisher(keys.cmd(world, robot), PrimitiveCommand)
         self.models = node.publisher(keys.models(world, robot), ModelAnnouncement)
@@ -62,6 +64,8 @@ class MobileLearnerService:
             log.info("learner: basis of K=%d in the store", latest.k)
 
     def _on_task(self, request: TaskRequest) -> None:
+        if not self.repeats.fresh(request.task, request.episode, request.attempt):
+            return
         self.episode, self.attempt = request.episode, request.attempt
         self._emit(self.core.on_task(request))
 

@@ -26,6 +26,7 @@ from services.qlearner.agent import TABLES, Output, SketchAgent
 from services.qlearner.core import QTable
 from services.runtime import BrainSettings, Node, open_node
 from services.runtime.model_store import ModelStore
+from services.runtime.repeats import Repeats
 
 log = logging.getLogger("visuomotor.qlearner")
 
@@ -52,6 +53,7 @@ class QLearnerService:
         self.robot = robot
         self.agent = SketchAgent(description, replay_sweeps=settings.replay_sweeps)
         self.store = ModelStore(settings.store_dir)
+        self.repeats = Repeats()
         self.cmd = node.publisher(keys.cmd(world, robot), PrimitiveCommand)
         self.report = node.publisher(keys.task_report(world, robot), TaskReport)
         self.models = node.publisher(keys.models(world, robot), ModelAnnouncement)
@@ -83,6 +85,8 @@ class QLearnerService:
             log.info("qlearner: basis v%d", announcement.version)
 
     def _on_task(self, request: TaskRequest) -> None:
+        if not self.repeats.fresh(request.task, request.episode, request.attempt):
+            return
         self._emit(self.agent.on_task(request))
         if request.task == "save":
             for task in self.agent.tables:

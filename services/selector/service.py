@@ -24,6 +24,7 @@ from services.learner.approach_maps import ApproachMaps
 from services.learner.approach_service import MAPS_MODEL
 from services.runtime import BrainSettings, Node, open_node
 from services.runtime.model_store import ModelStore
+from services.runtime.repeats import Repeats
 from services.selector.core import ApproachSelector, Out, SelectorConfig
 
 log = logging.getLogger("visuomotor.selector")
@@ -46,6 +47,7 @@ class SelectorService:
             description, SelectorConfig.model_validate(settings, from_attributes=True)
         )
         self.store = ModelStore(settings.store_dir)
+        self.repeats = Repeats()
         self.latest_cues: VisionCues | None = None
         self.maps_version = 0
         self.cmd = node.publisher(keys.cmd(world, robot), PrimitiveCommand)
@@ -68,6 +70,8 @@ class SelectorService:
         log.info("selector: approach maps v%d", announcement.version)
 
     def _on_request(self, request: ModuleRequest) -> None:
+        if not self.repeats.fresh(request.module, request.trial):
+            return
         self._emit(self.core.on_request(request, self.latest_cues))
 
     def _on_status(self, status: PrimitiveStatus) -> None:
