@@ -67,18 +67,17 @@ class Killer(threading.Thread):
         self.rng = random.Random(1)
 
     def run(self) -> None:
-        self.stop.wait(15.0)  # the graph comes up first
-        for target in self.plan:
-            if self.stop.wait(self.period_s):
-                return
-            endpoint = os.environ.get("VM_ZENOH_ENDPOINT", "")
-            running = _processes(endpoint)
-            name = target or self.rng.choice(self.brains)
-            pids = running.get(name, [])
-            if not pids:
-                continue
-            os.kill(max(pids), signal.SIGKILL)
-            self.done.append(name)
+        """Each kill once its process is up (a busy machine starts services slowly)."""
+        plan = list(self.plan)
+        name = ""
+        while plan and not self.stop.wait(self.period_s):
+            name = name or plan[0] or self.rng.choice(self.brains)
+            pids = _processes(os.environ.get("VM_ZENOH_ENDPOINT", "")).get(name, [])
+            if pids:
+                os.kill(max(pids), signal.SIGKILL)
+                self.done.append(name)
+                plan.pop(0)
+                name = ""
 
 
 def models_lost(run_dir: Path) -> int:
