@@ -37,8 +37,8 @@ from orchestrator.approach.experiment import (
 from orchestrator.approach.graph import WORLD, in_process
 from orchestrator.zenoh_graph import DEFAULT_COMPOSE, zenoh_graph
 from schemas.commands import CameraInfo
-from services.learner.approach_maps import ApproachMaps
-from services.learner.approach_service import MAPS_MODEL
+from services.models.approach_maps import ApproachMaps
+from services.models.names import MAPS_MODEL
 from services.runtime.model_store import ModelStore
 
 MODULES = {

@@ -30,8 +30,8 @@ from schemas.cues import VisionCues
 from schemas.learning import ModelAnnouncement, ModuleRequest, SelectorDecision
 from schemas.referee import BodyPose, RefereeEvent, RefereeState
 from schemas.tasks import Task, TaskReport, TaskRequest
-from services.learner.approach_maps import ball_px, receiver_px
 from services.learner.babbling import RECEIVER_LABELS
+from services.models.approach_maps import ball_px, receiver_px
 from services.runtime import Node
 
 HOME = (-2.5, 0.0)

@@ -22,7 +22,7 @@ from schemas.commands import PrimitiveCommand, PrimitiveStatus, SimFixture
 from schemas.cues import VisionCues
 from schemas.referee import RefereeEvent
 from schemas.sensors import CameraImage
-from services.learner.motion_basis import MotionBasis
+from services.models.motion_basis import MotionBasis
 from services.qlearner.core import (
     Percept,
     PerceptConfig,

@@ -20,8 +20,8 @@ import numpy as np
 
 from orchestrator.sketch.experiment import Episode, Experimenter, Start
 from schemas.tasks import Task
-from services.learner.motion_basis import MotionBasis
-from services.learner.service import BASIS_MODEL
+from services.models.motion_basis import MotionBasis
+from services.models.names import BASIS_MODEL
 from services.runtime.model_store import ModelStore
 from sim.world import load_world
 

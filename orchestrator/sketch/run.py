@@ -30,8 +30,9 @@ from orchestrator.sketch.phases import (
     run_sketch,
 )
 from orchestrator.zenoh_graph import zenoh_graph
-from services.learner.motion_basis import MotionBasis
-from services.learner.service import BASIS_MODEL, LearnerSettings, MobileLearnerService
+from services.learner.service import LearnerSettings, MobileLearnerService
+from services.models.motion_basis import MotionBasis
+from services.models.names import BASIS_MODEL
 from services.qlearner.service import QLearnerService, QLearnerSettings
 from services.runtime import Node
 from services.runtime.model_store import ModelStore

@@ -8,11 +8,9 @@ serves exactly what it served before (contract 6).
 
 from __future__ import annotations
 
-import io
 import logging
 from pathlib import Path
 
-import numpy as np
 import torch
 
 from schemas import keys
@@ -20,35 +18,15 @@ from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription
 from schemas.cues import VisionCues
 from schemas.learning import ModelAnnouncement
 from schemas.tasks import TaskReport, TaskRequest
-from services.learner.approach_maps import ApproachMaps
 from services.learner.babbling import ApproachBabbler, Dataset, Out, Trained
+from services.models.approach_maps import ApproachMaps
+from services.models.names import MAPS_MODEL, STATIC_FLOW_MODEL
+from services.models.static_flow import static_flow_bytes, static_flow_from_bytes
 from services.runtime import Node
 from services.runtime.model_store import ModelStore
 from services.runtime.repeats import Repeats
 
 log = logging.getLogger("visuomotor.learner")
-
-MAPS_MODEL = "approach_maps"
-STATIC_FLOW_MODEL = "static_flow"
-
-
-def static_flow_bytes(flows: dict[str, np.ndarray]) -> bytes:
-    """The static flows as an npz: one N×2 array per primitive."""
-    buffer = io.BytesIO()
-    np.savez(buffer, **flows)
-    return buffer.getvalue()
-
-
-def static_flow_from_bytes(payload: bytes) -> dict[str, np.ndarray]:
-    """The static flows :func:`static_flow_bytes` wrote; ValueError unless each is N×2 over
-    the same N windows."""
-    with np.load(io.BytesIO(payload), allow_pickle=False) as data:
-        flows = {name: data[name] for name in data.files}
-    shapes = {flow.shape for flow in flows.values()}
-    if len(shapes) > 1 or any(len(shape) != 2 or shape[1] != 2 for shape in shapes):
-        found = ", ".join(f"{name} {flow.shape}" for name, flow in flows.items())
-        raise ValueError(f"static flows must be N×2 over the same N windows: {found}")
-    return flows
 
 
 def dataset_path(store_dir: Path, robot: str) -> Path:

@@ -27,7 +27,7 @@ import numpy as np
 from schemas.commands import PrimitiveCommand, PrimitiveSpec, PrimitiveStatus, RobotDescription
 from schemas.cues import VisionCues
 from schemas.tasks import TaskReport, TaskRequest
-from services.learner.approach_maps import (
+from services.models.approach_maps import (
     ApproachMaps,
     Samples,
     ball_px,

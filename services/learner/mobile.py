@@ -14,7 +14,7 @@ import numpy as np
 from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription
 from schemas.cues import VisionCues
 from schemas.tasks import TaskRequest
-from services.learner.motion_basis import MotionBasis, fit_basis, lmeds_mean, with_floor_noise
+from services.models.motion_basis import MotionBasis, fit_basis, lmeds_mean, with_floor_noise
 from services.runtime.action_driver import ActionDriver, Finished
 
 

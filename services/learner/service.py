@@ -22,15 +22,13 @@ from schemas.learning import ModelAnnouncement
 from schemas.tasks import TaskReport, TaskRequest
 from services.learner.approach_service import HumanoidLearnerService
 from services.learner.mobile import WanderLearner
-from services.learner.motion_basis import MotionBasis
+from services.models.motion_basis import MotionBasis
+from services.models.names import BASIS_MODEL
 from services.runtime import BrainSettings, Node, open_node
 from services.runtime.model_store import ModelStore
 from services.runtime.repeats import Repeats
 
 log = logging.getLogger("visuomotor.learner")
-
-#: The model name of the flow basis in the store and on the bus.
-BASIS_MODEL = "motion_basis"
 
 
 class LearnerSettings(BrainSettings):

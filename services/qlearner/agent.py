@@ -17,7 +17,7 @@ import numpy as np
 from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription
 from schemas.cues import VisionCues
 from schemas.tasks import TaskReport, TaskRequest
-from services.learner.motion_basis import MotionBasis
+from services.models.motion_basis import MotionBasis
 from services.qlearner.coordination import CoordinationConfig, Coordinator
 from services.qlearner.core import (
     Percept,

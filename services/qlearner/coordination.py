@@ -31,7 +31,7 @@ from functools import cached_property
 
 import numpy as np
 
-from services.learner.motion_basis import MotionBasis
+from services.models.motion_basis import MotionBasis
 from services.qlearner.core import Percept, PerceptConfig, grid_shape
 
 

@@ -28,7 +28,7 @@ import numpy as np
 
 from schemas.commands import CameraInfo
 from schemas.cues import VisionCues
-from services.learner.motion_basis import FloorNoise
+from services.models.motion_basis import FloorNoise
 
 POSITIONS = ("left", "centre", "right")
 SIZES = ("small", "medium", "large")

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from schemas.cues import Blob, VisionCues
-from services.learner.motion_basis import MotionBasis
+from services.models.motion_basis import MotionBasis
 from services.qlearner.ground import IDENTITY, Floor, Rigid
 
 #: Actions turning at least this fast show where the robot turns about.

@@ -20,8 +20,8 @@ from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription
 from schemas.cues import VisionCues
 from schemas.learning import ModelAnnouncement
 from schemas.tasks import TaskReport, TaskRequest
-from services.learner.motion_basis import MotionBasis
-from services.learner.service import BASIS_MODEL
+from services.models.motion_basis import MotionBasis
+from services.models.names import BASIS_MODEL
 from services.qlearner.agent import TABLES, Output, SketchAgent
 from services.qlearner.core import QTable
 from services.runtime import BrainSettings, Node, open_node

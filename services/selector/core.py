@@ -54,7 +54,7 @@ from pydantic import BaseModel, Field
 from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription
 from schemas.cues import VisionCues
 from schemas.learning import ModuleRequest, SelectorDecision
-from services.learner.approach_maps import ApproachMaps, ball_px, receiver_px, scaled
+from services.models.approach_maps import ApproachMaps, ball_px, receiver_px, scaled
 from services.runtime.action_driver import ActionDriver, Finished
 
 APPROACH_MODULES = ("approach", "approach_random", "approach_proportional")

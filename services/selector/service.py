@@ -20,8 +20,8 @@ from schemas import keys
 from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription
 from schemas.cues import VisionCues
 from schemas.learning import ModelAnnouncement, ModuleRequest, SelectorDecision
-from services.learner.approach_maps import ApproachMaps
-from services.learner.approach_service import MAPS_MODEL
+from services.models.approach_maps import ApproachMaps
+from services.models.names import MAPS_MODEL
 from services.runtime import BrainSettings, Node, open_node
 from services.runtime.model_store import ModelStore
 from services.runtime.repeats import Repeats

@@ -19,7 +19,8 @@ from schemas.commands import PrimitiveStatus, RobotDescription
 from schemas.cues import VisionCues
 from schemas.learning import ModelAnnouncement
 from schemas.sensors import CameraImage
-from services.learner.approach_service import STATIC_FLOW_MODEL, static_flow_from_bytes
+from services.models.names import STATIC_FLOW_MODEL
+from services.models.static_flow import static_flow_from_bytes
 from services.runtime import BrainSettings, Node, open_node
 from services.runtime.model_store import ModelStore
 from services.vision.core import VisionConfig, VisionCore

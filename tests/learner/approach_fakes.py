@@ -6,7 +6,7 @@ import numpy as np
 
 from schemas.commands import CameraInfo, ParamSpec, PrimitiveSpec, RobotDescription
 from schemas.cues import Blob, VisionCues
-from services.learner.approach_maps import Samples
+from services.models.approach_maps import Samples
 
 WALKS = [
     f"{kind}_{side}"

@@ -9,7 +9,7 @@ import pytest
 import torch
 from torch import nn
 
-from services.learner.approach_maps import (
+from services.models.approach_maps import (
     ApproachMaps,
     Samples,
     label_som,

@@ -9,15 +9,10 @@ import torch
 from schemas import keys
 from schemas.learning import ModelAnnouncement
 from schemas.tasks import TaskRequest
-from services.learner.approach_service import (
-    MAPS_MODEL,
-    STATIC_FLOW_MODEL,
-    HumanoidLearnerService,
-    dataset_path,
-    static_flow_bytes,
-    static_flow_from_bytes,
-)
+from services.learner.approach_service import HumanoidLearnerService, dataset_path
 from services.learner.babbling import Dataset
+from services.models.names import MAPS_MODEL, STATIC_FLOW_MODEL
+from services.models.static_flow import static_flow_bytes, static_flow_from_bytes
 from services.runtime import MemoryBroker, MemoryBus, Node
 from tests.learner.approach_fakes import WALKS, description
 

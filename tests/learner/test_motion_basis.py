@@ -7,7 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from services.learner.motion_basis import (
+from services.models.motion_basis import (
     MotionBasis,
     choose_k,
     fit_basis,

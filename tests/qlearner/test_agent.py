@@ -8,7 +8,7 @@ import numpy as np
 from schemas.commands import PrimitiveStatus
 from schemas.cues import Blob, VisionCues
 from schemas.tasks import TaskRequest
-from services.learner.motion_basis import fit_basis
+from services.models.motion_basis import fit_basis
 from services.qlearner.agent import SketchAgent
 from services.qlearner.ground import Rigid
 from sim.core import SimCore

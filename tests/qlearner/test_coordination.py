@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from services.learner.motion_basis import fit_basis
+from services.models.motion_basis import fit_basis
 from services.qlearner.coordination import (
     CoordinationConfig,
     Coordinator,

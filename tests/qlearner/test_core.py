@@ -7,7 +7,7 @@ import pytest
 
 from schemas.commands import CameraInfo
 from schemas.cues import Blob, TrackedTarget, VisionCues
-from services.learner.motion_basis import FloorNoise
+from services.models.motion_basis import FloorNoise
 from services.qlearner.core import (
     LOST_LEFT,
     LOST_RIGHT,

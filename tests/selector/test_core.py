@@ -9,7 +9,7 @@ from torch import nn
 
 from schemas.commands import PrimitiveCommand, PrimitiveStatus
 from schemas.learning import ModuleRequest, SelectorDecision
-from services.learner.approach_maps import SOM_SIDE, ApproachMaps
+from services.models.approach_maps import SOM_SIDE, ApproachMaps
 from services.selector.core import ApproachSelector, SelectorConfig, evaluate, parameter_grid
 from tests.learner.approach_fakes import WALKS, cues, description
 

@@ -9,8 +9,8 @@ import numpy as np
 
 from orchestrator.sketch.experiment import Experimenter, Start
 from orchestrator.sketch.run import ROBOT, WORLD, SketchGraph
-from services.learner.motion_basis import MotionBasis
-from services.learner.service import BASIS_MODEL
+from services.models.motion_basis import MotionBasis
+from services.models.names import BASIS_MODEL
 from services.runtime.model_store import ModelStore
 
 

@@ -1,0 +1,8 @@
+"""The model store's and the bus's names of the learned models (one registry)."""
+
+BASIS_MODEL = "motion_basis"
+"""The motion sketch's flow basis (stage 1)."""
+MAPS_MODEL = "approach_maps"
+"""A humanoid's forward and inverse nets, SOM and m_ij."""
+STATIC_FLOW_MODEL = "static_flow"
+"""A humanoid's static-scene flow per primitive, for self-motion compensation."""
