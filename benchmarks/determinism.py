@@ -46,7 +46,7 @@ SKETCH_BUDGET = Budget(
     coordinate_eval_s=6.0,
 )
 APPROACH = {"trials": 2, "babble": 24, "max_primitives": 6}
-WALL_KEYS = ("wall_s", "learn_wall_s", "latency_s")
+WALL_KEYS = ("wall_s", "learn_wall_s")
 """What a run may differ in: how long it took."""
 
 

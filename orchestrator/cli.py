@@ -16,7 +16,7 @@ from rich.console import Console
 from rich.live import Live
 from rich.table import Table
 
-from orchestrator import compose, inspect, replay
+from orchestrator import compose, inspect, probe, replay
 from orchestrator.approach import evaluate as approach_commands
 from orchestrator.launcher import Launcher
 from orchestrator.record import BusRecording, Recorder
@@ -130,12 +130,7 @@ def probe_alive(
     service: str, robot: str, world: WorldOpt = "default", zenoh: ZenohOpt = None
 ) -> None:
     """Exit 0 when SERVICE for ROBOT holds its liveliness token."""
-    bus = ZenohBus(zenoh_config.load(zenoh) if zenoh else zenoh_config.client_config(1000))
-    try:
-        found = bus.alive(keys.alive(world, service, robot), timeout_s=1.0)
-    finally:
-        bus.close()
-    raise typer.Exit(0 if found else 1)
+    raise typer.Exit(0 if probe.alive(service, robot, world, zenoh) else 1)
 
 
 @schemas_app.command("export")

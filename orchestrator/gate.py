@@ -36,13 +36,16 @@ class Gate:
     def __init__(self, node: Node, fixtures: Publisher[SimFixture], world: str, robot: str):
         self.fixtures, self.robot = fixtures, robot
         self.acks: dict[int, FixtureAck] = {}
+        """Acks of the fixtures :meth:`apply` waits for (a release's ack is not kept)."""
+        self._awaited: set[int] = set()
         self.held: PrimitiveStatus | None = None
         """The command waiting for a release, if any."""
         node.subscribe(keys.primitive_status(world, robot), PrimitiveStatus, self._on_status)
         node.subscribe(keys.fixture_ack(world), FixtureAck, self._on_ack)
 
     def _on_ack(self, ack: FixtureAck) -> None:
-        self.acks[ack.fixture_seq] = ack
+        if ack.fixture_seq in self._awaited:
+            self.acks[ack.fixture_seq] = ack
 
     def apply(
         self, fixture: SimFixture, pump: Callable[[], object], wall_timeout_s: float = 120.0
@@ -50,6 +53,7 @@ class Gate:
         """Put a fixture and pump until the sim acknowledges it (sent again while it does not)."""
         end = resend = time.monotonic()
         end += wall_timeout_s
+        self._awaited.add(fixture.seq)
         while fixture.seq not in self.acks:
             now = time.monotonic()
             if now > end:
@@ -58,6 +62,7 @@ class Gate:
                 self.fixtures.put(fixture)
                 resend = now + RESEND_S
             pump()
+        self._awaited.discard(fixture.seq)
         return self.acks.pop(fixture.seq)
 
     def _on_status(self, status: PrimitiveStatus) -> None:

@@ -12,16 +12,20 @@ from __future__ import annotations
 
 import argparse
 import os
+from pathlib import Path
 
 from schemas import keys
 from services.runtime import router, zenoh_config
 from services.runtime.zenoh_bus import ZenohBus
 
 
-def alive(service: str, robot: str, world: str) -> bool:
-    """True when SERVICE for ROBOT holds its liveliness token."""
-    configured = os.environ.get(zenoh_config.CONFIG_ENV)
-    bus = ZenohBus(zenoh_config.load() if configured else zenoh_config.client_config(1000))
+def alive(service: str, robot: str, world: str, config: Path | None = None) -> bool:
+    """True when SERVICE for ROBOT holds its liveliness token (``config``, else
+    ``$VM_ZENOH_CONFIG``, else the loopback router with a 1 s connect timeout)."""
+    configured = config or os.environ.get(zenoh_config.CONFIG_ENV)
+    bus = ZenohBus(
+        zenoh_config.load(configured) if configured else zenoh_config.client_config(1000)
+    )
     try:
         return bool(bus.alive(keys.alive(world, service, robot), timeout_s=1.0))
     finally:

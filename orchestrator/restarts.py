@@ -59,6 +59,10 @@ class Restarts:
                 self.gone += 1
                 log.warning("%s went away", key)
 
+    def summary(self) -> dict[str, int]:
+        """What a run's report counts: services that went away, steps run again."""
+        return {"services_gone": self.gone, "steps_run_again": self.replays}
+
     def missing(self) -> set[str]:
         """Services seen before that are not alive now."""
         with self._lock:

@@ -153,7 +153,7 @@ def run(
                     trial = approach_trial(rig, module, placement, max_primitives, i)
                     results[name].append(trial)
                     progress.advance(task)
-        restarts = {"services_gone": rig.restarts.gone, "steps_run_again": rig.restarts.replays}
+        restarts = rig.restarts.summary()
     ours = results["approach"]
     run_dir.mkdir(parents=True, exist_ok=True)
     som_figure(maps, run_dir / f"som_{robot}.png")

@@ -327,7 +327,7 @@ def run_sketch(
     ex.save_models()
     results.learn_wall_s = time.monotonic() - learn_started
     results.evaluation = evaluate(ex, seed, budget, progress, wall_s=results.wall_s)
-    results.restarts = {"services_gone": ex.restarts.gone, "steps_run_again": ex.restarts.replays}
+    results.restarts = ex.restarts.summary()
     return results
 
 
