@@ -13,11 +13,13 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 from schemas import keys
+from schemas.base import Message
 from schemas.codec import decode, encode
 from schemas.learning import ModuleRequest
 from schemas.sensors import CameraImage
@@ -25,7 +27,10 @@ from services.runtime import zenoh_config
 from services.runtime.zenoh_bus import ZenohBus
 
 WORLD = "bench"
-SIZES = {"64B": (keys.bench_small, ModuleRequest), "image": (keys.bench_image, CameraImage)}
+SIZES: dict[str, tuple[Callable[[str, str], str], type[Message]]] = {
+    "64B": (keys.bench_small, ModuleRequest),
+    "image": (keys.bench_image, CameraImage),
+}
 
 
 def _messages() -> dict[str, object]:

@@ -26,9 +26,9 @@ from pathlib import Path
 from rich.console import Console
 
 from orchestrator.approach.evaluate import run as approach_run
+from orchestrator.paths import DEFAULT_COMPOSE
 from orchestrator.sketch.phases import Budget
 from orchestrator.sketch.run import execute
-from orchestrator.zenoh_graph import DEFAULT_COMPOSE
 from services.runtime.model_store import QUARANTINE
 
 #: Short budgets: enough of every phase to exercise it, small enough for minutes per run.

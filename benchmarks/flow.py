@@ -29,7 +29,7 @@ def _pairs(rng: np.random.Generator, count: int) -> list[tuple[np.ndarray, np.nd
         noise = cv2.GaussianBlur(rng.normal(0, 1, (HEIGHT, WIDTH)).astype(np.float32), (0, 0), 1.2)
         prev = np.clip(noise * 60 / noise.std() + 128, 0, 255).astype(np.uint8)
         affine = cv2.getRotationMatrix2D((WIDTH / 2, HEIGHT / 2), rng.uniform(-2, 2), 1.0)
-        affine[:, 2] += rng.uniform(-7, 7, 2)
+        affine[:, 2] = affine[:, 2] + rng.uniform(-7, 7, 2)
         curr = cv2.warpAffine(prev, affine, (WIDTH, HEIGHT))
         curr = np.clip(curr + rng.normal(0, 3, curr.shape), 0, 255).astype(np.uint8)
         pairs.append((prev, curr, affine))
@@ -50,7 +50,7 @@ def _per_window(prev: np.ndarray, curr: np.ndarray, centers: np.ndarray) -> np.n
 
 
 def _dis() -> Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
-    dis = cv2.DISOpticalFlow_create(cv2.DISOPTICAL_FLOW_PRESET_ULTRAFAST)
+    dis = cv2.DISOpticalFlow_create(cv2.DISOPTICAL_FLOW_PRESET_ULTRAFAST)  # type: ignore[attr-defined]
 
     def run(prev: np.ndarray, curr: np.ndarray, centers: np.ndarray) -> np.ndarray:
         dense = dis.calc(prev, curr, None)

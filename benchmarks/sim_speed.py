@@ -132,6 +132,7 @@ class _Walker:
         away = self.home_xy_m - position[:2]
         bearing = float(np.angle(complex(*away))) - self.body.yaw_rad()
         bearing = float(np.angle(np.exp(1j * bearing)))
+        params: tuple[float, ...]
         if np.hypot(*away) > HOME_RADIUS_M and abs(bearing) > 0.3:
             name, params = f"curve_walk_{'left' if bearing > 0 else 'right'}", (0.2, 1.0)
         elif np.hypot(*away) > HOME_RADIUS_M:
@@ -139,7 +140,7 @@ class _Walker:
         else:
             primitive = self.approach[int(self.rng.integers(len(self.approach)))]
             name = primitive.name
-            params = tuple(self.rng.uniform(p.min, p.max) for p in primitive.params)
+            params = tuple(float(self.rng.uniform(p.min, p.max)) for p in primitive.params)
         spec = next(p for p in self.approach if p.name == name)
         values = {p.name: float(v) for p, v in zip(spec.params, params, strict=True)}
         self.cmd.put(

@@ -30,12 +30,11 @@ from pathlib import Path
 
 import numpy as np
 
-import services.qlearner.agent as agent_module
 from orchestrator.sketch.experiment import Experimenter
 from orchestrator.sketch.phases import Budget, evaluate, evaluation_summary
 from orchestrator.sketch.run import ROBOT, copied_models, local_experimenter, quiet
 from orchestrator.sketch.sight import Sight
-from services.qlearner.ground import Rigid
+from services.perception.geometry import Rigid
 from services.qlearner.movers import MoverGuard
 from sim.core import SimCore
 from sim.lens import Lens
@@ -108,7 +107,7 @@ class TruthGuard(MoverGuard):
     def movers(self, t_s: float) -> list[tuple[np.ndarray, np.ndarray]]:
         if TruthGuard.truth is None:
             return super().movers(t_s)
-        return TruthGuard.truth.movers(t_s, self.tracks.config.keep_s)
+        return TruthGuard.truth.movers(t_s, self.config.keep_s)
 
 
 def sight_of(experimenter: Experimenter, view_deg: float | None) -> Sight:
@@ -137,10 +136,11 @@ def main() -> None:
     args = parser.parse_args()
     if args.view_deg is not None and not (args.knows == "in-view" and 0 < args.view_deg < 170):
         parser.error("--view-deg goes with --knows in-view, between 0 and 170")
-    agent_module.MoverGuard = TruthGuard  # type: ignore[misc]  # the agent builds this guard
     try:
-        with copied_models(args.run_dir) as work, local_experimenter(work, args.seed) as runs:
-            ex, local = runs
+        with (
+            copied_models(args.run_dir) as work,
+            local_experimenter(work, args.seed, guard_type=TruthGuard) as (ex, local),
+        ):
             if args.knows != "own":
                 sight = sight_of(ex, args.view_deg) if args.knows == "in-view" else None
                 TruthGuard.truth = Truth(local.core, sight)

@@ -17,13 +17,14 @@ import json
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from rich.console import Console
 
+from orchestrator.paths import DEFAULT_COMPOSE
 from orchestrator.sketch.phases import SHUTTLE_M_S, Budget, evaluation_parts
 from orchestrator.sketch.run import evaluate_stored, execute
-from orchestrator.zenoh_graph import DEFAULT_COMPOSE
 
 #: The parts whose success this compares across seeds (the baselines: ``sketch_rerun.py``).
 PARTS = ("pursuit", "avoidance", "coordination")
@@ -53,7 +54,7 @@ def main() -> None:
     if "avoidance" in args.only and not args.tracking:
         parser.error("avoidance runs on stage 3's table: add --tracking")
     console = Console(stderr=True)
-    per_seed: dict[str, dict[str, object]] = {}
+    per_seed: dict[str, dict[str, Any]] = {}
     for seed in args.seeds:
         run_dir = args.out / f"s{seed}"
         tracking = {} if args.tracking else {"tracking_episodes": 0}

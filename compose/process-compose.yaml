@@ -3,28 +3,31 @@
 # runs the same file where process-compose is installed. Every service is restarted when it
 # dies (a brain reloads its newest stored models; the experimenter runs the cut step again).
 # Every service is a client of the loopback router; set VM_ZENOH_CONFIG (see compose/zenoh/)
-# to point a service at a router on another machine.
+# to point a service at a router on another machine. A readiness probe takes about 0.6 s
+# (`python benchmarks/cli_startup.py`), well inside its 5 s timeout; a service that is not ready
+# after 120 probes (2 minutes: the brains load torch and wait for the sim) is stopped as failed.
 version: "0.5"
 environment:
   - PYTHONUNBUFFERED=1
 processes:
   router:
     description: zenoh router on loopback (tcp/127.0.0.1:7447 unless VM_ZENOH_ENDPOINT says otherwise)
-    command: visuomotor router
+    command: python -m services.runtime.router
     readiness_probe:
       exec:
         command: python -m orchestrator.probe router
       initial_delay_seconds: 0
       period_seconds: 1
       timeout_seconds: 5
+      failure_threshold: 120
     availability:
       restart: on_failure
       backoff_seconds: 1
       max_restarts: 20
-  # --- the motion sketch (seed 001): the mobile robot on world "sketch" ---------------------
+  # --- the motion sketch (the motion-sketch paper): the mobile robot on world "sketch" ---------------------
   sim-sketch:
     description: pybullet sim of the sketch layout (mobile robot, target, static and moving obstacle)
-    command: visuomotor sim --world sketch --layout sketch --seed "${VM_SIM_SEED:-0}"
+    command: python -m sim --world sketch --layout sketch --seed "${VM_SIM_SEED:-0}"
     availability:
       restart: on_failure
       backoff_seconds: 1
@@ -37,9 +40,13 @@ processes:
         command: python -m orchestrator.probe alive sim all --world sketch
       period_seconds: 1
       timeout_seconds: 5
+      failure_threshold: 120
+  # A turn's flow stays inside the ±24 px search, and a window counts as unmatched only when its
+  # texture is nearly flat (at the default 2 grey levels per pixel the near floor's smooth noise
+  # left half the windows unmatched in motion; docs/motion-sketch.md).
   vision-mobile:
     description: block-matching flow, colour blobs and the five-window tracker of the mobile robot
-    command: visuomotor vision --world sketch --robot mobile --search-px 48 --min-contrast-per-px 0.5
+    command: python -m services.vision --world sketch --robot mobile --search-px 48 --min-contrast-per-px 0.5 --store-dir "${VM_SKETCH_STORE_DIR:-models}"
     availability:
       restart: on_failure
       backoff_seconds: 1
@@ -52,9 +59,10 @@ processes:
         command: python -m orchestrator.probe alive vision mobile --world sketch
       period_seconds: 1
       timeout_seconds: 5
+      failure_threshold: 120
   learner-mobile:
     description: stage 1 of the motion sketch (flow basis by LMedS and SVD) for the mobile robot
-    command: visuomotor learner --world sketch --robot mobile
+    command: python -m services.learner --world sketch --robot mobile --store-dir "${VM_SKETCH_STORE_DIR:-models}"
     availability:
       restart: on_failure
       backoff_seconds: 1
@@ -67,9 +75,10 @@ processes:
         command: python -m orchestrator.probe alive learner mobile --world sketch
       period_seconds: 1
       timeout_seconds: 5
+      failure_threshold: 120
   qlearner-mobile:
     description: stages 2-4 of the motion sketch (Q-learning pursuit, avoidance, coordination)
-    command: visuomotor qlearner --world sketch --robot mobile
+    command: python -m services.qlearner --world sketch --robot mobile --store-dir "${VM_SKETCH_STORE_DIR:-models}"
     availability:
       restart: on_failure
       backoff_seconds: 1
@@ -82,10 +91,11 @@ processes:
         command: python -m orchestrator.probe alive qlearner mobile --world sketch
       period_seconds: 1
       timeout_seconds: 5
-  # --- the approach (seed 000 §3.1): one humanoid and a post for the partner on world "pass" --
+      failure_threshold: 120
+  # --- the approach (the pass paper §3.1): one humanoid and a post for the partner on world "pass" --
   sim-approach:
     description: pybullet sim of the approach layout (one humanoid, the ball, a post for the partner)
-    command: visuomotor sim --world pass --layout approach --robots "${VM_APPROACH_ROBOT:-hoap1}=${VM_APPROACH_ROBOT:-hoap1}" --seed "${VM_SIM_SEED:-0}"
+    command: python -m sim --world pass --layout approach --robots "${VM_APPROACH_ROBOT:-hoap1}=${VM_APPROACH_ROBOT:-hoap1}" --seed "${VM_SIM_SEED:-0}"
     availability:
       restart: on_failure
       backoff_seconds: 1
@@ -98,9 +108,10 @@ processes:
         command: python -m orchestrator.probe alive sim all --world pass
       period_seconds: 1
       timeout_seconds: 5
+      failure_threshold: 120
   vision-approach:
     description: colour blobs and block-matching flow of the approaching humanoid
-    command: visuomotor vision --world pass --robot "${VM_APPROACH_ROBOT:-hoap1}" --store-dir "${VM_APPROACH_STORE_DIR:-runs/approach/models}"
+    command: python -m services.vision --world pass --robot "${VM_APPROACH_ROBOT:-hoap1}" --store-dir "${VM_APPROACH_STORE_DIR:-runs/approach/models}"
     availability:
       restart: on_failure
       backoff_seconds: 1
@@ -110,7 +121,7 @@ processes:
         condition: process_healthy
   learner-approach:
     description: babbling, forward/inverse nets, SOM and m_ij of the approaching humanoid
-    command: visuomotor learner --world pass --robot "${VM_APPROACH_ROBOT:-hoap1}" --store-dir "${VM_APPROACH_STORE_DIR:-runs/approach/models}"
+    command: python -m services.learner --world pass --robot "${VM_APPROACH_ROBOT:-hoap1}" --store-dir "${VM_APPROACH_STORE_DIR:-runs/approach/models}"
     availability:
       restart: on_failure
       backoff_seconds: 1
@@ -119,8 +130,8 @@ processes:
       sim-approach:
         condition: process_healthy
   selector-approach:
-    description: primitive selector, eqs. 8-12 of seed 000, for the approaching humanoid
-    command: visuomotor selector --world pass --robot "${VM_APPROACH_ROBOT:-hoap1}" --store-dir "${VM_APPROACH_STORE_DIR:-runs/approach/models}"
+    description: primitive selector, eqs. 8-12 of the pass paper, for the approaching humanoid
+    command: python -m services.selector --world pass --robot "${VM_APPROACH_ROBOT:-hoap1}" --store-dir "${VM_APPROACH_STORE_DIR:-runs/approach/models}"
     availability:
       restart: on_failure
       backoff_seconds: 1

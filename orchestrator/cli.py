@@ -2,31 +2,23 @@
 
 from __future__ import annotations
 
-import importlib
 import json
-import signal
-import sys
 import threading
 import time
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.console import Console
-from rich.live import Live
 from rich.table import Table
 
-from orchestrator import compose, inspect, probe, replay
-from orchestrator.approach import evaluate as approach_commands
-from orchestrator.launcher import Launcher
-from orchestrator.record import BusRecording, Recorder
+from orchestrator.approach import commands as approach_commands
+from orchestrator.paths import DEFAULT_COMPOSE
 from orchestrator.sketch import commands as sketch_commands
-from schemas import keys
-from services.runtime import ZenohBus, zenoh_config
-from services.runtime import router as zrouter
 
-REPO = Path(__file__).resolve().parents[1]
-DEFAULT_COMPOSE = REPO / "compose" / "process-compose.yaml"
+if TYPE_CHECKING:
+    from orchestrator.inspect import KeyRate
+    from services.runtime.zenoh_bus import ZenohBus
 
 app = typer.Typer(help=__doc__, no_args_is_help=True, add_completion=False)
 schemas_app = typer.Typer(help="Message schemas.", no_args_is_help=True)
@@ -45,6 +37,9 @@ WorldOpt = Annotated[str, typer.Option(help="World name (second key chunk).")]
 
 
 def _bus(config: Path | None) -> ZenohBus:
+    from services.runtime import zenoh_config
+    from services.runtime.zenoh_bus import ZenohBus
+
     return ZenohBus(zenoh_config.load(config))
 
 
@@ -60,6 +55,11 @@ def up(
     ] = None,
 ) -> None:
     """Run the compose graph with the built-in launcher (like `process-compose up`)."""
+    import signal
+
+    from orchestrator import compose
+    from orchestrator.launcher import Launcher
+
     swaps = dict(s.split("=", 1) for s in swap or [])
     launcher = Launcher(compose.load(file), only=only, exclude=exclude, swaps=swaps)
     for sig in (signal.SIGINT, signal.SIGTERM):
@@ -85,15 +85,13 @@ def _service_command(name: str, module: str, settings_name: str) -> None:
         add_help_option=False,
     )
     def run_service(ctx: typer.Context) -> None:
+        import importlib
+
+        from services.runtime.entry import settings_from_args
+
         mod = importlib.import_module(module)
         settings_cls = getattr(mod, settings_name)
-        settings = settings_cls(
-            _cli_parse_args=list(ctx.args),
-            _cli_prog_name=f"visuomotor {name}",
-            _cli_kebab_case=True,
-            _cli_implicit_flags=True,
-        )
-        mod.main(settings)
+        mod.main(settings_from_args(settings_cls, ctx.args, f"visuomotor {name}"))
 
 
 for _name, (_module, _settings) in SERVICES.items():
@@ -116,12 +114,16 @@ def snap(
 @app.command()
 def router() -> None:
     """Run the loopback zenoh router ($VM_ZENOH_ENDPOINT, default tcp/127.0.0.1:7447)."""
+    from services.runtime import router as zrouter
+
     zrouter.serve()
 
 
 @probe_app.command("router")
 def probe_router() -> None:
     """Exit 0 when the loopback router accepts a client."""
+    from services.runtime import router as zrouter
+
     raise typer.Exit(0 if zrouter.reachable() else 1)
 
 
@@ -130,6 +132,8 @@ def probe_alive(
     service: str, robot: str, world: WorldOpt = "default", zenoh: ZenohOpt = None
 ) -> None:
     """Exit 0 when SERVICE for ROBOT holds its liveliness token."""
+    from orchestrator import probe
+
     raise typer.Exit(0 if probe.alive(service, robot, world, zenoh) else 1)
 
 
@@ -142,7 +146,7 @@ def schemas_export(folder: Path) -> None:
         console.print(f"wrote {path}")
 
 
-def _rate_table(rows: list[inspect.KeyRate]) -> Table:
+def _rate_table(rows: list[KeyRate]) -> Table:
     table = Table("key", "model", "msgs", "Hz", "KiB/s")
     for r in rows:
         table.add_row(
@@ -174,6 +178,11 @@ def topics(
     zenoh: ZenohOpt = None,
 ) -> None:
     """List live keys with their rates, like `ros2 topic hz`."""
+    from rich.live import Live
+
+    from orchestrator import inspect
+    from schemas import keys
+
     bus = _bus(zenoh)
     try:
         meter = inspect.RateMeter(bus, keys.everything(world))
@@ -195,6 +204,8 @@ def echo(
     zenoh: ZenohOpt = None,
 ) -> None:
     """Decode and print messages on KEY."""
+    from orchestrator import inspect
+
     bus, seen, done = _bus(zenoh), [0], threading.Event()
 
     def show(sample_key: str, payload: bytes) -> None:
@@ -225,6 +236,8 @@ def record(
     zenoh: ZenohOpt = None,
 ) -> None:
     """Record every key of WORLD into an MCAP file (see docs/record-replay.md)."""
+    from orchestrator.record import BusRecording, Recorder
+
     if not out.parent.is_dir():
         typer.echo(f"record: {out.parent} is not a folder", err=True)
         raise typer.Exit(2)
@@ -268,6 +281,8 @@ def replay_command(
 
     Exit 0 when every output is identical, 1 when one differs (see docs/record-replay.md).
     """
+    from orchestrator import replay
+
     try:
         recording = replay.read(file)
         target = replay.target(only, compose_file, recording)
@@ -282,6 +297,8 @@ def replay_command(
 @app.command()
 def health(world: WorldOpt = "*", zenoh: ZenohOpt = None) -> None:
     """Show the counters of every live service."""
+    from orchestrator import inspect
+
     bus = _bus(zenoh)
     try:
         table = Table(
@@ -308,8 +325,11 @@ def health(world: WorldOpt = "*", zenoh: ZenohOpt = None) -> None:
 
 
 def main() -> None:
-    app(prog_name="visuomotor")
+    """The ``visuomotor`` command; a user's mistake prints one line and exits with 2."""
+    from services.runtime.errors import exit_on_user_error
+
+    exit_on_user_error("visuomotor", lambda: app(prog_name="visuomotor"))
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    main()

@@ -8,13 +8,24 @@ process-compose is installed. Fields the launcher does not implement are reporte
 from __future__ import annotations
 
 import logging
+import os
+import re
+import shlex
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Literal
+from typing import Literal, TypeVar
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field
+from pydantic_settings import BaseSettings
+
+from services.runtime.entry import settings_from_args
 
 log = logging.getLogger(__name__)
+
+
+S = TypeVar("S", bound=BaseSettings)
+_VAR = re.compile(r"\$\{(\w+)(?::-([^}]*))?\}")
 
 Condition = Literal[
     "process_started",
@@ -87,3 +98,48 @@ def load(path: Path) -> Project:
             ignored = sorted(process.model_extra)
             log.warning("%s: %s ignored by the built-in launcher", name, ignored)
     return project
+
+
+def variables(pairs: list[str]) -> dict[str, str]:
+    """An ``environment`` list (``NAME=value`` items) as a mapping."""
+    return dict(pair.split("=", 1) for pair in pairs)
+
+
+def words(project: Project, name: str, env: Mapping[str, str] | None = None) -> list[str]:
+    """Process ``name``'s command as words, its ``${VAR:-default}`` expanded as the launcher's
+    bash does: this process's environment, then ``env``, then the file's ``environment``."""
+    process = project.processes[name]
+    values = {
+        **os.environ,
+        **(env or {}),
+        **variables(project.environment),
+        **variables(process.environment),
+    }
+    return shlex.split(_VAR.sub(lambda m: values.get(m[1]) or m[2] or "", process.command))
+
+
+def service_command(words: list[str]) -> tuple[str, list[str]] | None:
+    """The service a command line runs and its options: ``python -m services.NAME …``,
+    ``python -m sim …`` or ``visuomotor NAME …``; None for any other command."""
+    if len(words) >= 3 and words[:2] == ["python", "-m"]:
+        module = words[2]
+        if module == "sim":
+            return "sim", words[3:]
+        if module.startswith("services.") and module.count(".") == 1:
+            return module.removeprefix("services."), words[3:]
+        return None
+    if len(words) >= 2 and words[0] == "visuomotor":
+        return words[1], words[2:]
+    return None
+
+
+def service_settings(
+    project: Project, name: str, settings_cls: type[S], env: Mapping[str, str] | None = None
+) -> S:
+    """The settings process ``name`` runs its service with, parsed by the same command-line
+    parser as the service's own entry."""
+    found = service_command(words(project, name, env))
+    if found is None:
+        raise ValueError(f"process {name} runs no service: {project.processes[name].command}")
+    service, args = found
+    return settings_from_args(settings_cls, args, service)

@@ -7,7 +7,7 @@ does not advance: when the experimenter sees the queued status it has every fram
 contact and ground-truth pose up to the end of the primitive before, and the brain that sent
 the command has already acted on that primitive's cues. Whether an episode ends, a trial is
 judged or the next command runs is thus decided on one fixed state, however long the bus and
-the machine take: over zenoh and in process, a seed gives the same run (DESIGN.md contract 12).
+the machine take: over zenoh and in process, a seed gives the same run (contract 12).
 """
 
 from __future__ import annotations
@@ -85,7 +85,7 @@ class Gate:
         resting: Callable[[], bool],
         wall_timeout_s: float,
         what: str,
-        resend: Callable[[], None] | None = None,
+        resend: Callable[[], object] | None = None,
     ) -> None:
         """Pump until ``over()`` holds at a decision point, releasing every command before.
 

@@ -1,7 +1,9 @@
 """A small supervisor that runs a process-compose file where process-compose is not installed.
 
 It honours start order from ``depends_on`` (started, healthy through exec readiness probes,
-completed, completed successfully), ``availability.restart`` with backoff and max_restarts,
+completed, completed successfully), the probes' timeouts and ``failure_threshold`` (a process
+whose probe fails that many times in a row is stopped as failed), ``availability.restart`` with
+backoff and max_restarts (a process that has used them all stops the graph with its exit code),
 ``exit_on_end`` and ``exit_on_failure``; it prefixes every output line with the process name and
 stops every process group on Ctrl-C, so no orphan survives.
 """
@@ -19,7 +21,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from orchestrator.compose import Process, Project
+from orchestrator.compose import Process, Project, variables
 
 POLL_S = 0.05
 PR_SET_PDEATHSIG = 1  # from <linux/prctl.h>
@@ -35,6 +37,7 @@ class _Run:
     state: str = "pending"  # pending, running, ready, completed, failed, skipped
     exit_code: int | None = None
     restarts: int = 0
+    probe_failures: int = 0
     next_start_s: float = 0.0
     next_probe_s: float = 0.0
     reader: threading.Thread | None = None
@@ -65,7 +68,7 @@ class Launcher:
         self._check_acyclic(processes)
         # children find this interpreter's `visuomotor` even when the venv is not activated
         path = os.pathsep.join((os.path.dirname(sys.executable), os.environ.get("PATH", "")))
-        self.env = dict(os.environ, PATH=path, **_env(project.environment))
+        self.env = dict(os.environ, PATH=path, **variables(project.environment))
         self.runs = {name: _Run(name, spec) for name, spec in processes.items()}
         self.stop_event = threading.Event()
         self._out = out or _print
@@ -150,7 +153,7 @@ class Launcher:
         return "go"
 
     def _start(self, run: _Run) -> None:
-        env = dict(self.env, **_env(run.spec.environment))
+        env = dict(self.env, **variables(run.spec.environment))
         run.popen = subprocess.Popen(
             ["bash", "-c", run.spec.command],
             cwd=run.spec.working_dir or None,
@@ -181,8 +184,17 @@ class Launcher:
             if run.state == "running" and probe and probe.exec and now >= run.next_probe_s:
                 run.next_probe_s = now + probe.period_seconds
                 if self._probe(probe.exec.command, probe.timeout_seconds):
-                    run.state = "ready"
+                    run.state, run.probe_failures = "ready", 0
                     self._out(f"[launcher] {run.name} is ready")
+                else:
+                    run.probe_failures += 1
+                    if run.probe_failures >= probe.failure_threshold:
+                        self._out(
+                            f"[launcher] {run.name} is not ready: its probe failed "
+                            f"{run.probe_failures} times in a row ({probe.exec.command}); "
+                            "stopping it"
+                        )
+                        self._stop_group(run)
             return None
         if run.reader:
             run.reader.join(timeout=1.0)
@@ -197,9 +209,15 @@ class Launcher:
         wants = policy.restart == "always" or (policy.restart == "on_failure" and code != 0)
         if wants and (policy.max_restarts == 0 or run.restarts < policy.max_restarts):
             run.restarts += 1
-            run.state = "pending"
+            run.state, run.probe_failures = "pending", 0
             run.next_start_s = now + policy.backoff_seconds
             self._out(f"[launcher] restarting {run.name} in {policy.backoff_seconds} s")
+        elif wants:
+            self._out(
+                f"[launcher] {run.name} gave up after {run.restarts} restarts "
+                f"(max_restarts {policy.max_restarts}); stopping the graph"
+            )
+            return code or 1
         return None
 
     def _probe(self, command: str, timeout_s: int) -> bool:
@@ -214,6 +232,16 @@ class Launcher:
         except subprocess.TimeoutExpired:
             return False
         return done.returncode == 0
+
+    def _stop_group(self, run: _Run) -> None:
+        """Stop one live process group: its signal, then SIGKILL on timeout."""
+        assert run.popen is not None
+        _signal_group(run.popen, run.spec.shutdown.signal)
+        try:
+            run.popen.wait(timeout=run.spec.shutdown.timeout_seconds)
+        except subprocess.TimeoutExpired:
+            _signal_group(run.popen, signal.SIGKILL)
+            run.popen.wait()
 
     def shutdown(self) -> None:
         """Stop every live process group, newest first: its signal, then SIGKILL on timeout."""
@@ -242,10 +270,6 @@ def _die_with_launcher() -> None:
 def _signal_group(popen: subprocess.Popen[bytes], sig: int) -> None:
     with contextlib.suppress(ProcessLookupError):
         os.killpg(popen.pid, sig)
-
-
-def _env(pairs: list[str]) -> dict[str, str]:
-    return dict(pair.split("=", 1) for pair in pairs)
 
 
 def _print(line: str) -> None:

@@ -23,9 +23,6 @@ the recorded learner started from.
 
 from __future__ import annotations
 
-import os
-import re
-import shlex
 import shutil
 import tempfile
 from collections import Counter, defaultdict
@@ -51,6 +48,7 @@ from services.learner.service import LearnerSettings
 from services.learner.service import attach as attach_learner
 from services.qlearner.service import QLearnerService, QLearnerSettings
 from services.runtime import BrainSettings, MemoryBroker, MemoryBus, Node
+from services.runtime.entry import settings_from_args
 from services.selector.service import SelectorService, SelectorSettings
 from services.vision.service import VisionSettings
 from services.vision.service import attach as attach_vision
@@ -107,27 +105,22 @@ def read(path: Path) -> list[Recorded]:
             raise ReplayError(f"{path} is not a readable MCAP file: {exc}") from None
 
 
-_VAR = re.compile(r"\$\{(\w+)(?::-([^}]*))?\}")
-
-
-def _argv(command: str) -> list[str]:
-    """A compose command's words, ``${VAR:-default}`` expanded as the shell would."""
-    return shlex.split(_VAR.sub(lambda m: os.environ.get(m[1], m[2] or ""), command))
-
-
 def target(only: str, compose_file: Path, recording: list[Recorded]) -> Target:
     """What ``--only`` names: a compose process (its command line's settings), else
     ``SERVICE-ROBOT`` with the service's defaults in the recording's one world."""
-    processes = compose.load(compose_file).processes if compose_file.is_file() else {}
+    project = (
+        compose.load(compose_file) if compose_file.is_file() else compose.Project(processes={})
+    )
+    processes = project.processes
     if only in processes:
-        words = _argv(processes[only].command)
-        if len(words) < 2 or words[1] not in BRAINS:
+        found = compose.service_command(compose.words(project, only))
+        if found is None or found[0] not in BRAINS:
             raise ReplayError(f"{only} runs no brain service ({processes[only].command})")
-        service, args = words[1], words[2:]
+        service, args = found
     else:
         service, _, robot = only.partition("-")
         if service not in BRAINS or not robot:
-            names = ", ".join(sorted(p for p in processes if _runs_brain(processes[p].command)))
+            names = ", ".join(sorted(p for p in processes if _runs_brain(project, p)))
             raise ReplayError(
                 f"{only!r} is neither a brain process of {compose_file} ({names}) "
                 f"nor SERVICE-ROBOT with SERVICE one of {', '.join(BRAINS)}"
@@ -137,18 +130,12 @@ def target(only: str, compose_file: Path, recording: list[Recorded]) -> Target:
             raise ReplayError(f"the recording holds worlds {worlds}: name a compose process")
         args = ["--world", worlds[0], "--robot", robot]
     settings_cls, _ = BRAINS[service]
-    settings = settings_cls(
-        _cli_parse_args=args,
-        _cli_prog_name=f"visuomotor {service}",
-        _cli_kebab_case=True,
-        _cli_implicit_flags=True,
-    )
-    return Target(service, settings)
+    return Target(service, settings_from_args(settings_cls, args, service))
 
 
-def _runs_brain(command: str) -> bool:
-    words = _argv(command)
-    return len(words) > 1 and words[1] in BRAINS
+def _runs_brain(project: compose.Project, name: str) -> bool:
+    found = compose.service_command(compose.words(project, name))
+    return found is not None and found[0] in BRAINS
 
 
 def description(recording: list[Recorded], world: str, robot: str) -> RobotDescription:

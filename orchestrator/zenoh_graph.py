@@ -23,7 +23,6 @@ from orchestrator.launcher import Launcher
 from schemas import keys
 from services.runtime import Node, ZenohBus, zenoh_config
 
-DEFAULT_COMPOSE = Path(__file__).resolve().parents[1] / "compose" / "process-compose.yaml"
 READY_S = 180.0
 """Wall seconds for every service to come up (torch imports take long on a loaded machine)."""
 
@@ -45,13 +44,12 @@ def zenoh_graph(
     run_dir: Path,
     world: str,
     robot: str,
-    processes: list[str],
-    services: list[tuple[str, str]],
+    processes: dict[str, str],
     env: dict[str, str],
 ) -> Iterator[Node]:
-    """``processes`` of the compose file with ``env`` on a private router; yields the
-    experimenter's node once every ``(service, robot)`` of ``services`` is alive. The services'
-    output goes to ``run_dir/services.log``."""
+    """The compose file's ``processes`` (service → process) with ``env`` on a private router;
+    yields the experimenter's node once each service is alive for ``robot`` (the sim for all
+    robots). The services' output goes to ``run_dir/services.log``."""
     run_dir.mkdir(parents=True, exist_ok=True)
     os.environ.update(VM_ZENOH_ENDPOINT=f"tcp/127.0.0.1:{free_port()}", **env)
     log = (run_dir / "services.log").open("w")
@@ -62,14 +60,15 @@ def zenoh_graph(
             log.write(line + "\n")
             log.flush()
 
-    launcher = Launcher(compose.load(compose_file), only=processes, out=write)
+    launcher = Launcher(compose.load(compose_file), only=list(processes.values()), out=write)
     thread = threading.Thread(target=launcher.run, daemon=True)
     signal.signal(signal.SIGTERM, _interrupt)  # unwind through the finally below: no orphans
     thread.start()
     node = Node(ZenohBus(zenoh_config.client_config()), "orchestrator", robot, world)
     try:
         end = time.monotonic() + READY_S
-        for service, served in services:
+        for service in processes:
+            served = "all" if service == "sim" else robot
             while not node.bus.alive(keys.alive(world, service, served), timeout_s=1.0):
                 if time.monotonic() > end or not thread.is_alive():
                     raise RuntimeError(f"{service} did not come up (see {run_dir}/services.log)")

@@ -51,27 +51,27 @@ def description(world: str, robot: str) -> str:
 
 
 def cues(world: str, robot: str) -> str:
-    """Vision cues per frame (vision → learner, selector, behaviour, qlearner)."""
+    """Vision cues per frame (vision → the robot's brains)."""
     return _robot(world, robot, "vision", "cues")
 
 
 def models(world: str, robot: str) -> str:
-    """Model announcements (learner → selector, vision, behaviour, qlearner)."""
+    """Model announcements (learner, qlearner → the robot's brains)."""
     return _robot(world, robot, "learner", "models")
 
 
 def module_request(world: str, robot: str) -> str:
-    """Module requests (behaviour or eval → selector)."""
+    """Module requests (orchestrator → selector)."""
     return _robot(world, robot, "selector", "request")
 
 
 def decision(world: str, robot: str) -> str:
-    """Logged primitive decisions (selector → recorder)."""
+    """Logged primitive decisions (selector → orchestrator)."""
     return _robot(world, robot, "selector", "decision")
 
 
 def behavior_state(world: str, robot: str) -> str:
-    """State of the behaviour state machine (behaviour → recorder)."""
+    """A behaviour state machine's state (the runtime's process tests echo on it)."""
     return _robot(world, robot, "behavior", "state")
 
 

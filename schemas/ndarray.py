@@ -7,7 +7,7 @@ array is read-only). The byte count must match the shape, or validation fails.
 A field declares what its array must be with :class:`Array`: its dimensions (fixed sizes, or
 names such as ``"N"`` that the model's :func:`check_named_dims` ties across fields), its dtypes,
 and whether NaN may mark a missing value; anything else is refused at decode, so a wrong array
-never reaches a brain (DESIGN.md contract 3).
+never reaches a brain (contract 3).
 """
 
 from __future__ import annotations

@@ -1,4 +1,8 @@
-"""The one topic table: every key, its model, and which services publish and read it."""
+"""The one topic table: every key, its model, and which services publish and read it.
+
+A service is ``sim``, ``orchestrator`` (the experimenters, probes and ``visuomotor record``,
+which reads every key) or a brain in ``services/``; ``benchmark`` is the bus benchmarks.
+"""
 
 from __future__ import annotations
 
@@ -17,13 +21,13 @@ from schemas.commands import (
 )
 from schemas.cues import VisionCues
 from schemas.health import ServiceHealth
-from schemas.learning import BehaviorState, ModelAnnouncement, ModuleRequest, SelectorDecision
+from schemas.learning import ModelAnnouncement, ModuleRequest, SelectorDecision
 from schemas.referee import RefereeEvent, RefereeState
 from schemas.sensors import CameraImage, Proprioception
 from schemas.tasks import TaskReport, TaskRequest
 
 #: Services that form a robot's brain; contract 1 limits what they may read.
-BRAIN_SERVICES = frozenset({"vision", "learner", "selector", "behavior", "qlearner"})
+BRAIN_SERVICES = frozenset({"vision", "learner", "selector", "qlearner"})
 
 
 @dataclass(frozen=True)
@@ -49,28 +53,22 @@ def _t(name, key, model, pub, sub, queryable=False) -> Topic:  # type: ignore[no
 
 
 TOPICS: tuple[Topic, ...] = (
-    _t("camera", keys.camera, CameraImage, {"sim"}, {"vision", "recorder"}),
-    _t("proprio", keys.proprio, Proprioception, {"sim"}, {"learner", "behavior", "recorder"}),
+    _t("camera", keys.camera, CameraImage, {"sim"}, {"vision", "orchestrator"}),
+    _t("proprio", keys.proprio, Proprioception, {"sim"}, {"orchestrator"}),
     _t(
         "primitive_status",
         keys.primitive_status,
         PrimitiveStatus,
         {"sim"},
-        {"vision", "learner", "selector", "behavior", "qlearner", "orchestrator"},
+        {"vision", "learner", "selector", "qlearner", "orchestrator"},
     ),
-    _t(
-        "cmd",
-        keys.cmd,
-        PrimitiveCommand,
-        {"selector", "behavior", "qlearner", "learner", "orchestrator"},
-        {"sim"},
-    ),
+    _t("cmd", keys.cmd, PrimitiveCommand, {"selector", "qlearner", "learner"}, {"sim"}),
     _t(
         "description",
         keys.description,
         RobotDescription,
         {"sim"},
-        {"vision", "learner", "selector", "behavior", "qlearner", "orchestrator"},
+        {"vision", "learner", "selector", "qlearner", "orchestrator"},
         queryable=True,
     ),
     _t(
@@ -78,37 +76,24 @@ TOPICS: tuple[Topic, ...] = (
         keys.cues,
         VisionCues,
         {"vision"},
-        {"learner", "selector", "behavior", "qlearner", "recorder"},
+        {"learner", "selector", "qlearner", "orchestrator"},
     ),
     _t(
         "models",
         keys.models,
         ModelAnnouncement,
         {"learner", "qlearner"},
-        {"vision", "selector", "behavior", "qlearner", "orchestrator"},
+        {"vision", "selector", "qlearner", "orchestrator"},
     ),
-    _t(
-        "module_request",
-        keys.module_request,
-        ModuleRequest,
-        {"behavior", "orchestrator"},
-        {"selector"},
-    ),
-    _t("decision", keys.decision, SelectorDecision, {"selector"}, {"recorder"}),
-    _t("behavior_state", keys.behavior_state, BehaviorState, {"behavior"}, {"recorder"}),
+    _t("module_request", keys.module_request, ModuleRequest, {"orchestrator"}, {"selector"}),
+    _t("decision", keys.decision, SelectorDecision, {"selector"}, {"orchestrator"}),
     _t("task", keys.task, TaskRequest, {"orchestrator"}, {"learner", "qlearner"}),
-    _t(
-        "task_report",
-        keys.task_report,
-        TaskReport,
-        {"learner", "qlearner"},
-        {"orchestrator", "recorder"},
-    ),
-    _t("clock", keys.clock, SimClock, {"sim"}, {"recorder"}),
+    _t("task_report", keys.task_report, TaskReport, {"learner", "qlearner"}, {"orchestrator"}),
+    _t("clock", keys.clock, SimClock, {"sim"}, {"orchestrator"}),
     _t("fixture", keys.fixture, SimFixture, {"orchestrator"}, {"sim"}),
     _t("fixture_ack", keys.fixture_ack, FixtureAck, {"sim"}, {"orchestrator"}),
-    _t("referee_state", keys.referee_state, RefereeState, {"sim"}, {"orchestrator", "recorder"}),
-    _t("referee_event", keys.referee_event, RefereeEvent, {"sim"}, {"orchestrator", "recorder"}),
+    _t("referee_state", keys.referee_state, RefereeState, {"sim"}, {"orchestrator"}),
+    _t("referee_event", keys.referee_event, RefereeEvent, {"sim"}, {"orchestrator"}),
     _t("health", keys.health, ServiceHealth, {"*"}, {"orchestrator"}, queryable=True),
     _t("bench_small", keys.bench_small, ModuleRequest, {"benchmark"}, {"benchmark"}),
     _t("bench_image", keys.bench_image, CameraImage, {"benchmark"}, {"benchmark"}),

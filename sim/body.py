@@ -18,7 +18,7 @@ from sim.lens import Lens, Warp
 from sim.spec import CameraSpec, FootSpec, RobotSpec
 from sim.urdf import to_urdf
 
-#: FACTS.md: position gain acts per physics step, so it is rescaled with the timestep.
+#: Position gain acts per physics step, so it is rescaled with the timestep.
 POSITION_GAIN_TIME_S = 0.016
 
 

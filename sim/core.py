@@ -3,7 +3,7 @@
 Methods take a command or a fixture and return the messages to publish as ``(key, message)``
 pairs; ``step`` advances one control tick when the lockstep allows and returns frames,
 proprioception, statuses, the clock and referee messages. The bus adapter only publishes them.
-Physics runs at 240 Hz and control at 120 Hz (FACTS.md).
+Physics runs at 240 Hz and control at 120 Hz.
 """
 
 from __future__ import annotations
@@ -281,7 +281,7 @@ class SimCore:
         return [self._status(r.name, cmd.seq, cmd.primitive, "running")]
 
     def _gate(self, r: _Robot, action: str) -> Outgoing:
-        """The experimenter's gate on a robot's commands (DESIGN.md contract 4).
+        """The experimenter's gate on a robot's commands (contract 4).
 
         A gated robot's command waits, queued, until the experimenter releases it; meanwhile
         the world stands still (the robot waits), so the experimenter decides on exactly the

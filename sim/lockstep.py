@@ -1,4 +1,4 @@
-"""The lockstep scheduler (DESIGN.md contract 4), pure: who runs, who waits, who timed out.
+"""The lockstep scheduler (contract 4), pure: who runs, who waits, who timed out.
 
 A robot is *waiting* from the moment its primitive ends until its brain sends the next
 command; the sim advances only while no robot waits. While every brain of the robot that has

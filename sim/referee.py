@@ -1,6 +1,6 @@
 """Ground truth for metrics and tests: poses of everything, and contact events as they begin.
 
-Only the sim's referee keys carry this (DESIGN.md contract 1); no brain reads them.
+Only the sim's referee keys carry this (contract 1); no brain reads them.
 """
 
 from __future__ import annotations

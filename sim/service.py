@@ -147,8 +147,9 @@ class SimService:
             self.run_once()
 
 
-def main(settings: SimSettings) -> None:
+def main(settings: SimSettings | None = None) -> None:
     """Run the sim service until SIGINT/SIGTERM."""
+    settings = settings or SimSettings()
     core = build_core(settings)
     try:
         with open_node("sim", settings) as node:

@@ -121,7 +121,7 @@ class JointSpec(_Strict):
 
 
 class FootSpec(_Strict):
-    """Four force-sensing points on a foot's sole (the seed's FSRs), in the foot link's frame."""
+    """Four force-sensing points on a foot's sole (the paper's FSRs), in the foot link's frame."""
 
     name: str = Field(min_length=1, description="left or right (left first in messages).")
     link: str

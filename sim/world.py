@@ -3,7 +3,7 @@
 Everything is built from primitive shapes (meshes make the CPU renderer ~10× slower). The
 floor and wall texture is random noise from the seed, because block matching needs texture;
 it is kept grey and unsaturated so that the coloured objects (orange ball, yellow knees, white
-poles, green target, red obstacles) stand out. A world layout is a TOML file in
+poles, blue target, red obstacles) stand out. A world layout is a TOML file in
 ``sim/worlds/`` (:class:`WorldSpec`).
 """
 
@@ -15,11 +15,12 @@ import os
 import tempfile
 import tomllib
 from pathlib import Path
+from typing import Annotated
 
 import cv2
 import numpy as np
 import pybullet as pb
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError
 
 from sim.spec import COLOURS, SpecError
 
@@ -29,6 +30,17 @@ GRAVITY_M_S2 = 9.81
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+def _known_colour(name: str) -> str:
+    if name not in COLOURS:
+        raise ValueError(f"unknown colour {name!r}; use one of {sorted(COLOURS)}")
+    return name
+
+
+#: A colour name of :data:`sim.spec.COLOURS`; each object's default is one the vision
+#: detects as that object (``services/vision/colour.py``).
+Colour = Annotated[str, AfterValidator(_known_colour)]
 
 
 class FieldSpec(_Strict):
@@ -48,6 +60,7 @@ class BallSpec(_Strict):
 
     xy_m: tuple[float, float] = (0.5, 0.0)
     radius_m: float = Field(default=0.04, gt=0.0)
+    color: Colour = "orange"
     mass_kg: float = Field(default=0.06, gt=0.0)
     roll_decel_m_s2: float = Field(
         default=0.25,
@@ -58,11 +71,12 @@ class BallSpec(_Strict):
 
 
 class PoleSpec(_Strict):
-    """A white pole (the seed's 10 cm 'poll' the kicker aims at)."""
+    """A white pole (the paper's 10 cm 'poll' the kicker aims at)."""
 
     xy_m: tuple[float, float]
     width_m: float = Field(default=0.1, gt=0.0)
     height_m: float = Field(default=0.6, gt=0.0)
+    color: Colour = "white"
 
 
 class ObstacleSpec(_Strict):
@@ -71,19 +85,19 @@ class ObstacleSpec(_Strict):
     name: str = Field(min_length=1)
     xy_m: tuple[float, float]
     size_m: tuple[float, float, float] = (0.2, 0.2, 0.3)
-    color: str = "red"
+    color: Colour = "red"
     heading_rad: float = 0.0
     speed_m_s: float = Field(default=0.0, ge=0.0)
     travel_m: float = Field(default=1.0, ge=0.0)
 
 
 class TargetSpec(_Strict):
-    """The mobile robot's target: a green cylinder."""
+    """The mobile robot's target: a blue cylinder."""
 
     xy_m: tuple[float, float]
     radius_m: float = Field(default=0.08, gt=0.0)
     height_m: float = Field(default=0.3, gt=0.0)
-    color: str = "green"
+    color: Colour = "blue"
 
 
 class PlacementSpec(_Strict):
@@ -238,7 +252,7 @@ class World:
         c = self.client
         shape = pb.createCollisionShape(pb.GEOM_SPHERE, radius=b.radius_m, physicsClientId=c)
         visual = pb.createVisualShape(
-            pb.GEOM_SPHERE, radius=b.radius_m, rgbaColor=COLOURS["orange"], physicsClientId=c
+            pb.GEOM_SPHERE, radius=b.radius_m, rgbaColor=COLOURS[b.color], physicsClientId=c
         )
         ball = int(
             pb.createMultiBody(b.mass_kg, shape, visual, (*b.xy_m, b.radius_m), physicsClientId=c)
@@ -264,13 +278,13 @@ class World:
         r, h = pole.width_m / 2.0, pole.height_m
         shape = pb.createCollisionShape(pb.GEOM_CYLINDER, radius=r, height=h, physicsClientId=c)
         visual = pb.createVisualShape(
-            pb.GEOM_CYLINDER, radius=r, length=h, rgbaColor=COLOURS["white"], physicsClientId=c
+            pb.GEOM_CYLINDER, radius=r, length=h, rgbaColor=COLOURS[pole.color], physicsClientId=c
         )
         return int(pb.createMultiBody(0.0, shape, visual, (*pole.xy_m, h / 2.0), physicsClientId=c))
 
     def _build_obstacle(self, o: ObstacleSpec) -> int:
         half = (o.size_m[0] / 2.0, o.size_m[1] / 2.0, o.size_m[2] / 2.0)
-        rgba = COLOURS.get(o.color, COLOURS["red"])
+        rgba = COLOURS[o.color]
         return self._box(half, (*o.xy_m, half[2]), rgba, o.heading_rad)
 
     def _build_target(self, t: TargetSpec) -> int:
@@ -282,7 +296,7 @@ class World:
             pb.GEOM_CYLINDER,
             radius=t.radius_m,
             length=t.height_m,
-            rgbaColor=COLOURS.get(t.color, COLOURS["green"]),
+            rgbaColor=COLOURS[t.color],
             physicsClientId=c,
         )
         return int(

@@ -16,14 +16,12 @@ import json
 import statistics
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Annotated
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-import typer
 from rich.progress import Progress
 
 from orchestrator.approach.experiment import (
@@ -34,8 +32,9 @@ from orchestrator.approach.experiment import (
     learn,
     random_placement,
 )
-from orchestrator.approach.graph import WORLD, in_process
-from orchestrator.zenoh_graph import DEFAULT_COMPOSE, zenoh_graph
+from orchestrator.approach.graph import PROCESSES, WORLD, in_process, variables
+from orchestrator.paths import DEFAULT_COMPOSE
+from orchestrator.zenoh_graph import zenoh_graph
 from schemas.commands import CameraInfo
 from services.models.approach_maps import ApproachMaps
 from services.models.names import MAPS_MODEL
@@ -100,9 +99,6 @@ def trajectory_figure(
     plt.close(fig)
 
 
-PROCESSES = ["sim-approach", "vision-approach", "learner-approach", "selector-approach"]
-
-
 @contextlib.contextmanager
 def rig_on_graph(
     robot: str, seed: int, run_dir: Path, local: bool
@@ -114,9 +110,8 @@ def rig_on_graph(
             camera = graph.core.description(robot).camera
             yield Rig(graph.orchestrator, WORLD, robot, graph.pump, camera.height_px), camera
         return
-    env = dict(VM_SIM_SEED=str(seed), VM_APPROACH_ROBOT=robot, VM_APPROACH_STORE_DIR=str(store_dir))
-    services = [("sim", "all"), *((name, robot) for name in ("vision", "learner", "selector"))]
-    with zenoh_graph(DEFAULT_COMPOSE, run_dir, WORLD, robot, PROCESSES, services, env) as node:
+    env = variables(robot, seed, store_dir)
+    with zenoh_graph(DEFAULT_COMPOSE, run_dir, WORLD, robot, PROCESSES, env) as node:
         camera = node.robot_description().camera
         yield Rig(node, WORLD, robot, lambda: node.spin_once(0.02), camera.height_px), camera
 
@@ -189,39 +184,3 @@ def run(
             "proportional": rate(results["proportional"]),
         },
     }
-
-
-def register(eval_app: typer.Typer) -> None:
-    """Add ``approach`` to the ``eval`` sub-app."""
-
-    @eval_app.command("approach")
-    def eval_approach(
-        robot: Annotated[
-            str, typer.Option(help="hoap1 or hoap2 (a spec in sim/robots/).")
-        ] = "hoap1",
-        trials: Annotated[int, typer.Option(help="Placements, each run by every controller.")] = 20,
-        seed: Annotated[int, typer.Option(help="Seed of the world, babbling and placements.")] = 0,
-        babble: Annotated[int, typer.Option(help="Walking primitives of babbling.")] = 500,
-        max_primitives: Annotated[int, typer.Option(help="Primitives per trial.")] = 30,
-        run_dir: Annotated[
-            Path | None,
-            typer.Option(
-                help="Run folder (default runs/approach-<robot>-<seed>); its models are reused."
-            ),
-        ] = None,
-        as_json: Annotated[
-            bool, typer.Option("--json", help="Print only the JSON object.")
-        ] = False,
-        local: Annotated[
-            bool,
-            typer.Option(
-                "--in-process", help="The same services in this process, on the in-memory bus."
-            ),
-        ] = False,
-    ) -> None:
-        """Learn a humanoid's approach maps, then walk to the kicking position (seed 000 §3.1)."""
-        folder = run_dir or Path("runs") / f"approach-{robot}-{seed}"
-        result = run(robot, trials, seed, babble, folder, max_primitives, local)
-        if not as_json:
-            typer.echo(f"figures and trials in {folder}")
-        typer.echo(json.dumps(result))

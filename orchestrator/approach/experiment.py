@@ -1,4 +1,4 @@
-"""The approach experiment (seed 000 §3.1, Fig. 7): babble, calibrate, learn, then approach trials.
+"""The approach experiment (pass paper §3.1, Fig. 7): babble, calibrate, learn, approach trials.
 
 The orchestrator is the experimenter: it places the robot, the ball and the partner (a pole)
 through the sim's fixtures, asks the learner to babble, calibrate and save, and sends the
@@ -31,11 +31,12 @@ from schemas.learning import ModelAnnouncement, ModuleRequest, SelectorDecision
 from schemas.referee import BodyPose, RefereeEvent, RefereeState
 from schemas.tasks import Task, TaskReport, TaskRequest
 from services.learner.babbling import RECEIVER_LABELS
-from services.models.approach_maps import ball_px, receiver_px
+from services.perception.cues import ball_px, receiver_px
 from services.runtime import Node
+from sim.world import load_world
 
-HOME = (-2.5, 0.0)
-"""Where the robot stands at the start of every episode and trial (approach.toml's field)."""
+HOME = load_world("approach").robots[0].xy_m
+"""Where the robot stands at the start of every episode and trial: the layout's start."""
 PARTNER = "partner"
 KICK_SPOT_X_M = 0.13
 """Ball centre ahead of the robot's root when the experimenter holds it for a kick: a few cm in

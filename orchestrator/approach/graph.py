@@ -1,5 +1,5 @@
 """The approach graph in one process (:mod:`orchestrator.in_process`): sim, vision, learner,
-selector of one humanoid."""
+selector of one humanoid, each with the settings its compose process gives it."""
 
 from __future__ import annotations
 
@@ -9,33 +9,53 @@ from pathlib import Path
 
 import torch
 
+from orchestrator import compose
 from orchestrator.in_process import InProcessGraph
-from services.learner.approach_service import HumanoidLearnerService
+from orchestrator.paths import DEFAULT_COMPOSE
+from services.learner.service import LearnerSettings
+from services.learner.service import attach as attach_learner
 from services.selector.service import SelectorService, SelectorSettings
 from services.vision.service import VisionSettings, attach
 from sim.service import SimSettings
 
 WORLD = "pass"
-LAYOUT = "approach"
+#: Service → the compose process that runs it for the approaching humanoid.
+PROCESSES = {
+    "sim": "sim-approach",
+    "vision": "vision-approach",
+    "learner": "learner-approach",
+    "selector": "selector-approach",
+}
+
+
+def variables(robot: str, seed: int, store_dir: Path) -> dict[str, str]:
+    """The compose variables of one run: the humanoid, the sim's seed and the model store."""
+    return {
+        "VM_SIM_SEED": str(seed),
+        "VM_APPROACH_ROBOT": robot,
+        "VM_APPROACH_STORE_DIR": str(store_dir),
+    }
 
 
 class ApproachGraph(InProcessGraph):
     """Every service of one robot's approach on one broker."""
 
-    def __init__(self, robot: str, seed: int, store_dir: Path) -> None:
+    def __init__(
+        self, robot: str, seed: int, store_dir: Path, compose_file: Path = DEFAULT_COMPOSE
+    ) -> None:
         torch.set_num_threads(1)
-        super().__init__(
-            SimSettings(world=WORLD, layout=LAYOUT, robots=[f"{robot}={robot}"], seed=seed)
-        )
+        project, env = compose.load(compose_file), variables(robot, seed, store_dir)
+
+        def settings(service: str, settings_cls: type[compose.S]) -> compose.S:
+            return compose.service_settings(project, PROCESSES[service], settings_cls, env)
+
+        super().__init__(settings("sim", SimSettings))
         description = self.core.description(robot)
-        vision = VisionSettings(world=WORLD, robot=robot, store_dir=store_dir)
+        vision = settings("vision", VisionSettings)
         self.brain("vision", robot, lambda node: attach(node, vision, description))
-        self.brain(
-            "learner",
-            robot,
-            lambda node: HumanoidLearnerService(node, WORLD, description, store_dir),
-        )
-        selector = SelectorSettings(world=WORLD, robot=robot, store_dir=store_dir)
+        learner = settings("learner", LearnerSettings)
+        self.brain("learner", robot, lambda node: attach_learner(node, learner, description))
+        selector = settings("selector", SelectorSettings)
         self.brain("selector", robot, lambda node: SelectorService(node, selector, description))
         self.orchestrator = self.node("orchestrator", robot)
 

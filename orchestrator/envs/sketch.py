@@ -3,7 +3,7 @@
 Same sim (:class:`sim.core.SimCore`, layout ``sketch``) and same vision (:class:`VisionCore`)
 as the services, in one process with no bus. An action is one of the robot's 25 wheel
 primitives; the observation is what the qlearner perceives (target and obstacle position and
-size, from :mod:`services.qlearner.core`), so a policy learned here sees what the robot sees.
+size, from :mod:`services.perception.percepts`), so a policy learned here sees what the robot sees.
 Reward 1 and the end of the episode when the referee sees the robot touch the target; −1 and
 the end at a collision with an obstacle; truncated after ``max_actions`` (60 s of sim time).
 Starts are the evaluation's random pursuit starts (:func:`pursuit_start`), drawn from the seed.
@@ -11,34 +11,28 @@ Starts are the evaluation's random pursuit starts (:func:`pursuit_start`), drawn
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from typing import Any
 
 import gymnasium
 import numpy as np
 
-from orchestrator.sketch.experiment import PARKED
+from orchestrator.sketch.layout import PARKED, SPEC
 from orchestrator.sketch.phases import pursuit_start
+from orchestrator.sketch.processes import ROBOT, mobile_vision
 from schemas.commands import PrimitiveCommand, PrimitiveStatus, SimFixture
 from schemas.cues import VisionCues
 from schemas.referee import RefereeEvent
 from schemas.sensors import CameraImage
 from services.models.motion_basis import MotionBasis
-from services.qlearner.core import (
+from services.perception.geometry import pinhole_focal_px
+from services.perception.percepts import (
     Percept,
     PerceptConfig,
     obstacle_percept,
-    pinhole_focal_px,
     target_percept,
 )
-from services.vision.core import VisionConfig, VisionCore
+from services.vision.core import VisionCore
 from sim.core import SimCore
-from sim.world import load_world
-
-ROBOT = "mobile"
-#: The vision settings of compose's ``vision-mobile``: a turn's flow stays inside ±24 px, and a
-#: window counts as unmatched only when its texture is nearly flat (the near floor's smooth
-#: noise at the default 2 grey levels per pixel left half the windows unmatched in motion).
-MOBILE_VISION = VisionConfig(search_px=48, min_contrast_per_px=0.5)
 
 
 def _features(percept: Percept | None) -> list[float]:
@@ -50,7 +44,7 @@ def _features(percept: Percept | None) -> list[float]:
 class SketchEnv(gymnasium.Env[np.ndarray, int]):
     """Target pursuit among obstacles for the one-eyed mobile robot."""
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"]}
+    metadata = {"render_modes": ["rgb_array"]}  # noqa: RUF012 (gymnasium's own attribute)
 
     def __init__(
         self,
@@ -59,16 +53,16 @@ class SketchEnv(gymnasium.Env[np.ndarray, int]):
         max_actions: int = 200,
         render_mode: str | None = None,
     ) -> None:
-        self.core = SimCore(load_world("sketch"), seed=0, world_name="gym")
+        self.core = SimCore(SPEC, seed=0, world_name="gym")
         self.description = self.core.description(ROBOT)
         self.actions = [p.name for p in self.description.primitives]
-        self.action_space = gymnasium.spaces.Discrete(len(self.actions))
+        self.action_space = gymnasium.spaces.Discrete(len(self.actions))  # type: ignore[assignment]
         self.observation_space = gymnasium.spaces.Box(0.0, 1.0, shape=(6,), dtype=np.float32)
         self.basis, self.obstacles, self.max_actions = basis, obstacles, max_actions
         self.render_mode = render_mode
         self.config = PerceptConfig()
         self.focal_px = pinhole_focal_px(self.description.camera)
-        self.vision = VisionCore(self.description, MOBILE_VISION)
+        self.vision = VisionCore(self.description, mobile_vision())
         self._seq = 0
         self._taken = 0
         self._obstacle: Percept | None = None
@@ -95,7 +89,7 @@ class SketchEnv(gymnasium.Env[np.ndarray, int]):
                         return last, events
                 elif isinstance(message, CameraImage) and message.robot == ROBOT:
                     self._image = message.image
-                    last = self.vision.on_image(message)
+                    last = self.vision.cues(message)
                 elif isinstance(message, RefereeEvent) and message.robot == ROBOT:
                     events.add(message.kind)
             out = self.core.step()

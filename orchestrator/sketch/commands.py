@@ -11,8 +11,7 @@ from typing import Annotated
 import typer
 from rich.console import Console
 
-from orchestrator.sketch.phases import SHUTTLE_M_S, Budget
-from orchestrator.zenoh_graph import DEFAULT_COMPOSE
+from orchestrator.paths import DEFAULT_COMPOSE
 
 run_app = typer.Typer(help="Run a scenario end to end and write its report.", no_args_is_help=True)
 eval_app = typer.Typer(
@@ -23,11 +22,11 @@ SeedOpt = Annotated[int, typer.Option(help="One seed gives one run (world textur
 EpisodesOpt = Annotated[int, typer.Option(help="Evaluation episodes per behaviour.")]
 ComposeOpt = Annotated[Path, typer.Option("--file", "-f", help="Compose file.")]
 ShuttleOpt = Annotated[
-    float,
+    float | None,
     typer.Option(
         "--shuttle-m-s",
         min=0.0,
-        help=f"The shuttle's speed in the evaluation's starts (learning: {SHUTTLE_M_S:g} m/s).",
+        help="The shuttle's speed in the evaluation's starts (default: the world's, as learned).",
     ),
 ]
 InProcessOpt = Annotated[
@@ -46,13 +45,16 @@ def _sketch(
     runs: Path,
     console: Console,
     in_process: bool,
-    shuttle_m_s: float,
+    shuttle_m_s: float | None,
 ) -> dict[str, object]:
     from orchestrator.sketch import report
+    from orchestrator.sketch.phases import SHUTTLE_M_S, Budget
     from orchestrator.sketch.run import execute
 
     run_dir = runs / f"sketch-{time.strftime('%Y%m%d-%H%M%S')}-s{seed}"
-    budget = Budget(eval_episodes=episodes, shuttle_m_s=shuttle_m_s)
+    budget = Budget(
+        eval_episodes=episodes, shuttle_m_s=SHUTTLE_M_S if shuttle_m_s is None else shuttle_m_s
+    )
     results = execute(file, run_dir, seed, budget, console, in_process)
     summary = report.write(results, run_dir, seed, " ".join(["visuomotor", *sys.argv[1:]]))
     console.print(f"report: {run_dir / 'report.md'}")
@@ -66,9 +68,9 @@ def run_sketch(
     file: ComposeOpt = DEFAULT_COMPOSE,
     runs: Annotated[Path, typer.Option(help="Folder of runs.")] = Path("runs"),
     in_process: InProcessOpt = False,
-    shuttle_m_s: ShuttleOpt = SHUTTLE_M_S,
+    shuttle_m_s: ShuttleOpt = None,
 ) -> None:
-    """Motion sketch (seed 001), stages 1–4 on the mobile robot; writes runs/<id>/report.md."""
+    """The motion sketch, stages 1–4 on the mobile robot; writes runs/<id>/report.md."""
     summary = _sketch(seed, episodes, file, runs, Console(), in_process, shuttle_m_s)
     Console().print_json(json.dumps(summary))
 
@@ -81,7 +83,7 @@ def eval_sketch(
     file: ComposeOpt = DEFAULT_COMPOSE,
     runs: Annotated[Path, typer.Option(help="Folder of runs.")] = Path("runs"),
     in_process: InProcessOpt = False,
-    shuttle_m_s: ShuttleOpt = SHUTTLE_M_S,
+    shuttle_m_s: ShuttleOpt = None,
 ) -> None:
     """Learn stages 1–3 from scratch, evaluate from unseen random starts, print the metrics."""
     console = Console(stderr=as_json)

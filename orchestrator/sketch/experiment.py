@@ -22,6 +22,7 @@ import numpy as np
 
 from orchestrator.gate import Gate
 from orchestrator.restarts import Restarts
+from orchestrator.sketch.layout import PARKED
 from orchestrator.sketch.sight import REACT_S, Sample, Sight
 from schemas import keys
 from schemas.commands import PrimitiveStatus, SimFixture
@@ -35,8 +36,6 @@ SLACK_S = 1e-6
 """Slack on comparisons of sim-time spans: a span of whole actions (10 × 0.3 s) computed from
 two stamps lands a rounding error either side of its value, by how long the sim had run
 before (a run with restarts starts its episodes later)."""
-#: Where obstacles wait when a phase does not use them (corners of the 5 m field).
-PARKED = {"box": (-2.25, -2.25), "shuttle": (-2.25, 2.25)}
 
 
 @dataclass(frozen=True)

@@ -19,21 +19,17 @@ from pathlib import Path
 import numpy as np
 
 from orchestrator.sketch.experiment import Episode, Experimenter, Start
+from orchestrator.sketch.layout import FIELD_HALF_M, SHUTTLE, TARGET_XY_M
 from schemas.tasks import Task
 from services.models.motion_basis import MotionBasis
 from services.models.names import BASIS_MODEL
 from services.runtime.model_store import ModelStore
-from sim.world import load_world
 
-TARGET_XY_M = (1.6, 0.4)
-#: Robot centre to target axis at contact (chassis half-length + target radius).
-CONTACT_M = 0.21
-FIELD_HALF_M = 2.5
+#: How far a start keeps from the walls.
 MARGIN_M = 0.35
 EVAL_SALT = 10_007
-_SHUTTLE = next(o for o in load_world("sketch").obstacles if o.name == "shuttle")
-#: The shuttle's back-and-forth travel and the speed learning meets (sim/worlds/sketch.toml).
-SHUTTLE_TRAVEL_M, SHUTTLE_M_S = _SHUTTLE.travel_m, _SHUTTLE.speed_m_s
+#: The shuttle's back-and-forth travel and the speed learning meets.
+SHUTTLE_TRAVEL_M, SHUTTLE_M_S = SHUTTLE.travel_m, SHUTTLE.speed_m_s
 #: The least distance from the shuttle's line to the target in coordination starts.
 SHUTTLE_CLEAR_M = 0.6
 
@@ -64,7 +60,7 @@ Progress = Callable[[str, int], Callable[[int], None]]
 
 
 def _inside(xy: tuple[float, float]) -> bool:
-    return max(abs(xy[0]), abs(xy[1])) <= FIELD_HALF_M - MARGIN_M
+    return all(abs(v) <= half - MARGIN_M for v, half in zip(xy, FIELD_HALF_M, strict=True))
 
 
 def _bearing(from_xy: tuple[float, float], to_xy: tuple[float, float]) -> float:

@@ -1,4 +1,4 @@
-"""report.md, report.json and the figures of a sketch run, like the seed's Figs. 2–5 and 7b."""
+"""report.md, report.json and the figures of a sketch run, like the paper's Figs. 2–5 and 7b."""
 
 from __future__ import annotations
 
@@ -13,9 +13,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from orchestrator.sketch.phases import SHUTTLE_TRAVEL_M, TARGET_XY_M, SketchResults, save_json
+from orchestrator.goals import SKETCH_GOALS
+from orchestrator.sketch.layout import BOX, FIELD_HALF_M, TARGET
+from orchestrator.sketch.phases import SHUTTLE_TRAVEL_M, Budget, SketchResults, save_json
 from orchestrator.sketch.sight import REACT_S
-from services.qlearner.core import action_categories
+from services.qlearner.actions import action_categories
 
 FIGURES = {
     "flows": "fig2_averaged_flows.png",
@@ -102,7 +104,7 @@ def figures(results: SketchResults, folder: Path) -> dict[str, Path]:
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(5.5, 5.5))
-    ax.add_patch(plt.Circle(TARGET_XY_M, 0.08, color="tab:blue", label="target"))
+    ax.add_patch(plt.Circle(TARGET.xy_m, TARGET.radius_m, color="tab:blue", label="target"))
     for i, e in enumerate(results.evaluation.get("coordination", [])[:8]):
         xy = np.array(e.trajectory_xy_m)
         if len(xy) == 0:
@@ -118,11 +120,11 @@ def figures(results: SketchResults, folder: Path) -> dict[str, Path]:
                 )
                 ax.plot([x, end[0]], [y, end[1]], color="orange", lw=3, alpha=0.4)
             else:
-                ax.add_patch(
-                    plt.Rectangle((x - 0.1, y - 0.1), 0.2, 0.2, color="tab:red", alpha=0.5)
-                )
-    ax.set_xlim(-2.5, 2.5)
-    ax.set_ylim(-2.5, 2.5)
+                w, h = BOX.size_m[:2]
+                corner = (x - w / 2, y - h / 2)
+                ax.add_patch(plt.Rectangle(corner, w, h, color="tab:red", alpha=0.5))
+    ax.set_xlim(-FIELD_HALF_M[0], FIELD_HALF_M[0])
+    ax.set_ylim(-FIELD_HALF_M[1], FIELD_HALF_M[1])
     ax.set_aspect("equal")
     ax.set_title(
         "Coordination: trajectories (green reached, red failed)\nboxes red, shuttle paths orange"
@@ -137,37 +139,54 @@ def goal_rows(summary: dict[str, Any]) -> list[tuple[str, str, str]]:
     "not run" where the evaluation left the part out. Why in the report: the summary's JSON
     alone leaves the reader to look each threshold up."""
     svd, pursuit, coordination = summary["svd"], summary["pursuit"], summary["coordination"]
+    g = SKETCH_GOALS
 
     def met(ran: bool, ok: bool) -> str:
         return ("yes" if ok else "**no**") if ran else "not run"
 
-    k_ok = svd["K"] == 2 and min(svd["corr_rotation"], svd["corr_translation"]) > 0.9
+    def goal(text: str, name: str) -> str:
+        reproduces = g[name].reproduces
+        return f"{text} ({reproduces})" if reproduces else text
+
+    corr = min(svd["corr_rotation"], svd["corr_translation"])
     moving = f"the shuttle at {summary['shuttle_m_s']:g} m/s"
+    success, collisions = g["coordination_success"], g["coordination_collisions"]
     return [
         (
-            "stage 1: K = 2, both \\|corr\\| > 0.9",  # pipes escaped: a markdown table cell
+            # pipes escaped: a markdown table cell
+            goal(f"stage 1: K {g['basis_k']}, both \\|corr\\| {g['basis_corr']}", "basis_k"),
             f"K = {svd['K']}, {svd['corr_rotation']:.3f} / {svd['corr_translation']:.3f}",
-            met(True, k_ok),
+            met(True, g["basis_k"].met(svd["K"]) and g["basis_corr"].met(corr)),
         ),
         (
-            "pursuit success ≥ 0.95 within 60 s",
+            goal(
+                f"pursuit success {g['pursuit_success']} within {Budget.pursuit_eval_s:g} s",
+                "pursuit_success",
+            ),
             f"{pursuit['success_rate']:.2f} of {pursuit['episodes']}",
-            met(pursuit["episodes"] > 0, pursuit["success_rate"] >= 0.95),
+            met(pursuit["episodes"] > 0, g["pursuit_success"].met(pursuit["success_rate"])),
         ),
         (
-            f"coordination ({moving}): success ≥ 0.90, collisions ≤ 0.05",
+            goal(
+                f"coordination ({moving}): success {success}, collisions {collisions}",
+                "coordination_success",
+            ),
             f"{coordination['success_rate']:.2f} / {coordination['collision_rate']:.2f} of "
             f"{coordination['episodes']} (collided with under {REACT_S:g} s in view: "
             f"{coordination['collisions_unseen']:.2f})",
             met(
                 coordination["episodes"] > 0,
-                coordination["success_rate"] >= 0.9 and coordination["collision_rate"] <= 0.05,
+                success.met(coordination["success_rate"])
+                and collisions.met(coordination["collision_rate"]),
             ),
         ),
         (
-            "learned from scratch in under 10 minutes",
+            goal(
+                f"learned from scratch in under {g['learn_wall_s'].threshold / 60:g} minutes",
+                "learn_wall_s",
+            ),
             f"{summary['learn_wall_s']:.0f} s",
-            met(True, summary["learn_wall_s"] < 600.0),
+            met(True, g["learn_wall_s"].met(summary["learn_wall_s"])),
         ),
     ]
 

@@ -17,8 +17,8 @@ from pathlib import Path
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from orchestrator.envs.sketch import MOBILE_VISION
 from orchestrator.in_process import InProcessGraph
+from orchestrator.paths import DEFAULT_COMPOSE
 from orchestrator.sketch.experiment import Experimenter
 from orchestrator.sketch.phases import (
     EVALUATIONS,
@@ -29,46 +29,62 @@ from orchestrator.sketch.phases import (
     evaluation_summary,
     run_sketch,
 )
+from orchestrator.sketch.processes import PROCESSES, ROBOT, WORLD, settings, variables
 from orchestrator.zenoh_graph import zenoh_graph
-from services.learner.service import LearnerSettings, MobileLearnerService
+from services.learner.service import LearnerSettings
+from services.learner.service import attach as attach_learner
 from services.models.motion_basis import MotionBasis
 from services.models.names import BASIS_MODEL
+from services.qlearner.movers import MoverGuard
 from services.qlearner.service import QLearnerService, QLearnerSettings
-from services.runtime import Node
+from services.runtime import Node, ServiceSettings
 from services.runtime.model_store import ModelStore
 from services.vision.service import VisionSettings, attach
 from sim.service import SimSettings
-
-WORLD, ROBOT = "sketch", "mobile"
-PROCESSES = ["sim-sketch", "vision-mobile", "learner-mobile", "qlearner-mobile"]
-SERVICES = [("sim", "all"), ("vision", ROBOT), ("learner", ROBOT), ("qlearner", ROBOT)]
 
 
 @contextmanager
 def graph(compose_file: Path, run_dir: Path, seed: int) -> Iterator[Node]:
     """The mobile robot's processes on a private router; yields the orchestrator's node."""
-    models = str(run_dir / "models")
-    env = dict(VM_SIM_SEED=str(seed), VM_LEARNER_STORE_DIR=models, VM_QLEARNER_STORE_DIR=models)
-    with zenoh_graph(compose_file, run_dir, WORLD, ROBOT, PROCESSES, SERVICES, env) as node:
+    env = variables(run_dir, seed)
+    with zenoh_graph(compose_file, run_dir, WORLD, ROBOT, PROCESSES, env) as node:
         yield node
 
 
 class SketchGraph(InProcessGraph):
-    """The mobile robot's services on the in-memory bus, with compose's vision tuning
-    (the gym env's ``MOBILE_VISION``)."""
+    """The mobile robot's services on the in-memory bus, each with the settings its compose
+    process gives it for this run folder and seed; ``guard_type`` is the qlearner's mover guard
+    (a benchmark's oracle in its place)."""
 
-    def __init__(self, run_dir: Path, seed: int) -> None:
-        super().__init__(SimSettings(world=WORLD, layout="sketch", seed=seed))
+    def __init__(
+        self,
+        run_dir: Path,
+        seed: int,
+        compose_file: Path = DEFAULT_COMPOSE,
+        guard_type: type[MoverGuard] = MoverGuard,
+    ) -> None:
+        env = variables(run_dir, seed)
+        sim = settings("sim", SimSettings, compose_file, env)
+        super().__init__(sim)
         description = self.core.description(ROBOT)
-        store = self.store_dir = run_dir / "models"
-        vision = VisionSettings(
-            world=WORLD, robot=ROBOT, store_dir=store, **MOBILE_VISION.model_dump()
-        )
+        vision = settings("vision", VisionSettings, compose_file, env)
         self.brain("vision", ROBOT, lambda node: attach(node, vision, description))
-        learner = LearnerSettings(world=WORLD, robot=ROBOT, store_dir=store)
-        self.brain("learner", ROBOT, lambda node: MobileLearnerService(node, learner, description))
-        qlearner = QLearnerSettings(world=WORLD, robot=ROBOT, store_dir=store)
-        self.brain("qlearner", ROBOT, lambda node: QLearnerService(node, qlearner, description))
+        learner = settings("learner", LearnerSettings, compose_file, env)
+        self.brain("learner", ROBOT, lambda node: attach_learner(node, learner, description))
+        qlearner = settings("qlearner", QLearnerSettings, compose_file, env)
+        self.brain(
+            "qlearner",
+            ROBOT,
+            lambda node: QLearnerService(node, qlearner, description, guard_type),
+        )
+        self.store_dir = learner.store_dir
+        self.settings: dict[str, ServiceSettings] = {
+            "sim": sim,
+            "vision": vision,
+            "learner": learner,
+            "qlearner": qlearner,
+        }
+        """What each service runs with."""
         self.orchestrator = self.node("orchestrator", ROBOT)
 
 
@@ -81,14 +97,19 @@ def experimenter(
         with graph(compose_file, run_dir, seed) as node:
             yield Experimenter(node, WORLD, ROBOT, log=run_dir / "episodes.jsonl")
         return
-    with local_experimenter(run_dir, seed) as (ex, _):
+    with local_experimenter(run_dir, seed, compose_file) as (ex, _):
         yield ex
 
 
 @contextmanager
-def local_experimenter(run_dir: Path, seed: int) -> Iterator[tuple[Experimenter, SketchGraph]]:
+def local_experimenter(
+    run_dir: Path,
+    seed: int,
+    compose_file: Path = DEFAULT_COMPOSE,
+    guard_type: type[MoverGuard] = MoverGuard,
+) -> Iterator[tuple[Experimenter, SketchGraph]]:
     """The experimenter on the in-process graph, and the graph (its sim core for analyses)."""
-    local = SketchGraph(run_dir, seed)
+    local = SketchGraph(run_dir, seed, compose_file, guard_type)
     try:
         log = run_dir / "episodes.jsonl"
         yield Experimenter(local.orchestrator, WORLD, ROBOT, log=log, pump=local.pump), local

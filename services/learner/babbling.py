@@ -1,4 +1,4 @@
-"""A humanoid's babbling phase (seed 000 §3.1): random walking primitives, the robot only watches.
+"""A humanoid's babbling (pass paper §3.1): random walking primitives, the robot only watches.
 
 Pure core: task requests, primitive statuses and cues in; commands, reports and trained maps
 out. The experimenter places the ball and the receiver between episodes; each episode starts
@@ -27,18 +27,18 @@ import numpy as np
 from schemas.commands import PrimitiveCommand, PrimitiveSpec, PrimitiveStatus, RobotDescription
 from schemas.cues import VisionCues
 from schemas.tasks import TaskReport, TaskRequest
-from services.models.approach_maps import (
-    ApproachMaps,
-    Samples,
+from services.models.approach_maps import ApproachMaps, Samples, scaled, train_maps
+from services.models.names import MAPS_MODEL, STATIC_FLOW_MODEL
+from services.models.static_flow import static_flow_bytes
+from services.perception.cues import (
     ball_px,
     own_body_px,
     receiver_blobs_px,
     receiver_px,
-    scaled,
     static_blobs_px,
-    train_maps,
 )
 from services.runtime.action_driver import ActionDriver, Finished
+from services.runtime.outputs import Stored
 
 #: The receiver as the vision labels it: the partner's knees, else a pole standing in for it.
 RECEIVER_LABELS = ("knee", "pole")
@@ -52,8 +52,18 @@ class Trained:
     maps: ApproachMaps
     static_flow_px: dict[str, np.ndarray]
 
+    def stored(self) -> list[Stored]:
+        """The static flows first, so the vision compensates before the selector acts on the
+        new maps."""
+        flows = Stored(
+            STATIC_FLOW_MODEL,
+            static_flow_bytes(self.static_flow_px),
+            metrics={"primitives": float(len(self.static_flow_px))},
+        )
+        return [flows, Stored(MAPS_MODEL, self.maps.to_bytes(), "pt", self.maps.metrics)]
 
-Out = PrimitiveCommand | TaskReport | Trained
+
+Out = PrimitiveCommand | TaskReport | Stored
 
 
 class Dataset:
@@ -152,7 +162,7 @@ class ApproachBabbler:
         self.driver.cancel()
         self.request, self.done, self._before = None, 0, None
         if request.task == "save":
-            return [self.train(seed=request.seed), self._report(request, "trained")]
+            return [*self.train(seed=request.seed).stored(), self._report(request, "trained")]
         if request.task not in ("babble", "calibrate"):
             return []
         self.request = request

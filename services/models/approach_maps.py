@@ -1,4 +1,4 @@
-"""A humanoid's approach maps (seed 000 §2.3, §3.1): what its walking primitives do in its view.
+"""A humanoid's approach maps (pass paper §2.3, §3.1): what its walking primitives do in view.
 
 Pure core, no I/O. From babbling samples (r, a^i, Δr) — an object's image position before a
 primitive, the primitive's parameters and the object's image motion over it — it trains, per
@@ -8,17 +8,16 @@ primitive i, a forward net f^i(r, a^i) → Δr (eq. 4/7) and an inverse net g_p^
 image and near each image position along each direction: a full stride brings a ball far ahead
 a pixel or two closer, one at the feet ten, so one value for the image would ask a distant ball
 for a flow no step gives. The ball's and the
-receiver's samples train the same maps: the seed's point is that one model of the
+receiver's samples train the same maps: the paper's point is that one model of the
 environment's flow serves every object in view.
 
-The SOM is MiniSom: a small, well-known implementation, fast enough here (FACTS.md: 10 k
+The SOM is MiniSom: a small, well-known implementation, fast enough here (measured: 10 k
 iterations of a 15×15 map in 0.25 s); only its codebook is kept, so serving it needs numpy alone.
 """
 
 from __future__ import annotations
 
 import io
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -27,7 +26,6 @@ from minisom import MiniSom
 from torch import nn
 
 from schemas.commands import PrimitiveSpec
-from schemas.cues import VisionCues
 
 SOM_SIDE = 15
 #: Quantile of the experienced ball flow lengths taken as Δr_max: the plain maximum would be one
@@ -42,10 +40,6 @@ HIDDEN = 16
 #: that noise and did worse on held-out forward walks than predicting their mean flow.
 WEIGHT_DECAY = 0.1
 HUBER_DELTA = 1.0
-#: A blob that moved less than this over a walking primitive stayed put.
-STATIC_PX = 1.5
-#: Cell size of the own-body map; a receiver blob this near an own cell is the robot itself.
-OWN_PX = 3.0
 #: Ball samples nearest in the image whose flows give Δr_max there, and their quantile
 #: (high, not the maximum: one vision glitch among them would be it).
 DR_MAX_NEIGHBOURS = 30
@@ -54,77 +48,6 @@ DR_MAX_LOCAL_QUANTILE = 0.9
 MIN_DR_MAX_PX = 0.5
 #: Most steps :meth:`ApproachMaps.steps_to` counts (far more than an approach's 30).
 MAX_STEPS = 200
-#: An own cell is sighted after this share of the walking primitives at least: own knees are in
-#: view after every one, a partner standing still far ahead only in a few episodes.
-OWN_MIN_SHARE = 0.2
-OWN_STATIC_FRACTION = 0.9
-
-
-def ball_px(cues: VisionCues) -> np.ndarray | None:
-    """The ball's centre in the image, if seen."""
-    blob = cues.blob("ball")
-    return None if blob is None else np.array(blob.center_px, dtype=np.float64)
-
-
-def receiver_blobs_px(
-    cues: VisionCues, labels: Sequence[str], height_px: float
-) -> list[tuple[float, float]]:
-    """Centres of the receiver-coloured blobs of the first label seen, edge blobs left out.
-
-    Blobs that touch the image's top or bottom edge are not the receiver: white above the walls
-    and the robot's own legs at the bottom of its view have the pole's colour.
-    """
-    for label in labels:
-        found = [
-            b.center_px
-            for b in cues.blobs
-            if b.label == label and b.bbox_px[1] > 0 and b.bbox_px[1] + b.bbox_px[3] < height_px
-        ]
-        if found:
-            return found
-    return []
-
-
-def _near(point: tuple[float, float], points: np.ndarray, radius_px: float) -> bool:
-    return bool(len(points)) and bool(
-        (np.linalg.norm(points - np.asarray(point), axis=1) <= radius_px).any()
-    )
-
-
-def receiver_px(
-    cues: VisionCues,
-    labels: Sequence[str],
-    height_px: float,
-    own_px: np.ndarray | None = None,
-) -> np.ndarray | None:
-    """The receiver's centre: the mean of its blobs (both knees), leaving out the robot's own
-    body (``own_px``: where this robot sees its own knees, learned while babbling)."""
-    own = np.zeros((0, 2)) if own_px is None else np.asarray(own_px).reshape(-1, 2)
-    found = [c for c in receiver_blobs_px(cues, labels, height_px) if not _near(c, own, OWN_PX)]
-    return np.mean(np.array(found, dtype=np.float64), axis=0) if found else None
-
-
-def static_blobs_px(
-    before: list[tuple[float, float]], after: list[tuple[float, float]]
-) -> list[tuple[float, float]]:
-    """Blobs of ``after`` that a primitive left where they were in ``before``."""
-    earlier = np.array(before, dtype=np.float64).reshape(-1, 2)
-    return [c for c in after if _near(c, earlier, STATIC_PX)]
-
-
-def own_body_px(centres_px: np.ndarray, static: np.ndarray, primitives: int) -> np.ndarray:
-    """Cells where receiver-coloured blobs (almost) never move while the robot walks: its own
-    knees in its view. The partner far ahead stays put under a short forward step, but not
-    under turns and side steps, so a cell counts only when nearly every sighting was static and
-    it was sighted after a good share of the ``primitives`` walked."""
-    if not len(centres_px):
-        return np.zeros((0, 2))
-    cells = np.round(np.asarray(centres_px) / OWN_PX) * OWN_PX
-    unique, index = np.unique(cells, axis=0, return_inverse=True)
-    seen = np.bincount(index.ravel(), minlength=len(unique))
-    stayed = np.bincount(index.ravel(), weights=np.asarray(static, float), minlength=len(unique))
-    own = (seen >= OWN_MIN_SHARE * primitives) & (stayed >= OWN_STATIC_FRACTION * seen)
-    return unique[own]
 
 
 def scaled(spec: PrimitiveSpec, a: np.ndarray) -> dict[str, float]:
@@ -200,7 +123,7 @@ class ApproachMaps:
     m: np.ndarray  # (15, 15, P) motion-primitive vectors m_ij (eq. 10)
     kick_targets_px: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     own_px: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
-    """Where the robot sees its own knees (:func:`own_body_px`)."""
+    """Where the robot sees its own knees (:func:`services.perception.cues.own_body_px`)."""
     ball_r_px: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     ball_dr_px: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     """The ball's babbling positions and flows there, for :meth:`dr_max_at`."""
@@ -271,7 +194,8 @@ class ApproachMaps:
         distance[~self.m.any(axis=2)] = np.inf  # a node no sample mapped to proposes nothing
         i, j = np.unravel_index(int(np.argmin(distance)), distance.shape)
         near = self.m[max(i - radius, 0) : i + radius + 1, max(j - radius, 0) : j + radius + 1]
-        return [p for p, on in zip(self.primitives, near.any(axis=(0, 1)), strict=True) if on]
+        used = np.asarray(near.any(axis=(0, 1)), dtype=bool)
+        return [p for p, on in zip(self.primitives, used.tolist(), strict=True) if on]
 
     # --- serialisation ------------------------------------------------------------------
     def to_bytes(self) -> bytes:

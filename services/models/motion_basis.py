@@ -1,10 +1,10 @@
-"""Stage 1 of the motion sketch (seed 001 §3): the robot's own basis of floor-flow patterns.
+"""Stage 1 of the motion sketch (motion-sketch paper §3): the robot's own floor-flow basis.
 
 Pure numpy, no bus. The robot wanders in a nearly empty arena; for each of its actions it keeps
 the floor flow of the 49 windows (7×7). :func:`lmeds_mean` averages the flows of one action with
-least-median-of-squares outlier rejection (Rousseeuw 1984, the seed's "LMeS" after Meer et al.
+least-median-of-squares outlier rejection (Rousseeuw 1984, the paper's "LMeS" after Meer et al.
 1990); :func:`fit_basis` stacks the averages as the rows of P (actions × 98), decomposes
-P = U S Eᵀ, computes E(K) and ΔE(K) exactly as the seed defines them, keeps the smallest K after
+P = U S Eᵀ, computes E(K) and ΔE(K) exactly as the paper defines them, keeps the smallest K after
 which one more component lowers the mean error by less than one pixel per window, and gives every
 action its coefficients a^i_k = u_ik s_k. :func:`with_floor_noise` adds how far each window's
 flow strays from that expectation in the empty arena (:class:`FloorNoise`), so stage 3 can tell
@@ -53,7 +53,7 @@ def lmeds_mean(samples: np.ndarray, min_scale_px: float = 0.25) -> np.ndarray:
 
 
 def mean_error_px(flows: np.ndarray, approx: np.ndarray) -> float:
-    """The seed's E(K): mean Euclidean error per window, (2 / mn) Σ_i Σ_j |v_ij − v_ij(K)|."""
+    """The paper's E(K): mean Euclidean error per window, (2 / mn) Σ_i Σ_j |v_ij − v_ij(K)|."""
     m, n = flows.shape
     diff = (flows - approx).reshape(m, n // 2, 2)
     return float(2.0 / (m * n) * np.linalg.norm(diff, axis=2).sum())
@@ -131,7 +131,7 @@ class MotionBasis:
         )
         np.savez(
             buffer,
-            **noise,
+            **noise,  # type: ignore[arg-type]
             actions=np.array(self.actions),
             flows_px=self.flows_px,
             singular_values=self.singular_values,

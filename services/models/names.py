@@ -6,3 +6,8 @@ MAPS_MODEL = "approach_maps"
 """A humanoid's forward and inverse nets, SOM and m_ij."""
 STATIC_FLOW_MODEL = "static_flow"
 """A humanoid's static-scene flow per primitive, for self-motion compensation."""
+
+
+def q_model(task: str) -> str:
+    """The motion sketch's Q-table of a behaviour (``q_pursue``, ``q_track_obstacle``)."""
+    return f"q_{task}"

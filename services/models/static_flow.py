@@ -1,4 +1,4 @@
-"""A humanoid's static-scene flow per primitive (the seed's self-motion compensation), as the
+"""A humanoid's static-scene flow per primitive (the paper's self-motion compensation), as the
 store keeps it: an npz of one N×2 array per primitive."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import numpy as np
 def static_flow_bytes(flows: dict[str, np.ndarray]) -> bytes:
     """The static flows as an npz: one N×2 array per primitive."""
     buffer = io.BytesIO()
-    np.savez(buffer, **flows)
+    np.savez(buffer, **flows)  # type: ignore[arg-type]
     return buffer.getvalue()
 
 

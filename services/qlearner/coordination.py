@@ -32,7 +32,7 @@ from functools import cached_property
 import numpy as np
 
 from services.models.motion_basis import MotionBasis
-from services.qlearner.core import Percept, PerceptConfig, grid_shape
+from services.perception.percepts import Percept, PerceptConfig, grid_shape
 
 
 def forward_action(flows_px: np.ndarray) -> int:

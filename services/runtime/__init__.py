@@ -1,28 +1,41 @@
 """What every service shares: a typed Node over a Bus (zenoh or in-memory), settings, start-up.
 
-A service's ``main(settings)`` is typically::
+A brain service's ``main(settings=None)`` is typically::
 
     with open_node("vision", settings) as node:
         core = VisionCore(...)
-        cues = node.publisher(keys.cues(settings.world, settings.robot), VisionCues)
-        node.subscribe(keys.camera(settings.world, settings.robot), CameraImage,
-                       lambda image: cues.put(core.on_image(image)))
+        Outbox(node).on(keys.camera, CameraImage, core.on_image)   # what it returns is sent
         node.spin()          # until SIGINT/SIGTERM; then every zenoh entity is undeclared
 
 Tests build ``Node(MemoryBus(broker), ...)`` instead and call ``node.drain()``.
+
+The names below load on first use, so a process that needs one small module of the runtime (a
+readiness probe needs only zenoh) does not pay for the rest.
 """
 
 from __future__ import annotations
 
-import logging
+import importlib
+from typing import TYPE_CHECKING, Any
 
-from rich.logging import RichHandler
+if TYPE_CHECKING:
+    from services.runtime.memory_bus import MemoryBroker, MemoryBus
+    from services.runtime.node import Node, Publisher
+    from services.runtime.settings import BrainSettings, ServiceSettings
+    from services.runtime.start import open_node, setup_logging
+    from services.runtime.zenoh_bus import ZenohBus
 
-from services.runtime import zenoh_config
-from services.runtime.memory_bus import MemoryBroker, MemoryBus
-from services.runtime.node import Node, Publisher
-from services.runtime.settings import BrainSettings, ServiceSettings
-from services.runtime.zenoh_bus import ZenohBus
+_HOMES = {
+    "BrainSettings": "settings",
+    "MemoryBroker": "memory_bus",
+    "MemoryBus": "memory_bus",
+    "Node": "node",
+    "Publisher": "node",
+    "ServiceSettings": "settings",
+    "ZenohBus": "zenoh_bus",
+    "open_node": "start",
+    "setup_logging": "start",
+}
 
 __all__ = [
     "BrainSettings",
@@ -37,21 +50,8 @@ __all__ = [
 ]
 
 
-def setup_logging(level: str = "INFO") -> None:
-    """Plain, timestamp-free log lines (the launcher prefixes them with the process name)."""
-    logging.basicConfig(
-        level=level.upper(),
-        format="%(message)s",
-        handlers=[RichHandler(show_time=False, show_path=False, markup=False)],
-        force=True,
-    )
-
-
-def open_node(service: str, settings: ServiceSettings) -> Node:
-    """Open the zenoh session the settings name, announce the service, stop on SIGINT/SIGTERM."""
-    setup_logging(settings.log_level)
-    node = Node(
-        ZenohBus(zenoh_config.load(settings.zenoh_config)), service, settings.robot, settings.world
-    )
-    node.install_signal_handlers()
-    return node
+def __getattr__(name: str) -> Any:
+    """Import ``name``'s module when the name is first asked for."""
+    if name not in _HOMES:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(f"{__name__}.{_HOMES[name]}"), name)

@@ -1,6 +1,6 @@
 """One primitive at a time, in lockstep: pair a finished command's status with its last cues.
 
-A brain decides on the cues of the finished primitive's last frame (DESIGN.md contract 4);
+A brain decides on the cues of the finished primitive's last frame (contract 4);
 status and cues come on different keys from different services, in either order, so the
 driver waits for both (a refused or stopped command ends without cues).
 """
@@ -44,7 +44,7 @@ class ActionDriver:
         return self.pending
 
     def resumer(
-        self, active: Callable[[], bool], send: Callable[[PrimitiveCommand], None]
+        self, active: Callable[[], bool], send: Callable[[PrimitiveCommand], object]
     ) -> Callable[[], None]:
         """What a brain does after a handler failed (``Node.after_error``): while its task is
         ``active`` and no command is outstanding, it sends its last command again, so one bad

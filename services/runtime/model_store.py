@@ -1,4 +1,4 @@
-"""The model store learners write to (DESIGN.md contract 6): atomic, versioned, checksummed.
+"""The model store learners write to (contract 6): atomic, versioned, checksummed.
 
 Layout: ``<root>/<robot>/<model_name>/v<NNNN>.<ext>``, each version beside its sidecar
 ``v<NNNN>.<ext>.sha256`` (the hex sha256 of the bytes saved). Every file is written to a

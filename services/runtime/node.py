@@ -3,7 +3,7 @@
 Every received sample is decoded in the transport's thread and, if valid, queued; the service's
 own thread runs the handlers in arrival order (``spin``), so cores need no locks and, in
 lockstep, no frame is lost or reordered. A payload that does not decode or validate is dropped,
-counted and logged once per key and reason (DESIGN.md contract 3); an exception in a handler is
+counted and logged once per key and reason (contract 3); an exception in a handler is
 counted and logged, and the loop goes on.
 
 The inbox is one FIFO (arrival order across keys is what lockstep relies on) bounded per
@@ -98,11 +98,23 @@ class Publisher(Generic[M]):
         self._seq += 1
         return self._seq
 
-    def put(self, message: M) -> None:
+    def put(self, message: M) -> M:
+        """Send ``message``, its unset ``seq`` and ``stamp_s`` filled in; return what was sent.
+
+        The stamp is the sim time of the newest message the node has handled, so an output
+        carries the time of the input that caused it.
+        """
         if type(message) is not self.model:
             raise TypeError(f"{self.key} carries {self.model.__name__}, not {type(message)}")
-        self.node.bus.put(self.key, encode(message))
+        fill: dict[str, float | int] = {}
+        if message.seq == 0:
+            fill["seq"] = self.next_seq()
+        if message.stamp_s == 0.0:
+            fill["stamp_s"] = self.node.sim_time_s
+        sent = message.model_copy(update=fill) if fill else message
+        self.node.bus.put(self.key, encode(sent))
         self.node.published += 1
+        return sent
 
 
 class Node:
@@ -120,6 +132,8 @@ class Node:
         self.bus, self.service, self.robot, self.world = bus, service, robot, world
         self.clock = clock
         self.started_s = clock()
+        self.sim_time_s = 0.0
+        """The newest sim time among the messages handled so far (stamps what it sends)."""
         self.received = self.published = self.dropped_invalid = self.handler_errors = 0
         self.dropped_backlog = 0
         self.last_error = ""
@@ -176,6 +190,7 @@ class Node:
         if queued is None:
             return False
         handler, message = queued
+        self.sim_time_s = max(self.sim_time_s, message.stamp_s)
         try:
             handler(message)
         except Exception as exc:  # a bad message must not stop the service

@@ -27,3 +27,7 @@ def reachable(timeout_ms: int = 1000) -> bool:
     except zenoh.ZError:
         return False
     return True
+
+
+if __name__ == "__main__":
+    serve()

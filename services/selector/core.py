@@ -1,4 +1,4 @@
-"""The primitive selector (seed 000 §3.1, eqs. 8–12): module request + cues + maps → primitive.
+"""The primitive selector (pass paper §3.1, eqs. 8–12): module request + cues + maps → primitive.
 
 Pure core, no I/O. For ``approach``, on the cues of the last frame of the finished primitive:
 
@@ -54,7 +54,8 @@ from pydantic import BaseModel, Field
 from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription
 from schemas.cues import VisionCues
 from schemas.learning import ModuleRequest, SelectorDecision
-from services.models.approach_maps import ApproachMaps, ball_px, receiver_px, scaled
+from services.models.approach_maps import ApproachMaps, scaled
+from services.perception.cues import ball_px, receiver_px
 from services.runtime.action_driver import ActionDriver, Finished
 
 APPROACH_MODULES = ("approach", "approach_random", "approach_proportional")

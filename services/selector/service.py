@@ -4,7 +4,7 @@ It reads its robot's module requests, cues, primitive status, description and mo
 announcements (contract 1); it publishes primitive commands and one logged decision per choice.
 The maps come from the model store the learner writes to: the newest stored version at start,
 then every announced one.
-Run: ``visuomotor selector --world W --robot R --store-dir D``.
+Run: ``python -m services.selector --world W --robot R --store-dir D``.
 """
 
 from __future__ import annotations
@@ -19,12 +19,12 @@ from pydantic_settings import SettingsConfigDict
 from schemas import keys
 from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription
 from schemas.cues import VisionCues
-from schemas.learning import ModelAnnouncement, ModuleRequest, SelectorDecision
+from schemas.learning import ModelAnnouncement, ModuleRequest
 from services.models.approach_maps import ApproachMaps
 from services.models.names import MAPS_MODEL
 from services.runtime import BrainSettings, Node, open_node
 from services.runtime.model_store import ModelStore
-from services.runtime.repeats import Repeats
+from services.runtime.outbox import Outbox
 from services.selector.core import ApproachSelector, Out, SelectorConfig
 
 log = logging.getLogger("visuomotor.selector")
@@ -39,26 +39,25 @@ class SelectorSettings(BrainSettings, SelectorConfig):
 
 
 class SelectorService:
-    """Binds a core to a node."""
+    """Binds a core to a node: requests, statuses and cues in; what the core returns out."""
 
     def __init__(self, node: Node, settings: SelectorSettings, description: RobotDescription):
-        world, robot = settings.world, settings.robot
         self.core = ApproachSelector(
             description, SelectorConfig.model_validate(settings, from_attributes=True)
         )
         self.store = ModelStore(settings.store_dir)
-        self.repeats = Repeats()
         self.latest_cues: VisionCues | None = None
         self.maps_version = 0
-        self.cmd = node.publisher(keys.cmd(world, robot), PrimitiveCommand)
-        self.decision = node.publisher(keys.decision(world, robot), SelectorDecision)
-        node.subscribe(keys.module_request(world, robot), ModuleRequest, self._on_request)
-        node.subscribe(keys.primitive_status(world, robot), PrimitiveStatus, self._on_status)
-        node.subscribe(keys.cues(world, robot), VisionCues, self._on_cues)
-        node.subscribe(keys.models(world, robot), ModelAnnouncement, self._on_model)
-        driver = self.core.driver
-        node.after_error = driver.resumer(lambda: self.core.module is not None, self.cmd.put)
-        stored = self.store.latest_announcement(robot, MAPS_MODEL, ApproachMaps.from_bytes)
+        outbox = Outbox(node)
+        outbox.on_request(
+            keys.module_request, ModuleRequest, lambda r: (r.module, r.trial), self._on_request
+        )
+        outbox.on(keys.primitive_status, PrimitiveStatus, self.core.on_status)
+        outbox.on(keys.cues, VisionCues, self._on_cues)
+        node.subscribe(keys.models(node.world, node.robot), ModelAnnouncement, self._on_model)
+        resend = outbox.publisher(PrimitiveCommand).put
+        node.after_error = self.core.driver.resumer(lambda: self.core.module is not None, resend)
+        stored = self.store.latest_announcement(node.robot, MAPS_MODEL, ApproachMaps.from_bytes)
         if stored is not None:
             self._on_model(stored)
 
@@ -69,29 +68,18 @@ class SelectorService:
         self.maps_version = announcement.version
         log.info("selector: approach maps v%d", announcement.version)
 
-    def _on_request(self, request: ModuleRequest) -> None:
-        if not self.repeats.fresh(request.module, request.trial):
-            return
-        self._emit(self.core.on_request(request, self.latest_cues))
+    def _on_request(self, request: ModuleRequest) -> list[Out]:
+        return self.core.on_request(request, self.latest_cues)
 
-    def _on_status(self, status: PrimitiveStatus) -> None:
-        self._emit(self.core.on_status(status))
-
-    def _on_cues(self, cues: VisionCues) -> None:
+    def _on_cues(self, cues: VisionCues) -> list[Out]:
         if cues.last_of_command:
             self.latest_cues = cues
-        self._emit(self.core.on_cues(cues))
-
-    def _emit(self, outs: list[Out]) -> None:
-        for out in outs:
-            if isinstance(out, PrimitiveCommand):
-                self.cmd.put(out)
-            else:
-                self.decision.put(out)
+        return self.core.on_cues(cues)
 
 
-def main(settings: SelectorSettings) -> None:
+def main(settings: SelectorSettings | None = None) -> None:
     """Wait for the description, then select primitives until SIGINT/SIGTERM."""
+    settings = settings or SelectorSettings()
     torch.set_num_threads(1)
     with open_node("selector", settings) as node:
         description = node.robot_description(settings.description_timeout_s)

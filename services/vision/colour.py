@@ -71,9 +71,9 @@ def detect_blobs(
     """
     blobs: list[Blob] = []
     for colour in colours:
-        mask = np.zeros(hsv.shape[:2], dtype=np.uint8)
+        mask: np.ndarray = np.zeros(hsv.shape[:2], dtype=np.uint8)
         for box in colour.ranges:
-            mask |= cv2.inRange(hsv, box.low, box.high)
+            mask = cv2.bitwise_or(mask, cv2.inRange(hsv, box.low, box.high))
         mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, _CLOSE)
         _, _, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
         order = np.argsort(-stats[1:, cv2.CC_STAT_AREA]) + 1

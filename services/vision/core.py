@@ -1,9 +1,9 @@
-"""The vision core: one robot's camera frames in, VisionCues out; no I/O (DESIGN.md contract 9).
+"""The vision core: one robot's camera frames in, VisionCues out; no I/O (contract 9).
 
 Per frame: colour blobs, the block-matching flow of the window grid against the previous frame,
 that flow minus the static-environment flow of the primitive running at capture (self-motion
-compensation, seed 000 §5; the learner supplies the static flows later, until then the raw flow
-passes through), each blob's own motion, and the five-window tracker's targets.
+compensation, pass paper §5; the learner supplies the static flows later, until then the raw
+flow passes through), each blob's own motion, and the five-window tracker's targets.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from services.vision.flow import (
 )
 from services.vision.tracker import FiveWindowTracker
 
-#: Image width at which the seed's sizes (8×8 windows, 16×16 candidates) apply as they are.
+#: Image width at which the paper's sizes (8×8 windows, 16×16 candidates) apply as they are.
 REFERENCE_WIDTH_PX = 160
 
 #: Primitive names remembered per command seq (only the recent ones matter).
@@ -39,10 +39,12 @@ class VisionConfig(BaseModel):
     """What the vision service can be tuned by (the service's settings extend this)."""
 
     humanoid_grid: tuple[int, int] = Field(
-        default=(6, 4), description="Flow windows (columns, rows) of a humanoid: 24 (000 Fig. 5)."
+        default=(6, 4),
+        description="Flow windows (columns, rows) of a humanoid: 24 (pass paper Fig. 5).",
     )
     mobile_grid: tuple[int, int] = Field(
-        default=(7, 7), description="Flow windows (columns, rows) of the mobile robot (001 §3.1)."
+        default=(7, 7),
+        description="Flow windows (columns, rows) of the mobile robot (motion-sketch paper §3.1).",
     )
     window_px: int = Field(
         default=8, ge=2, description="Reference block side at 160 px width; scales with width."
@@ -147,7 +149,11 @@ class VisionCore:
             raise self._refuse("wrong_size", f"frame is {pixels.shape}, camera gives {expected}")
         return pixels
 
-    def on_image(self, image: CameraImage) -> VisionCues:
+    def on_image(self, image: CameraImage) -> list[VisionCues]:
+        """What one frame makes the vision send: its cues."""
+        return [self.cues(image)]
+
+    def cues(self, image: CameraImage) -> VisionCues:
         """Cues of one frame, stamped with its own time; raises FrameError for a bad frame."""
         started_s = self.clock()
         rgb = self._checked(image)

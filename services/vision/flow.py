@@ -1,8 +1,9 @@
-"""Block-matching optic flow as the motion estimation processor computes it (seed 001 §3 (B)).
+"""Block-matching optic flow as the motion-sketch paper's motion estimation processor computes it
+(§3 (B)).
 
 Each window is a ``window``×``window`` reference block of the previous frame, matched by the
 minimum sum of absolute differences (SAD) over ``search``×``search`` candidate positions of the
-next frame: the seed's D[i, j], 0 ≤ i, j ≤ 15 for the defaults, i.e. displacements −8..+7 px.
+next frame: the paper's D[i, j], 0 ≤ i, j ≤ 15 for the defaults, i.e. displacements −8..+7 px.
 
 Why it is laid out this way: the per-window reference (one ``cv2.matchTemplate`` per window)
 pays Python and call overhead per window, and numpy per-shift loops pay it per shift. Here all

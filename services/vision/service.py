@@ -2,9 +2,9 @@
 
 It reads only its robot's camera, primitive status and the learner's static-flow announcements
 (self-motion compensation, read from the model store), and its description once at start
-(DESIGN.md contracts 1 and 8); it publishes one VisionCues per frame. A bad frame raises in the
+(contract 1 and 8); it publishes one VisionCues per frame. A bad frame raises in the
 core, and the node counts it as a handler error and goes on (contract 3).
-Run: ``python -m services.vision.service`` with ``VM_VISION_WORLD`` and ``VM_VISION_ROBOT``.
+Run: ``python -m services.vision --world W --robot R`` (``--help`` lists every setting).
 """
 
 from __future__ import annotations
@@ -16,13 +16,13 @@ from pydantic_settings import SettingsConfigDict
 
 from schemas import keys
 from schemas.commands import PrimitiveStatus, RobotDescription
-from schemas.cues import VisionCues
 from schemas.learning import ModelAnnouncement
 from schemas.sensors import CameraImage
 from services.models.names import STATIC_FLOW_MODEL
 from services.models.static_flow import static_flow_from_bytes
 from services.runtime import BrainSettings, Node, open_node
 from services.runtime.model_store import ModelStore
+from services.runtime.outbox import Outbox
 from services.vision.core import VisionConfig, VisionCore
 
 
@@ -38,13 +38,10 @@ class VisionSettings(BrainSettings, VisionConfig):
 
 def attach(node: Node, settings: VisionSettings, description: RobotDescription) -> VisionCore:
     """Wire a core for ``description`` to the node: camera and status in, cues out."""
-    world, robot = settings.world, settings.robot
     core = VisionCore(description, VisionConfig.model_validate(settings, from_attributes=True))
-    cues = node.publisher(keys.cues(world, robot), VisionCues)
-    node.subscribe(
-        keys.camera(world, robot), CameraImage, lambda image: cues.put(core.on_image(image))
-    )
-    node.subscribe(keys.primitive_status(world, robot), PrimitiveStatus, core.on_status)
+    outbox = Outbox(node)
+    outbox.on(keys.camera, CameraImage, core.on_image)
+    node.subscribe(keys.primitive_status(node.world, node.robot), PrimitiveStatus, core.on_status)
     store = ModelStore(settings.store_dir)
 
     def on_model(announcement: ModelAnnouncement) -> None:
@@ -52,7 +49,7 @@ def attach(node: Node, settings: VisionSettings, description: RobotDescription) 
             for primitive, flow in store.read(announcement, static_flow_from_bytes).items():
                 core.set_static_flow(primitive, flow)
 
-    node.subscribe(keys.models(world, robot), ModelAnnouncement, on_model)
+    node.subscribe(keys.models(node.world, node.robot), ModelAnnouncement, on_model)
     return core
 
 
@@ -63,7 +60,3 @@ def main(settings: VisionSettings | None = None) -> None:
         description = node.robot_description(settings.description_timeout_s)
         attach(node, settings, description)
         node.spin()
-
-
-if __name__ == "__main__":
-    main()

@@ -1,4 +1,4 @@
-"""The object tracker of the motion-sketch paper (seed 001 §4.2, Fig. 6).
+"""The object tracker of the motion-sketch paper (the motion-sketch paper §4.2, Fig. 6).
 
 Five tracking windows fixed together (four around the centre and one on it) follow the target by
 block matching from frame to frame, at the resolution (1, 1/2 or 1/4) where the target spans

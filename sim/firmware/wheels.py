@@ -1,7 +1,7 @@
-"""Power-wheeled steering (seed 001): 25 actions, each wheel in {qb, sb, st, sf, qf}.
+"""Power-wheeled steering (the motion-sketch paper): 25 actions, each wheel in {qb, sb, st, sf, qf}.
 
 One primitive per action, no parameters, named ``<left>_<right>`` (``qf_sb``: left quick
-forward, right slow back) and listed in the seed's order: action 1 is (qb, qb), action 24 is
+forward, right slow back) and listed in the paper's order: action 1 is (qb, qb), action 24 is
 (qf, sf), so a Q-learner can index the description's primitive list directly. Every action
 lasts the spec's ``action_s``.
 """
@@ -14,7 +14,7 @@ from schemas.commands import PrimitiveSpec
 from sim.body import Body
 from sim.spec import RobotSpec, SpecError
 
-#: Wheel speed levels, slowest-backward first (the seed's action numbering).
+#: Wheel speed levels, slowest-backward first (the paper's action numbering).
 LEVELS: tuple[str, ...] = ("qb", "sb", "st", "sf", "qf")
 _MEANING = {
     "qb": "quick back",
@@ -26,7 +26,7 @@ _MEANING = {
 
 
 def action_names() -> list[str]:
-    """The 25 primitive names in the seed's order (index 0 is action 1)."""
+    """The 25 primitive names in the paper's order (index 0 is action 1)."""
     return [f"{left}_{right}" for left, right in product(LEVELS, LEVELS)]
 
 

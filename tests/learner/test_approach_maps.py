@@ -13,11 +13,10 @@ from services.models.approach_maps import (
     ApproachMaps,
     Samples,
     label_som,
-    own_body_px,
-    static_blobs_px,
     train_maps,
     without_glitches,
 )
+from services.perception.cues import own_body_px, static_blobs_px
 from tests.learner.approach_fakes import linear_samples
 
 SIZE = (160.0, 120.0)

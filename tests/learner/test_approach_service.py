@@ -9,11 +9,12 @@ import torch
 from schemas import keys
 from schemas.learning import ModelAnnouncement
 from schemas.tasks import TaskRequest
-from services.learner.approach_service import HumanoidLearnerService, dataset_path
+from services.learner.approach_service import attach_humanoid, dataset_path
 from services.learner.babbling import Dataset
 from services.models.names import MAPS_MODEL, STATIC_FLOW_MODEL
 from services.models.static_flow import static_flow_bytes, static_flow_from_bytes
 from services.runtime import MemoryBroker, MemoryBus, Node
+from services.runtime.outbox import Outbox
 from tests.learner.approach_fakes import WALKS, description
 
 torch.set_num_threads(1)
@@ -34,7 +35,7 @@ def fill(dataset: Dataset) -> None:
 
 def start(broker: MemoryBroker, store) -> Node:  # type: ignore[no-untyped-def]
     node = Node(MemoryBus(broker), "learner", "hoap1", "w")
-    HumanoidLearnerService(node, "w", description(), store, train_steps=20)
+    attach_humanoid(Outbox(node, store), description(), store, train_steps=20)
     node.drain()
     return node
 

@@ -72,9 +72,33 @@ def test_restart_on_failure_then_give_up_and_report_failure(tmp_path: Path) -> N
         """,
     )
     code, lines = _run(Launcher(project))
-    assert code == 1
+    assert code == 3  # the graph stops with the exit code of the process that gave up
     assert counter.read_text().count("x") == 3
     assert sum("restarting crashy" in line for line in lines) == 2
+    assert any("crashy gave up after 2 restarts" in line for line in lines)
+
+
+def test_a_process_whose_probe_keeps_failing_is_stopped_as_failed(tmp_path: Path) -> None:
+    """The probe's failure_threshold: three failed probes in a row stop the process."""
+    project = _project(
+        tmp_path,
+        """
+        processes:
+          stuck:
+            command: sleep 30
+            readiness_probe:
+              exec: {command: exit 1}
+              period_seconds: 1
+              failure_threshold: 3
+          after:
+            command: echo never
+            depends_on: {stuck: {condition: process_healthy}}
+        """,
+    )
+    code, lines = _run(Launcher(project))
+    assert code == 1
+    assert any("stuck is not ready: its probe failed 3 times in a row" in line for line in lines)
+    assert not any("never" in line and "after |" in line for line in lines)
 
 
 def test_exit_on_failure_stops_everything_with_its_code(tmp_path: Path) -> None:

@@ -22,7 +22,7 @@ from schemas.tasks import TaskRequest
 from schemas.topics import topic_for_key
 from services.runtime import MemoryBroker, MemoryBus, Node
 from services.vision.service import VisionSettings, attach
-from tests.vision.test_core import _description, _frame, _scene
+from tests.vision.vision_scenes import camera_frame, robot_description, textured_scene
 
 W, R = "w", "r1"
 
@@ -47,16 +47,18 @@ def _record_vision(path: Path, stray: bool = False) -> Recorder:
     frame, and with ``stray`` a cue from another publisher)."""
     broker = MemoryBroker()
     node = Node(MemoryBus(broker), "vision", R, W)
-    attach(node, VisionSettings(world=W, robot=R, store_dir=path.parent), _description("humanoid"))
+    attach(
+        node, VisionSettings(world=W, robot=R, store_dir=path.parent), robot_description("humanoid")
+    )
     sim = MemoryBus(broker)
-    sim.queryable(keys.description(W, R), lambda _key: encode(_description("humanoid")))
+    sim.queryable(keys.description(W, R), lambda _key: encode(robot_description("humanoid")))
     with Recorder(path) as recorder:
         recording = BusRecording(recorder, MemoryBus(broker), W)
         status = PrimitiveStatus(robot=R, command_seq=1, primitive="walk", state="running")
         sim.put(keys.primitive_status(W, R), encode(status))
-        scene = _scene(np.random.default_rng(0), 0, 0, (60, 50))
+        scene = textured_scene(np.random.default_rng(0), 0, 0, (60, 50))
         for index in range(3):
-            sim.put(keys.camera(W, R), encode(_frame(scene, index, command_seq=1)))
+            sim.put(keys.camera(W, R), encode(camera_frame(scene, index, command_seq=1)))
             node.drain()
         sim.put(keys.camera(W, R), b"\x93garbage")
         if stray:

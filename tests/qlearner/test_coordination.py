@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from services.models.motion_basis import fit_basis
+from services.perception.percepts import Percept
 from services.qlearner.coordination import (
     CoordinationConfig,
     Coordinator,
@@ -14,7 +15,6 @@ from services.qlearner.coordination import (
     in_the_way,
     turn_rates,
 )
-from services.qlearner.core import Percept
 
 XS, YS = np.meshgrid(np.linspace(12, 148, 7), np.linspace(12, 108, 7))
 CENTERS = np.stack([XS.ravel(), YS.ravel()], axis=1)

@@ -1,286 +1,177 @@
-"""Q-learning, state quantisation, obstacle candidates and §4.3's avoidance categories."""
+"""The qlearner's decision loop on the coordination task: an obstacle that the flow shows in
+the path makes it turn away, the same view without one leaves pursuit in charge."""
 
 from __future__ import annotations
 
+from typing import TypeVar
+
 import numpy as np
-import pytest
 
-from schemas.commands import CameraInfo
-from schemas.cues import Blob, TrackedTarget, VisionCues
-from services.models.motion_basis import FloorNoise
-from services.qlearner.core import (
-    LOST_LEFT,
-    LOST_RIGHT,
-    Percept,
-    PerceptConfig,
-    QTable,
-    Quantiser,
-    Shaping,
-    action_categories,
-    avoidance_action,
-    candidate_cells,
-    coarse_state,
-    describe_visual_state,
-    obstacle_percept,
-    pinhole_focal_px,
-    potential,
-    target_percept,
-)
+from schemas.commands import PrimitiveCommand, PrimitiveStatus
+from schemas.cues import Blob, VisionCues
+from schemas.tasks import TaskReport, TaskRequest
+from services.models.motion_basis import fit_basis
+from services.perception.geometry import Rigid
+from services.qlearner.core import SketchAgent
+from services.runtime.outputs import Output
+from sim.core import SimCore
+from sim.world import load_world
 
-CONFIG = PerceptConfig()
 XS, YS = np.meshgrid(np.linspace(12, 148, 7), np.linspace(12, 108, 7))
 CENTERS = np.stack([XS.ravel(), YS.ravel()], axis=1)
+SPEED = {"q": 2.0, "s": 1.0, "t": 0.0}
 
 
-def _cues(
-    flow: np.ndarray | None = None,
-    targets: list[TrackedTarget] | None = None,
-    blobs: list[Blob] | None = None,
-) -> VisionCues:
-    flow = np.zeros((49, 2)) if flow is None else flow
-    return VisionCues(
+def _wheels(name: str) -> tuple[float, float]:
+    """Left and right wheel speeds from a primitive's name, e.g. ``qf_sb``."""
+
+    def one(part: str) -> float:
+        return SPEED[part[0]] * (-1.0 if part.endswith("b") else 1.0)
+
+    left, right = name.split("_")
+    return one(left), one(right)
+
+
+def _flows(actions: list[str]) -> np.ndarray:
+    """A turn moves the image sideways, driving moves the floor down it, faster lower down."""
+    down = np.tile([0.0, 1.0], (49, 1)) * (0.5 + CENTERS[:, 1:] / 60)
+    side = np.tile([1.0, 0.0], (49, 1))
+    flows = []
+    for action in actions:
+        left, right = _wheels(action)
+        flows.append(1.5 * (right - left) * side + 1.2 * (left + right) * down)
+    return np.array(flows)
+
+
+T = TypeVar("T")
+
+
+def _one(outputs: list[Output], kind: type[T] = PrimitiveCommand) -> T | None:  # type: ignore[assignment]
+    """The one output of ``kind`` among an agent's outputs, if any."""
+    found = [o for o in outputs if isinstance(o, kind)]
+    assert len(found) <= 1
+    return found[0] if found else None
+
+
+def _agent() -> tuple[SketchAgent, np.ndarray]:
+    core = SimCore(load_world("sketch"), seed=0, world_name="test")
+    try:
+        description = core.description("mobile")
+    finally:
+        core.close()
+    agent = SketchAgent(description)
+    flows = _flows(agent.actions)
+    agent.set_basis(fit_basis(agent.actions, flows, CENTERS))
+    return agent, flows
+
+
+def _finish(
+    agent: SketchAgent,
+    primitive: str,
+    flow: np.ndarray,
+    seq: int,
+    more: list[Blob] | None = None,
+    stamp_s: float = 0.0,
+    centers: np.ndarray = CENTERS,
+) -> str:
+    """Finish the outstanding command with ``flow`` seen and the target ahead (and ``more``
+    blobs at ``stamp_s``); the next one."""
+    target = Blob(label="target", center_px=(80.0, 20.0), area_px=150.0, bbox_px=(74, 8, 12, 24))
+    cues = VisionCues(
+        stamp_s=stamp_s,
         robot="mobile",
-        frame_index=1,
-        command_seq=1,
+        frame_index=seq,
+        command_seq=seq,
         last_of_command=True,
-        blobs=blobs or [],
-        flow_centers_px=CENTERS,
+        blobs=[target, *(more or [])],
+        flow_centers_px=centers,
         flow_px=flow,
         compensated_flow_px=flow,
-        targets=targets or [],
         latency_s=0.0,
     )
-
-
-def test_q_learning_finds_the_shortest_way_along_a_chain() -> None:
-    """States 0…5 of a chain, actions left/right, reward 1 on reaching state 5."""
-    table = QTable(actions=2, gamma=0.9, alpha=0.5)
-    rng = np.random.default_rng(0)
-    for _ in range(300):
-        s = int(rng.integers(5))
-        while s != 5:
-            a = table.choose(s, 0.3, rng)
-            s_next = min(s + 1, 5) if a == 1 else max(s - 1, 0)
-            table.learn(s, a, float(s_next == 5), s_next, s_next == 5)
-            s = s_next
-    assert [table.greedy(s, rng) for s in range(5)] == [1] * 5
-    np.testing.assert_allclose(table.q[:5, 1], 0.9 ** np.arange(4, -1, -1), atol=1e-3)
-
-
-def test_unvisited_states_back_off_to_the_same_view_with_other_last_actions() -> None:
-    table = QTable(actions=3)
-    table.update(table.state(7, 0), 2, 1.0, table.state(7, 0), True)
-    assert table.greedy(table.state(7, 1), np.random.default_rng(0)) == 2
-    replayed = QTable(actions=3)
-    replayed.learn(0, 1, 0.0, 3, False)
-    replayed.learn(3, 2, 1.0, 3, True)
-    replayed.q[:] = 0.0
-    replayed.replay(sweeps=1)  # one bootstrap step per sweep
-    assert replayed.q[0, 1] == 0.0 and replayed.q[3, 2] == 1.0
-    replayed.replay(sweeps=1)
-    assert replayed.q[0, 1] == 0.9
-    noisy = QTable(actions=2)
-    for reward in (0.0, 1.0, 0.0, 1.0):  # replay weighs every sample, not the last ones
-        noisy.learn(0, 0, reward, 0, True)
-    noisy.replay(sweeps=3)
-    assert noisy.q[0, 0] == 0.5
-
-
-def test_the_coarse_table_answers_for_actions_the_full_state_has_not_tried() -> None:
-    table = QTable(actions=3, min_visits=2)
-    for visual in (9, 10, 11):  # left/medium, three different changes: action 1 always pays
-        table.update(table.state(visual, 0), 1, 1.0, table.state(visual, 0), True)
-    fresh = table.state(12, 2)  # left/medium too, with other changes and last action
-    assert coarse_state(12) == 1 and table.coarse_visits[1, 1] == 3
-    np.testing.assert_allclose(table.values(fresh), table.coarse_q[1])
-    assert table.greedy(fresh, np.random.default_rng(0)) == 1
-    assert coarse_state(LOST_RIGHT) == 10
-    table.update(fresh, 0, 0.2, fresh, True)
-    table.update(fresh, 0, 0.2, fresh, True)  # tried twice: its own value now
-    assert table.values(fresh)[0] == table.q[fresh, 0]
-    np.testing.assert_allclose(table.values(fresh, coarse_only=True), table.coarse_q[1])
-    restored = QTable.from_bytes(table.to_bytes())
-    np.testing.assert_array_equal(restored.coarse_q, table.coarse_q)
-    np.testing.assert_array_equal(restored.values(fresh), table.values(fresh))
-
-
-def test_progress_pays_for_a_nearer_more_central_sighting_and_losing_it_costs() -> None:
-    shaping = Shaping()
-    far, near = Percept(0.5, 0.09), Percept(0.5, 0.3)
-    assert shaping.progress(far, near) > 0.0 > shaping.progress(near, far)
-    assert shaping.progress(Percept(0.1, 0.09), far) > 0.0  # centring it
-    assert shaping.progress(None, near) == shaping.progress(None, None) == 0.0
-    assert shaping.progress(near, None) < 0.0
-    assert potential(Percept(0.5, 12 / 49), shaping, area=True) > potential(
-        Percept(0.5, 3 / 49), shaping, area=True
+    agent.on_cues(cues)
+    status = PrimitiveStatus(
+        robot="mobile", command_seq=seq, primitive=primitive, state="done", duration_s=0.3
     )
+    command = _one(agent.on_status(status), PrimitiveCommand)
+    assert command is not None
+    return command.primitive
 
 
-def _seen(x: float, y: float, size: float) -> VisionCues:
-    """The tracker on the target, and the target's smaller colour blob."""
-    blob = Blob(label="target", center_px=(x, y), area_px=(0.6 * size) ** 2, bbox_px=(0, 0, 1, 1))
-    tracked = TrackedTarget(label="target", lost=False, center_px=(x, y), size_px=size)
-    return _cues(targets=[tracked], blobs=[blob])
+def test_an_obstacle_in_the_path_turns_the_robot_away_and_none_leaves_pursuit() -> None:
+    agent, flows = _agent()
+    first = _one(agent.on_task(TaskRequest(seq=1, robot="mobile", task="coordinate", episode=1)))
+    assert first is not None
+    primitive = first.primitive
+    expected = flows[agent.actions.index(primitive)]
+    # The floor flows as expected: nothing stands out, pursuit decides.
+    primitive = _finish(agent, primitive, expected, 1)
+    assert agent.modes == {"pursue": 1, "avoid": 0, "pass": 0, "search": 0, "yield": 0}
+    # Now a block of windows a little left of centre, rows 2–4, does not move at all.
+    expected = flows[agent.actions.index(primitive)]
+    seen = expected.copy()
+    block = [r * 7 + c for r in range(2, 5) for c in range(2, 4)]
+    seen[block] = expected[block] + np.array([0.0, 6.0])
+    turn = _finish(agent, primitive, seen, 2)
+    assert agent.modes["avoid"] == 1
+    left, right = _wheels(turn)
+    assert left > right and left + right == 0.0  # a turn to the right on the spot: away
+    # The experimenter's idle request ends the episode: the robot reports it, by mode.
+    idle = TaskRequest(seq=2, robot="mobile", task="idle", episode=2)
+    ended = _one(agent.on_task(idle), TaskReport)
+    assert ended is not None and ended.episode == 1 and ended.reason == "ended"
+    assert ended.metrics["pursue_actions"] == 1.0 and ended.metrics["avoid_actions"] == 1.0
+    assert agent.on_task(TaskRequest(seq=3, robot="mobile", task="idle", episode=3)) == []
 
 
-def test_hand_made_tracker_outputs_map_to_the_documented_states() -> None:
-    quantiser = Quantiser.for_target(CONFIG)
-    percept = target_percept(_seen(20, 30, 8), 160, 120, CONFIG)
-    assert describe_visual_state(quantiser.visual_state(percept)) == "left/small/move-none/none"
-    state = quantiser.visual_state(target_percept(_seen(80, 40, 30), 160, 120, CONFIG))
-    assert describe_visual_state(state) == "centre/medium/move-right/enlarge"
-    assert quantiser.visual_state(target_percept(_cues(), 160, 120, CONFIG)) == LOST_RIGHT
-    quantiser.visual_state(target_percept(_seen(30, 40, 30), 160, 120, CONFIG))
-    assert quantiser.visual_state(None) == LOST_LEFT  # it left the view on the left
-    blob = Blob(
-        label="target", center_px=(80, 60), area_px=0.6 * 160 * 120, bbox_px=(0, 0, 160, 120)
-    )
-    close = target_percept(_cues(blobs=[blob]), 160, 120, CONFIG)
-    assert close is not None and close.touching and close.size_frac > CONFIG.large_from
+def _floor_flows(agent: SketchAgent, centers: np.ndarray) -> np.ndarray:
+    """Each action's flow over the floor in one frame: a wheel unit drives 1 cm and turns
+    0.05 rad about the axle's middle, 8 cm behind the lens."""
+    assert agent.floor is not None
+    axle, flows = np.array([-0.08, 0.0]), []
+    for action in agent.actions:
+        left, right = _wheels(action)
+        turn = Rigid(0.025 * (right - left), (0.0, 0.0))
+        ahead = np.array([0.005 * (left + right), 0.0])
+        robot = Rigid(turn.angle_rad, tuple(axle - turn.apply(axle) + turn.apply(ahead)))
+        seen = []
+        for c in centers:
+            point = agent.floor.point(c)
+            assert point is not None  # the centres are on the floor
+            seen.append(agent.floor.pixel(robot.inverse().apply(point)))
+        flows.append(np.array(seen) - centers)
+    return np.array(flows)
 
 
-def test_a_pinhole_target_looks_as_big_at_the_edge_as_at_the_centre() -> None:
-    """A pinhole stretches an area by 1/cos³ of the bearing: the percept undoes it."""
-    camera = CameraInfo(width_px=160, height_px=120, lens_id="pinhole-90", fov_deg=90, period_s=0.1)
-    focal = pinhole_focal_px(camera)
-    assert abs(focal - 80.0) < 1e-9
-    centre = Blob(label="target", center_px=(80, 60), area_px=400.0, bbox_px=(70, 50, 20, 20))
-    edge = Blob(label="target", center_px=(140, 60), area_px=400.0 / 0.8**3, bbox_px=(0, 0, 1, 1))
-    at_centre = target_percept(_cues(blobs=[centre]), 160, 120, CONFIG, focal_px=focal)
-    at_edge = target_percept(_cues(blobs=[edge]), 160, 120, CONFIG, focal_px=focal)
-    raw_edge = target_percept(_cues(blobs=[edge]), 160, 120, CONFIG)
-    assert at_centre is not None and at_edge is not None and raw_edge is not None
-    assert abs(at_edge.size_frac - at_centre.size_frac) < 1e-9
-    assert raw_edge.size_frac > 1.3 * at_centre.size_frac
-
-
-def test_a_tracker_report_without_the_colour_blob_is_no_sighting() -> None:
-    """Out of view, the tracker's whole-image search can lock onto floor texture."""
-    phantom = TrackedTarget(label="target", lost=False, center_px=(40, 90), size_px=12)
-    quantiser = Quantiser.for_target(CONFIG)
-    quantiser.visual_state(target_percept(_seen(30, 40, 30), 160, 120, CONFIG))
-    assert target_percept(_cues(targets=[phantom]), 160, 120, CONFIG) is None
-    assert quantiser.visual_state(None) == LOST_LEFT
-
-
-def test_a_region_moving_unlike_the_floor_is_the_obstacle() -> None:
-    expected = np.tile([0.0, 3.0], (49, 1))  # driving forward: the floor flows down
-    observed = expected + np.random.default_rng(2).normal(0.0, 0.3, expected.shape)
-    region = [r * 7 + c for r in (3, 4) for c in (4, 5)]
-    observed[region] = [4.0, 0.0]  # something crossing to the right
-    observed[10] = np.nan  # one unmatched window alone is noise, not an obstacle
-    percept = obstacle_percept(_cues(observed), expected, 160, CONFIG)
-    assert percept is not None
-    assert percept.cells == frozenset(region)
-    assert 0.55 < percept.x_frac < 0.85
-    assert obstacle_percept(_cues(expected.copy()), expected, 160, CONFIG) is None
-
-
-def test_windows_the_floor_made_noisy_in_stage_one_need_more_to_stand_out() -> None:
-    """Where the empty floor's flow strayed or failed to match, the same is no obstacle."""
-    expected = np.tile([0.0, 3.0], (49, 1))
-    scale, unmatched = np.full(49, 0.2), np.zeros(49)
-    top = list(range(7))
-    scale[top], unmatched[top] = 1.5, 0.4  # the far floor near the horizon
-    noise = FloorNoise(scale, unmatched)
-    observed = expected.copy()
-    observed[top[:4]] = np.nan
-    observed[top[4:]] += [3.0, 0.0]  # 3 px off: under 3 σ there
-    region = [r * 7 + c for r in (4, 5) for c in (2, 3)]
-    observed[region] += [3.0, 0.0]  # the same 3 px where the floor flows true
-    assert candidate_cells(observed, expected, CONFIG).sum() == 11  # without the noise model
-    assert set(np.flatnonzero(candidate_cells(observed, expected, CONFIG, noise=noise))) == set(
-        region
-    )
-    percept = obstacle_percept(_cues(observed), expected, 160, CONFIG, noise=noise)
-    assert percept is not None and percept.cells == frozenset(region)
-
-
-def test_an_unmatched_flat_window_stands_out_where_unmatched_floor_does_not() -> None:
-    """The floor failed to match in the top rows in stage 1: there an unmatched window with
-    texture is no obstacle, but a flat one (a box's face) is, as is one where the floor matched."""
-    expected = np.tile([0.0, 3.0], (49, 1))
-    unmatched = np.zeros(49)
-    unmatched[:21] = 0.5
-    noise = FloorNoise(np.full(49, 0.2), unmatched)
-    observed = expected.copy()
-    observed[:21] = np.nan
-    texture = np.full(49, 12.0)
-    face = [1, 2, 3, 8, 9, 10]
-    texture[face] = 0.0
-    cells = candidate_cells(observed, expected, CONFIG, noise=noise, texture=texture)
-    assert set(np.flatnonzero(cells)) == set(face)
-    observed[[30, 31, 37]] = np.nan  # where the floor always matched: texture or not
-    cells = candidate_cells(observed, expected, CONFIG, noise=noise, texture=texture)
-    assert set(np.flatnonzero(cells)) == {*face, 30, 31, 37}
-
-
-def test_an_obstacle_that_stops_standing_out_is_followed_by_its_flow_then_dropped() -> None:
-    """While the robot turns a static obstacle flows like the floor: it is followed by its
-    windows' flow (two frame pairs an action) for ``obstacle_hold`` decisions, then forgotten."""
-    expected = np.tile([0.0, 3.0], (49, 1))
-    observed = expected.copy()
-    region = [r * 7 + c for r in (3, 4) for c in (2, 3)]
-    observed[region] = [0.0, 8.0]  # nearer than the floor: it flows faster
-    seen = obstacle_percept(_cues(observed), expected, 160, CONFIG)
-    assert seen is not None and seen.unseen_for == 0
-    turning = np.tile([11.3, 0.0], (49, 1))  # a turn moves everything 22.7 px (one column)
-    followed = obstacle_percept(_cues(turning), turning, 160, CONFIG, seen, frames=2.0)
-    assert followed is not None and followed.unseen_for == 1
-    assert followed.cells == frozenset(c + 1 for c in region)
-    assert abs(followed.x_frac - seen.x_frac - 22.6 / 160) < 1e-6
-    still, held = np.zeros((49, 2)), followed
-    for _ in range(CONFIG.obstacle_hold - 1):
-        held = obstacle_percept(_cues(still), still, 160, CONFIG, held)
-        assert held is not None
-    assert obstacle_percept(_cues(still), still, 160, CONFIG, held) is None
-    leaving = np.tile([60.0, 0.0], (49, 1))  # turned out of the image: gone at once
-    assert obstacle_percept(_cues(leaving), leaving, 160, CONFIG, seen, frames=2.0) is None
-
-
-def test_the_target_blob_is_not_an_obstacle() -> None:
-    expected = np.zeros((49, 2))
-    observed = expected.copy()
-    observed[[25, 26, 32, 33]] = np.nan  # a flat-coloured target cannot be matched
-    blob = Blob(label="target", center_px=(110, 75), area_px=900.0, bbox_px=(85, 50, 50, 50))
-    assert obstacle_percept(_cues(observed, blobs=[blob]), expected, 160, CONFIG) is None
-
-
-def test_avoidance_leaves_the_tracking_category() -> None:
-    coefficients = np.array([[x, y] for x in (-2, -1, 1, 2) for y in (-2, -1, 1, 2)], float) * 5
-    coefficients[:8, 0] -= 20  # two well separated halves in a1 …
-    coefficients[::2, 1] += 30  # … and in a2: four clear groups
-    categories = action_categories(coefficients)
-    assert len(set(categories)) == 4
-    values = np.linspace(0.0, 1.0, 16)
-    rng = np.random.default_rng(0)
-    chosen = avoidance_action(values, categories, rng)
-    assert categories[chosen] != categories[15]
-    others = np.flatnonzero(categories != categories[15])
-    assert values[chosen] == values[others].min()
-
-
-def test_values_from_a_sample_or_two_neither_win_the_policy_nor_the_bootstrap() -> None:
-    """Coarse state 1 (left/medium): action 0 tried once and lucky, action 1 tried often."""
-    table = QTable(actions=3, min_visits=5)
-    here, there = table.state(0, 0), table.state(9, 0)  # left/small leads to left/medium
-    table.learn(there, 0, 0.9, there, True)
-    for _ in range(6):
-        table.learn(there, 1, 0.5, there, True)
-        table.learn(here, 2, 0.0, there, False)
-    table.replay(sweeps=3)
-    assert table.coarse_q[1, 0] > table.coarse_q[1, 1]
-    assert table.greedy(there, np.random.default_rng(0), coarse_only=True) == 1
-    np.testing.assert_allclose(table.coarse_q[0, 2], 0.9 * 0.5)  # not 0.9 × 0.9
-    np.testing.assert_allclose(table.q[here, 2], 0.9 * 0.9)  # the full state tried both
-
-
-def test_a_q_table_of_another_shape_is_refused_on_load() -> None:
-    payload = QTable(actions=9).to_bytes()
-    assert QTable.from_bytes(payload, actions=9).q.shape == (83 * 9, 9)
-    with pytest.raises(ValueError, match="Q-table has 9 actions, expected 25"):
-        QTable.from_bytes(payload, actions=25)
-    table = QTable(actions=9)
-    table.coarse_visits = np.zeros((11, 8), dtype=np.int64)
-    with pytest.raises(ValueError, match=r"coarse_visits has shape \(11, 8\), not \(11, 9\)"):
-        QTable.from_bytes(table.to_bytes())
+def test_a_mover_crossing_the_way_makes_the_coordinator_yield() -> None:
+    agent, _ = _agent()
+    centers = CENTERS[CENTERS[:, 1] > 40]  # on the floor
+    flows = _floor_flows(agent, centers)
+    agent.set_basis(fit_basis(agent.actions, flows, centers))
+    assert agent.guard is not None and agent.floor is not None
+    modes: list[int] = []
+    for episode, mover in enumerate((False, True), start=1):
+        request = TaskRequest(seq=episode, robot="mobile", task="coordinate", episode=episode)
+        first = _one(agent.on_task(request))
+        assert first is not None
+        primitive, seq = first.primitive, first.seq
+        for k in range(1, 9):
+            # 0.6 m ahead of the start, coming in from the left at 0.15 m/s (0.045 m a
+            # decision), seen from where the robot's own motion (2 frames of it) takes it.
+            ran = agent.guard.motions[agent.actions.index(primitive)].scaled(2)
+            here = ran.then(agent.guard.tracks.pose).inverse()
+            pixel = agent.floor.pixel(here.apply(np.array([0.6, 0.45 - 0.045 * k])))
+            assert pixel is not None
+            u, v = pixel
+            box = Blob(
+                label="obstacle",
+                center_px=(u, v - 6),
+                area_px=120,
+                bbox_px=(0, round(v) - 12, 1, 13),
+            )
+            expected = flows[agent.actions.index(primitive)]
+            more = [box] if mover else []
+            primitive = _finish(agent, primitive, expected, seq, more, 0.3 * k, centers)
+            seq += 1
+        modes.append(agent.modes["yield"])
+    assert modes[0] == 0 and modes[1] > 0

@@ -63,7 +63,9 @@ def graphs(tmp_path_factory: pytest.TempPathFactory) -> Iterator[list[Subscripti
 
 
 # -- payloads --------------------------------------------------------------------------------
-_scalars = st.none() | st.booleans() | st.integers(-(2**63), 2**64 - 1) | st.floats()
+_scalars: st.SearchStrategy[object] = (
+    st.none() | st.booleans() | st.integers(-(2**63), 2**64 - 1) | st.floats()
+)
 _scalars |= st.text(max_size=12) | st.binary(max_size=24)
 _garbage = st.recursive(
     _scalars,

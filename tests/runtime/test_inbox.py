@@ -25,14 +25,15 @@ def pair() -> tuple[Node, Node]:
     return sender, Node(MemoryBus(broker), "selector", "r", "w", backlog=BACKLOG)
 
 
-def _put(sender: Node, key: str, seq: int) -> None:
-    sender.publisher(key, ModuleRequest).put(ModuleRequest(seq=seq, robot="r", module="m"))
+def _put(sender: Node, key: str, index: int) -> None:
+    """Send request number ``index`` (carried in its trial field)."""
+    sender.publisher(key, ModuleRequest).put(ModuleRequest(robot="r", module="m", trial=index))
 
 
 def test_a_lossy_key_drops_and_counts_past_its_backlog(pair, caplog) -> None:
     sender, receiver = pair
     got: list[int] = []
-    receiver.subscribe(REQUESTS, ModuleRequest, lambda m: got.append(m.seq), lossless=False)
+    receiver.subscribe(REQUESTS, ModuleRequest, lambda m: got.append(m.trial), lossless=False)
     with caplog.at_level(logging.WARNING, logger="visuomotor"):
         for seq in range(10):
             _put(sender, REQUESTS, seq)
@@ -47,7 +48,7 @@ def test_a_lossless_key_holds_its_sender_back_and_loses_nothing(pair) -> None:
     sender, receiver = pair
     got: list[tuple[str, int]] = []
     for key in (REQUESTS, OTHER):
-        receiver.subscribe(key, ModuleRequest, lambda m, key=key: got.append((key, m.seq)))
+        receiver.subscribe(key, ModuleRequest, lambda m, key=key: got.append((key, m.trial)))
     sent = [(REQUESTS if seq % 3 else OTHER, seq) for seq in range(40)]
 
     def flood() -> None:
@@ -69,7 +70,7 @@ def test_the_consumer_thread_never_waits_for_itself(pair) -> None:
     (the in-process graph), the backlog may overflow but nothing blocks or is lost."""
     sender, receiver = pair
     got: list[int] = []
-    receiver.subscribe(REQUESTS, ModuleRequest, lambda m: got.append(m.seq))
+    receiver.subscribe(REQUESTS, ModuleRequest, lambda m: got.append(m.trial))
     for seq in range(3 * BACKLOG):
         _put(sender, REQUESTS, seq)
     assert receiver.drain() == 3 * BACKLOG and got == list(range(3 * BACKLOG))
@@ -78,7 +79,12 @@ def test_the_consumer_thread_never_waits_for_itself(pair) -> None:
 def test_closing_releases_a_held_sender(pair) -> None:
     sender, receiver = pair
     receiver.subscribe(REQUESTS, ModuleRequest, lambda m: None)
-    thread = threading.Thread(target=lambda: [_put(sender, REQUESTS, s) for s in range(99)])
+
+    def flood() -> None:
+        for s in range(99):
+            _put(sender, REQUESTS, s)
+
+    thread = threading.Thread(target=flood)
     thread.start()
     time.sleep(0.2)
     receiver.close()

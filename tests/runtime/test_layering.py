@@ -1,4 +1,5 @@
-"""Brains never import each other (what several use lives in services/models or the runtime),
+"""Brains never import each other (what several use lives in the shared packages
+services/models and services/perception, or the runtime), the shared packages import no brain,
 and the vision process does not load torch."""
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ from pathlib import Path
 
 SERVICES = Path(__file__).resolve().parents[2] / "services"
 BRAINS = ("vision", "learner", "selector", "qlearner")
+SHARED = ("models", "perception")
 
 
 def _imports(path: Path) -> set[str]:
@@ -22,15 +24,23 @@ def _imports(path: Path) -> set[str]:
     return found
 
 
-def test_no_brain_imports_another() -> None:
-    crossings = [
+def _crossings(packages: tuple[str, ...], forbidden: tuple[str, ...]) -> list[str]:
+    """Each import by a module of ``packages`` of a package of ``forbidden`` other than its own."""
+    return [
         f"{path.relative_to(SERVICES)} imports {module}"
-        for brain in BRAINS
-        for path in (SERVICES / brain).rglob("*.py")
+        for package in packages
+        for path in (SERVICES / package).rglob("*.py")
         for module in _imports(path)
-        if any(module.startswith(f"services.{other}") for other in BRAINS if other != brain)
+        if any(module.startswith(f"services.{other}") for other in forbidden if other != package)
     ]
-    assert crossings == []
+
+
+def test_no_brain_imports_another() -> None:
+    assert _crossings(BRAINS, BRAINS) == []
+
+
+def test_no_shared_package_imports_a_brain() -> None:
+    assert _crossings(SHARED, BRAINS) == []
 
 
 def test_the_vision_process_does_not_load_torch() -> None:

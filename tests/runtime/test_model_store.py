@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from schemas.learning import ModelAnnouncement
-from services.qlearner.core import QTable
+from services.models.q_table import QTable
 from services.runtime import model_store
 from services.runtime.model_store import QUARANTINE, ModelStore, ModelStoreError, read_at_most
 

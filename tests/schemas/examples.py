@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import msgpack
 import numpy as np
 
 from schemas.base import Message
+from schemas.codec import encode
 from schemas.commands import (
     CameraInfo,
     FixtureAck,
@@ -107,3 +109,29 @@ def example(model: type[Message], rng: np.random.Generator) -> Message:
         TaskReport: lambda: TaskReport(robot="mobile", task="pursue", episode=2, actions=40),
     }
     return makers[model]()
+
+
+def broken_image_payloads() -> dict[str, bytes]:
+    """Payloads on a camera key that must not decode as a CameraImage, by what is wrong."""
+    good = msgpack.unpackb(encode(example(CameraImage, np.random.default_rng(2))), raw=False)
+    short_data = dict(good, image=dict(good["image"], data=good["image"]["data"][:-1]))
+    wrong_shape = dict(good, image=dict(good["image"], shape=[120, 160, 4]))
+    bad_dtype = dict(good, image=dict(good["image"], dtype="<c16"))
+    missing = {k: v for k, v in good.items() if k != "robot"}
+    wrong_type = dict(good, frame_index="three")
+    extra = dict(good, secret=1)
+    grey = dict(good, image=dict(good["image"], shape=[120, 480]))
+    pack = msgpack.packb
+    return {
+        "truncated": encode(example(CameraImage, np.random.default_rng(3)))[:100],
+        "not msgpack": b"\xc1\xc1\xc1",
+        "not a map": pack([1, 2, 3]),
+        "bytes do not match shape": pack(short_data),
+        "shape does not match bytes": pack(wrong_shape),
+        "dtype off the wire list": pack(bad_dtype),
+        "missing field": pack(missing),
+        "wrong field type": pack(wrong_type),
+        "unknown field": pack(extra),
+        "not RGB": pack(grey),
+        "50 MB": b"\x00" * (50 * 1024 * 1024),
+    }

@@ -16,7 +16,7 @@ from schemas.cues import VisionCues
 from schemas.ndarray import WIRE_DTYPES, NDArray
 from schemas.sensors import CameraImage, Proprioception
 from schemas.topics import all_models
-from tests.schemas.examples import example
+from tests.schemas.examples import broken_image_payloads, example
 
 
 def assert_same(a: object, b: object) -> None:
@@ -79,39 +79,14 @@ def test_decode_is_zero_copy_and_read_only() -> None:
     assert not back.image.flags.owndata
 
 
-def _wire(message: BaseModel) -> dict:
+def _wire(message: Message) -> dict:
     return msgpack.unpackb(encode(message), raw=False)
 
 
-def _broken_image_payloads() -> dict[str, bytes]:
-    good = _wire(example(CameraImage, np.random.default_rng(2)))
-    short_data = dict(good, image=dict(good["image"], data=good["image"]["data"][:-1]))
-    wrong_shape = dict(good, image=dict(good["image"], shape=[120, 160, 4]))
-    bad_dtype = dict(good, image=dict(good["image"], dtype="<c16"))
-    missing = {k: v for k, v in good.items() if k != "robot"}
-    wrong_type = dict(good, frame_index="three")
-    extra = dict(good, secret=1)
-    grey = dict(good, image=dict(good["image"], shape=[120, 480]))
-    pack = msgpack.packb
-    return {
-        "truncated": encode(example(CameraImage, np.random.default_rng(3)))[:100],
-        "not msgpack": b"\xc1\xc1\xc1",
-        "not a map": pack([1, 2, 3]),
-        "bytes do not match shape": pack(short_data),
-        "shape does not match bytes": pack(wrong_shape),
-        "dtype off the wire list": pack(bad_dtype),
-        "missing field": pack(missing),
-        "wrong field type": pack(wrong_type),
-        "unknown field": pack(extra),
-        "not RGB": pack(grey),
-        "50 MB": b"\x00" * (50 * 1024 * 1024),
-    }
-
-
-@pytest.mark.parametrize("case", list(_broken_image_payloads()))
+@pytest.mark.parametrize("case", list(broken_image_payloads()))
 def test_broken_payloads_raise_decode_error(case: str) -> None:
     with pytest.raises(DecodeError):
-        decode(_broken_image_payloads()[case], CameraImage)
+        decode(broken_image_payloads()[case], CameraImage)
 
 
 @pytest.mark.parametrize("value", [float("nan"), float("inf"), -float("inf")])

@@ -17,7 +17,7 @@ SCALE_PX = 4.0
 TARGET_PX = (80.0, 100.0)
 
 
-def linear_net(matrix: np.ndarray, offset: int) -> nn.Module:
+def linear_net(matrix: np.ndarray, offset: int) -> nn.Linear:
     """A net of the maps' shape computing (inputs[offset:offset+2]) @ matrix.T."""
     net = nn.Linear(4, 2)
     with torch.no_grad():

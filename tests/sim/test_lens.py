@@ -27,7 +27,9 @@ def test_the_side_edge_is_the_half_field() -> None:
     for model in MODELS:
         lens = Lens(model, 100.0, 160, 120)  # type: ignore[arg-type]
         edge = np.array([math.sin(math.radians(50)), 0.0, math.cos(math.radians(50))])
-        u, v = lens.project(edge)
+        pixel = lens.project(edge)
+        assert pixel is not None
+        u, v = pixel
         assert u == pytest.approx(159.5, abs=1e-6)
         assert v == pytest.approx(59.5)
 

@@ -8,9 +8,9 @@ import numpy as np
 import pybullet as pb
 import pytest
 
-from schemas.commands import SimFixture
+from schemas.commands import FixtureAck, SimFixture
 from schemas.sensors import CameraImage
-from sim.core import SimCore
+from sim.core import Outgoing, SimCore
 from sim.firmware.wheels import action_names
 from sim.world import load_world
 from tests.sim.conftest import FakeClock, run_command
@@ -66,7 +66,7 @@ def test_the_first_frame_after_a_placement_says_so(core: SimCore) -> None:
     """Vision forgets what it saw at a frame flagged ``placed``: only the first frame after a
     placement (or the world's first) is."""
 
-    def placed(out: list[tuple[str, object]]) -> list[bool]:
+    def placed(out: Outgoing) -> list[bool]:
         return [m.placed for _, m in out if isinstance(m, CameraImage)]
 
     assert placed(run_command(core, "mobile", "sf_sf", 1)) == [True, False]
@@ -103,4 +103,5 @@ def test_a_ball_pushed_at_1_m_s_rolls_1_to_3_m_straight_and_stops() -> None:
 def test_fixtures_off_the_field_or_unknown_are_refused(core: SimCore, action: str) -> None:
     out = core.fixture(SimFixture(seq=9, action=action, target="nobody", x_m=99.0))
     ack = out[-1][1]
+    assert isinstance(ack, FixtureAck)
     assert ack.ok is False and ("off the field" in ack.reason or "no " in ack.reason)

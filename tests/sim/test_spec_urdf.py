@@ -30,8 +30,10 @@ def test_every_generated_link_has_mass_and_inertia(path: Path) -> None:
     for link in links:
         inertial = link.find("inertial")
         assert inertial is not None, link.get("name")
-        assert float(inertial.find("mass").get("value")) > 0
-        moments = [float(inertial.find("inertia").get(k)) for k in ("ixx", "iyy", "izz")]
+        mass, inertia = inertial.find("mass"), inertial.find("inertia")
+        assert mass is not None and inertia is not None, link.get("name")
+        assert float(mass.attrib["value"]) > 0
+        moments = [float(inertia.attrib[k]) for k in ("ixx", "iyy", "izz")]
         assert all(m > 0 for m in moments), (link.get("name"), moments)
         a, b, c = sorted(moments)
         assert a + b >= c * (1 - 1e-9), "moments violate the triangle inequality"

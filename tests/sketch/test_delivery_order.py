@@ -10,6 +10,7 @@ from collections import defaultdict, deque
 from collections.abc import Callable
 from functools import partial
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
@@ -17,6 +18,7 @@ from orchestrator.sketch.experiment import Experimenter, Start
 from orchestrator.sketch.phases import pursuit_start
 from orchestrator.sketch.run import ROBOT, WORLD, SketchGraph
 from services.runtime import MemoryBroker, MemoryBus, Node
+from services.runtime.bus import SampleCallback
 
 SEED = 4
 
@@ -47,7 +49,8 @@ class ShuffledBus(MemoryBus):
 
     def put(self, key: str, payload: bytes) -> None:
         for sub in self.broker.matching("sub", key):
-            self.shuffler.hold(id(self), partial(sub.target, key, bytes(payload)))  # type: ignore[arg-type]
+            target = cast(SampleCallback, sub.target)  # a "sub" entry's target
+            self.shuffler.hold(id(self), partial(target, key, bytes(payload)))
 
 
 class ShuffledGraph(SketchGraph):
@@ -97,7 +100,9 @@ def short_run(graph: SketchGraph | OnZenoh) -> tuple[list[tuple[object, ...]], d
         str(p.relative_to(store)): hashlib.sha256(p.read_bytes()).hexdigest()
         for p in sorted(store.rglob("v*"))
     }
-    summary = [(e.outcome, e.actions, e.sim_s, e.trajectory_xy_m[-1], e.modes) for e in episodes]
+    summary: list[tuple[object, ...]] = [
+        (e.outcome, e.actions, e.sim_s, e.trajectory_xy_m[-1], e.modes) for e in episodes
+    ]
     return summary, models
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from orchestrator.envs.sketch import MOBILE_VISION
+from orchestrator.sketch.processes import mobile_vision
 from schemas.sensors import CameraImage
 from services.vision.core import VisionConfig, VisionCore
 from sim.core import SimCore
@@ -29,7 +29,7 @@ def _matched_fraction(config: VisionConfig) -> float:
                 for _, m in run_command(core, "mobile", primitive, seq)
                 if isinstance(m, CameraImage)
             ]
-            flow = [vision.on_image(frame).flow_px for frame in frames][-1]
+            flow = [vision.cues(frame).flow_px for frame in frames][-1]
             fractions.append(np.isfinite(flow).all(axis=1).mean())
     finally:
         core.close()
@@ -37,11 +37,20 @@ def _matched_fraction(config: VisionConfig) -> float:
 
 
 def test_the_moving_floor_is_matched_with_the_mobile_settings() -> None:
-    assert _matched_fraction(MOBILE_VISION) > 0.8
+    """While the robot drives, most windows on the empty floor find their match."""
+    assert _matched_fraction(mobile_vision()) > 0.8
 
 
-def test_the_default_distinctness_leaves_much_of_the_moving_floor_unmatched() -> None:
-    strict = MOBILE_VISION.model_copy(
-        update={"min_contrast_per_px": VisionConfig().min_contrast_per_px}
-    )
-    assert _matched_fraction(strict) < 0.7
+def test_the_mobile_settings_still_refuse_flow_on_a_textureless_view() -> None:
+    """Lowered for the floor, the distinctness threshold still leaves flat content unmatched."""
+    core = SimCore(load_world("sketch"), seed=3, wall_clock_s=FakeClock())
+    try:
+        vision = VisionCore(core.description("mobile"), mobile_vision())
+        frames = [
+            m for _, m in run_command(core, "mobile", "qf_qf", 1) if isinstance(m, CameraImage)
+        ]
+    finally:
+        core.close()
+    flat = np.full_like(frames[0].image, 128)
+    flows = [vision.cues(f.model_copy(update={"image": flat})).flow_px for f in frames]
+    assert len(flows) > 1 and np.isnan(flows[-1]).all()

@@ -12,7 +12,7 @@ import pytest
 from orchestrator.sketch.experiment import Episode, Experimenter, Start
 from orchestrator.sketch.phases import pursuit_start
 from orchestrator.sketch.run import ROBOT, WORLD, SketchGraph
-from services.qlearner.service import q_model
+from services.models.names import q_model
 from services.runtime.model_store import ModelStore
 
 SEED = 2

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
+from orchestrator.paths import DEFAULT_COMPOSE
 from orchestrator.sketch.run import SketchGraph, graph
-from orchestrator.zenoh_graph import DEFAULT_COMPOSE
 from tests.sketch.test_delivery_order import SEED, OnZenoh, short_run
 
 

@@ -12,17 +12,19 @@ from tests.vision.vision_scenes import texture
 CENTERS = grid_centers(160, 120, 7, 7, 12)
 
 
-def _warp(image: np.ndarray, dx: float, dy: float, angle_deg: float) -> np.ndarray:
+def _warp(
+    image: np.ndarray, dx: float, dy: float, angle_deg: float
+) -> tuple[np.ndarray, np.ndarray]:
     """``image`` moved by (dx, dy) and rotated about the frame centre, and the affine used."""
     centre = (image.shape[1] / 2.0, image.shape[0] / 2.0)
-    affine = cv2.getRotationMatrix2D(centre, angle_deg, 1.0)
+    affine: np.ndarray = cv2.getRotationMatrix2D(centre, angle_deg, 1.0)
     affine[:, 2] += (dx, dy)
     return cv2.warpAffine(image, affine, image.shape[::-1], flags=cv2.INTER_LINEAR), affine
 
 
 @pytest.mark.parametrize("subpixel", [False, True])
 def test_known_translations_rotations_and_noise(rng: np.random.Generator, subpixel: bool) -> None:
-    errors = []
+    per_pair: list[np.ndarray] = []
     for _ in range(12):
         prev = texture(rng, 120, 160)
         dx, dy = rng.uniform(-7, 7, 2)
@@ -30,8 +32,8 @@ def test_known_translations_rotations_and_noise(rng: np.random.Generator, subpix
         noisy = np.clip(curr + rng.normal(0, 3, curr.shape), 0, 255).astype(np.uint8)
         truth = CENTERS @ affine[:, :2].T + affine[:, 2] - CENTERS
         flow = block_matching_flow(prev, noisy, CENTERS, subpixel=subpixel)
-        errors.append(np.linalg.norm(flow - truth, axis=1))
-    errors = np.concatenate(errors)
+        per_pair.append(np.linalg.norm(flow - truth, axis=1))
+    errors = np.concatenate(per_pair)
     assert np.isfinite(errors).mean() > 0.9
     assert np.nanmedian(errors) < (0.25 if subpixel else 0.5)
 

@@ -31,7 +31,7 @@ def _flow_after(dx_m: float, dyaw_rad: float) -> tuple[np.ndarray, float]:
         frames = [
             m for _, m in run_command(core, "mobile", "st_st", 1) if isinstance(m, CameraImage)
         ]
-        vision.on_image(frames[-1])
+        vision.cues(frames[-1])
         yaw = pose.yaw_rad + dyaw_rad
         core.fixture(
             SimFixture(
@@ -47,7 +47,7 @@ def _flow_after(dx_m: float, dyaw_rad: float) -> tuple[np.ndarray, float]:
         ]
         # The placement is the known motion here: the frame after it goes on from the one
         # before (unflagged), where an episode's placement makes vision forget.
-        flow = vision.on_image(after[0].model_copy(update={"placed": False})).flow_px
+        flow = vision.cues(after[0].model_copy(update={"placed": False})).flow_px
     finally:
         core.close()
     assert np.isfinite(flow).all(axis=1).mean() > 0.3, "flow mostly NaN on rendered frames"

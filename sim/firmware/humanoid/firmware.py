@@ -1,8 +1,8 @@
 """The humanoid firmware: plays motion plans through leg IK with ankle balance feedback.
 
 Two feedback loops keep a position-controlled biped up, both on the support ankle(s):
-the torso's tilt and tilt rate (without it the open-loop gait fell in 2–6 of 10 runs, FACTS.md),
-and during a kick the seed's CoP feedback, applied as a rate dθ4/dt = −K (y_CoP − y0_CoP)
+the torso's tilt and tilt rate (measured: without it the open-loop gait fell in 2–6 of 10 runs),
+and during a kick the paper's CoP feedback, applied as a rate dθ4/dt = −K (y_CoP − y0_CoP)
 because the direct form θ4 = −K e was unstable.
 """
 

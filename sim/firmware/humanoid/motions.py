@@ -18,7 +18,7 @@ from sim.firmware.humanoid.gait import GRAVITY_M_S2, LEFT, RIGHT, FootPose, Phas
 from sim.firmware.humanoid.ik import LegGeometry
 
 STEP_PERIOD_PER_TIME_CONSTANT = 1.8
-"""Half-step period over sqrt(z_CoM / g): 0.30 s for a 0.27 m CoM (FACTS.md's walking biped)."""
+"""Half-step period over sqrt(z_CoM / g): 0.30 s for a 0.27 m CoM (a walking biped, measured)."""
 
 
 @dataclass(frozen=True)
@@ -186,73 +186,9 @@ def _fraction(name: str, meaning: str) -> ParamSpec:
 
 def primitives(gait: Gait) -> dict[str, Primitive]:
     """Every primitive of a body with this gait, by name."""
-    stride, side, turn = gait.max_stride_m, gait.max_side_m, gait.max_turn_rad
     table: dict[str, Primitive] = {}
     for name, sign, lead in (("left", 1.0, LEFT), ("right", -1.0, RIGHT)):
-        table[f"forward_walk_{name}"] = _walk(
-            f"forward_walk_{name}",
-            f"one step forward, drifting {name}; {name} foot first",
-            gait,
-            lead,
-            _fraction("stride", f"forward distance, × {stride:.3f} m"),
-            _fraction("drift", f"sideways distance to the {name}, × {0.3 * stride:.3f} m"),
-            lambda p, s=sign: (stride * p["stride"], s * 0.3 * stride * p["drift"], 0.0),
-        )
-        table[f"curve_walk_{name}"] = _walk(
-            f"curve_walk_{name}",
-            f"one step forward turning {name}; {name} foot first",
-            gait,
-            lead,
-            _fraction("stride", f"forward distance, × {0.8 * stride:.3f} m"),
-            _fraction("turn", f"turn to the {name}, × {turn:.2f} rad"),
-            lambda p, s=sign: (0.8 * stride * p["stride"], 0.0, s * turn * p["turn"]),
-        )
-        table[f"side_step_{name}"] = _walk(
-            f"side_step_{name}",
-            f"one step sideways to the {name}; {name} foot first",
-            gait,
-            lead,
-            _fraction("side", f"sideways distance to the {name}, × {side:.3f} m"),
-            _fraction("stride", f"forward distance, × {0.3 * stride:.3f} m"),
-            lambda p, s=sign: (0.3 * stride * p["stride"], s * side * p["side"], 0.0),
-        )
-        table[f"kick_{name}"] = Primitive(
-            PrimitiveSpec(
-                name=f"kick_{name}",
-                module="kick",
-                meaning=f"kick with the {name} foot, standing on the other; its ankle roll takes "
-                "the CoP feedback dθ/dt = −K (y_CoP − y0_CoP)",
-                params=[
-                    ParamSpec(
-                        name="hip_yaw",
-                        min=-0.35,
-                        max=0.35,
-                        unit="rad",
-                        meaning="hip yaw of the kicking leg: the swing direction, + to the left",
-                    )
-                ],
-            ),
-            lambda p, k=lead: kick_phases(gait, k, p["hip_yaw"]),
-            cop_feedback=True,
-        )
-        table[f"trap_{name}"] = Primitive(
-            PrimitiveSpec(
-                name=f"trap_{name}",
-                module="trap",
-                meaning=f"put the {name} foot out sideways and crouch behind it for "
-                f"{gait.trap_hold_s:.1f} s, then stand again",
-                params=[
-                    ParamSpec(
-                        name="reach",
-                        min=0.0,
-                        max=round(gait.max_trap_reach_m, 3),
-                        unit="m",
-                        meaning=f"how far the {name} foot moves out to the {name}",
-                    )
-                ],
-            ),
-            lambda p, k=lead: trap_phases(gait, k, p["reach"]),
-        )
+        table |= _sided(gait, name, sign, lead)
     table["stand"] = Primitive(
         PrimitiveSpec(name="stand", module="idle", meaning="from any posture to the stance"),
         lambda p: hold_phases(gait, 0.5),
@@ -265,6 +201,77 @@ def primitives(gait: Gait) -> dict[str, Primitive]:
             params=[ParamSpec(name="duration", min=0.1, max=5.0, unit="s", meaning="how long")],
         ),
         lambda p: hold_phases(gait, p["duration"]),
+    )
+    return table
+
+
+def _sided(gait: Gait, name: str, sign: float, lead: int) -> dict[str, Primitive]:
+    """The walking, kicking and trapping primitives led by the ``name`` foot."""
+    stride, side, turn = gait.max_stride_m, gait.max_side_m, gait.max_turn_rad
+    table: dict[str, Primitive] = {}
+    table[f"forward_walk_{name}"] = _walk(
+        f"forward_walk_{name}",
+        f"one step forward, drifting {name}; {name} foot first",
+        gait,
+        lead,
+        _fraction("stride", f"forward distance, × {stride:.3f} m"),
+        _fraction("drift", f"sideways distance to the {name}, × {0.3 * stride:.3f} m"),
+        lambda p: (stride * p["stride"], sign * 0.3 * stride * p["drift"], 0.0),
+    )
+    table[f"curve_walk_{name}"] = _walk(
+        f"curve_walk_{name}",
+        f"one step forward turning {name}; {name} foot first",
+        gait,
+        lead,
+        _fraction("stride", f"forward distance, × {0.8 * stride:.3f} m"),
+        _fraction("turn", f"turn to the {name}, × {turn:.2f} rad"),
+        lambda p: (0.8 * stride * p["stride"], 0.0, sign * turn * p["turn"]),
+    )
+    table[f"side_step_{name}"] = _walk(
+        f"side_step_{name}",
+        f"one step sideways to the {name}; {name} foot first",
+        gait,
+        lead,
+        _fraction("side", f"sideways distance to the {name}, × {side:.3f} m"),
+        _fraction("stride", f"forward distance, × {0.3 * stride:.3f} m"),
+        lambda p: (0.3 * stride * p["stride"], sign * side * p["side"], 0.0),
+    )
+    table[f"kick_{name}"] = Primitive(
+        PrimitiveSpec(
+            name=f"kick_{name}",
+            module="kick",
+            meaning=f"kick with the {name} foot, standing on the other; its ankle roll takes "
+            "the CoP feedback dθ/dt = −K (y_CoP − y0_CoP)",
+            params=[
+                ParamSpec(
+                    name="hip_yaw",
+                    min=-0.35,
+                    max=0.35,
+                    unit="rad",
+                    meaning="hip yaw of the kicking leg: the swing direction, + to the left",
+                )
+            ],
+        ),
+        lambda p: kick_phases(gait, lead, p["hip_yaw"]),
+        cop_feedback=True,
+    )
+    table[f"trap_{name}"] = Primitive(
+        PrimitiveSpec(
+            name=f"trap_{name}",
+            module="trap",
+            meaning=f"put the {name} foot out sideways and crouch behind it for "
+            f"{gait.trap_hold_s:.1f} s, then stand again",
+            params=[
+                ParamSpec(
+                    name="reach",
+                    min=0.0,
+                    max=round(gait.max_trap_reach_m, 3),
+                    unit="m",
+                    meaning=f"how far the {name} foot moves out to the {name}",
+                )
+            ],
+        ),
+        lambda p: trap_phases(gait, lead, p["reach"]),
     )
     return table
 

@@ -1,21 +1,15 @@
-"""The floor through the robot's camera: pixels to floor points and back, an action's motion
-from its flow, and a rendered box placed where it stands."""
+"""The floor through the robot's camera: pixels to floor points and back, and an action's
+motion from its flow."""
 
 from __future__ import annotations
 
 import math
 
-import cv2
 import numpy as np
 import pytest
 
 from schemas.commands import CameraInfo
-from services.qlearner.ground import Floor, Rigid, rigid_fit
-from services.qlearner.movers import base_pixel
-from services.vision.colour import DEFAULT_COLOURS, detect_blobs
-from sim.core import SimCore
-from sim.world import load_world
-from tests.sim.conftest import FakeClock
+from services.perception.geometry import Floor, Rigid, rigid_fit
 
 CAMERA = CameraInfo(
     width_px=160,
@@ -26,6 +20,7 @@ CAMERA = CameraInfo(
     pitch_rad=0.5,
     eye_height_m=0.142,
 )
+
 FLOOR = Floor.of(CAMERA)
 
 
@@ -41,7 +36,8 @@ def test_a_pixel_below_the_horizon_is_a_floor_point_and_projects_back() -> None:
     # Straight below the image's centre, 0.142 m down at 0.5 rad: 0.142 / tan 0.5 ahead.
     centre = FLOOR.point(FLOOR.centre_px)
     assert centre == pytest.approx([0.142 / math.tan(0.5), 0.0], abs=1e-6)
-    assert FLOOR.point((0.0, 119.0))[1] > 0.0  # the image's left is the robot's left
+    left = FLOOR.point((0.0, 119.0))
+    assert left is not None and left[1] > 0.0  # the image's left is the robot's left
 
 
 def test_no_floor_without_an_eye_height_or_for_a_fish_eye() -> None:
@@ -80,27 +76,3 @@ def test_an_actions_motion_comes_back_from_the_flow_it_makes() -> None:
     assert fitted is not None
     assert fitted.inverse().angle_rad == pytest.approx(0.05, abs=1e-3)
     assert fitted.inverse().shift_m == pytest.approx(robot.shift_m, abs=2e-3)
-
-
-def test_a_rendered_box_is_placed_where_its_near_face_stands() -> None:
-    core = SimCore(load_world("sketch"), seed=2, wall_clock_s=FakeClock())
-    try:
-        floor = Floor.of(core.description("mobile").camera)
-        assert floor is not None
-        core.world.place_obstacle("shuttle", (-2.25, 2.25), 0.0, 0.0)
-        core.robots["mobile"].body.place((-1.0, 0.0), 0.0)
-        lens_x = -1.0 + 0.125  # the lens is 12.5 cm ahead of the body's centre
-        for ahead, left in ((0.5, 0.0), (0.7, 0.2), (0.9, -0.25)):
-            core.world.place_obstacle("box", (lens_x + ahead, left), 0.0, 0.0)
-            rgb = core.robots["mobile"].body.camera_image()
-            hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)
-            blobs = [b for b in detect_blobs(hsv, DEFAULT_COLOURS) if b.label == "obstacle"]
-            assert len(blobs) == 1, (ahead, left)
-            seen = floor.point(base_pixel(blobs[0]))
-            assert seen is not None
-            # The base row seen is the near face's (0.1 m before the box's centre) or a
-            # near corner's, a few centimetres nearer still where the box is off to a side.
-            assert seen[0] == pytest.approx(ahead - 0.1, abs=0.05), (ahead, left, seen)
-            assert seen[1] == pytest.approx(left, abs=0.05), (ahead, left, seen)
-    finally:
-        core.close()

@@ -1,15 +1,5 @@
-"""The floor seen through the robot's own camera, and how each action moves the robot on it.
-
-Why: stage 4 must keep clear of a mover that crosses its way from the side, where the camera
-(90°, pitched down) loses it long before it arrives. Following it out of view needs where it
-stands on the floor, in metres, and how the robot's own actions move the robot meanwhile.
-Both come from what the brain knows of its camera (lens, pitch, eye height: the robot's own
-calibration, not the world's): a pixel where something meets the floor back-projects to one
-floor point, and stage 1's expected flow of an action, back-projected at its windows, is the
-floor's apparent motion under it, to which :func:`rigid_fit` fits the action's motion.
-
-Frames: the floor frame is (ahead, left) in metres from the point on the floor under the lens.
-"""
+"""The camera's pinhole geometry and the floor seen through it, so that a brain places what it
+sees on the floor. Floor frame: (ahead, left) in metres from the floor point under the lens."""
 
 from __future__ import annotations
 
@@ -19,7 +9,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from schemas.commands import CameraInfo
-from services.qlearner.core import pinhole_focal_px
 
 #: Floor points farther than this are too flat in the image to place (a pixel spans > 0.3 m).
 MAX_RANGE_M = 3.0
@@ -27,6 +16,13 @@ MAX_RANGE_M = 3.0
 #: near the horizon a flow error of a pixel is 10 cm (stage 1's top row of windows, 1.1 m
 #: ahead, gave a forward drive 0.15 m backwards a frame; the rows below all agreed on 0.027).
 MOTION_RANGE_M = 0.7
+
+
+def pinhole_focal_px(camera: CameraInfo) -> float:
+    """The focal length in pixels of a pinhole camera, 0 for other lenses."""
+    if not camera.lens_id.startswith("pinhole"):
+        return 0.0
+    return camera.width_px / 2.0 / math.tan(math.radians(camera.fov_deg) / 2.0)
 
 
 @dataclass(frozen=True)
@@ -81,7 +77,9 @@ def rigid_fit(before: np.ndarray, after: np.ndarray) -> Rigid:
 
 @dataclass(frozen=True)
 class Floor:
-    """A pinhole camera ``eye_height_m`` above the floor, looking down by ``pitch_rad``."""
+    """A pinhole camera ``eye_height_m`` above the floor, looking down by ``pitch_rad``: what
+    the brain knows of its own camera (its calibration, not the world's). A pixel where
+    something meets the floor back-projects to one floor point."""
 
     focal_px: float
     centre_px: tuple[float, float]

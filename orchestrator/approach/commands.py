@@ -1,0 +1,47 @@
+"""`visuomotor eval approach`: its options, importable at no cost (the work loads on run)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+
+def register(eval_app: typer.Typer) -> None:
+    """Add ``approach`` to the ``eval`` sub-app."""
+
+    @eval_app.command("approach")
+    def eval_approach(
+        robot: Annotated[
+            str, typer.Option(help="hoap1 or hoap2 (a spec in sim/robots/).")
+        ] = "hoap1",
+        trials: Annotated[int, typer.Option(help="Placements, each run by every controller.")] = 20,
+        seed: Annotated[int, typer.Option(help="Seed of the world, babbling and placements.")] = 0,
+        babble: Annotated[int, typer.Option(help="Walking primitives of babbling.")] = 500,
+        max_primitives: Annotated[int, typer.Option(help="Primitives per trial.")] = 30,
+        run_dir: Annotated[
+            Path | None,
+            typer.Option(
+                help="Run folder (default runs/approach-<robot>-<seed>); its models are reused."
+            ),
+        ] = None,
+        as_json: Annotated[
+            bool, typer.Option("--json", help="Print only the JSON object.")
+        ] = False,
+        local: Annotated[
+            bool,
+            typer.Option(
+                "--in-process", help="The same services in this process, on the in-memory bus."
+            ),
+        ] = False,
+    ) -> None:
+        """Learn a humanoid's approach maps, then walk to the kicking position (pass paper §3.1)."""
+        from orchestrator.approach.evaluate import run
+
+        folder = run_dir or Path("runs") / f"approach-{robot}-{seed}"
+        result = run(robot, trials, seed, babble, folder, max_primitives, local)
+        if not as_json:
+            typer.echo(f"figures and trials in {folder}")
+        typer.echo(json.dumps(result))
