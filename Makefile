@@ -30,7 +30,7 @@ bench: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
-	$(BIN)/mypy schemas services sim orchestrator benchmarks
+	$(BIN)/mypy schemas services sim orchestrator benchmarks tests
 
 format: $(STAMP)
 	$(BIN)/ruff format .

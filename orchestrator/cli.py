@@ -37,10 +37,9 @@ WorldOpt = Annotated[str, typer.Option(help="World name (second key chunk).")]
 
 
 def _bus(config: Path | None) -> ZenohBus:
-    from services.runtime import zenoh_config
-    from services.runtime.zenoh_bus import ZenohBus
+    from services.runtime.zenoh_bus import client_bus
 
-    return ZenohBus(zenoh_config.load(config))
+    return client_bus(config)
 
 
 @app.command()
@@ -59,9 +58,23 @@ def up(
 
     from orchestrator import compose
     from orchestrator.launcher import Launcher
+    from services.runtime.errors import UserError
 
+    bad = [s for s in swap or [] if "=" not in s or not s.split("=", 1)[1].strip()]
+    if bad:
+        raise UserError(
+            f"--swap {bad[0]!r}: it takes NAME=COMMAND, e.g. "
+            "--swap 'vision-mobile=python -m services.vision --world sketch --robot mobile'"
+        )
     swaps = dict(s.split("=", 1) for s in swap or [])
-    launcher = Launcher(compose.load(file), only=only, exclude=exclude, swaps=swaps)
+    project = compose.load(file)
+    unknown = sorted((set(only or []) | set(exclude or []) | set(swaps)) - set(project.processes))
+    if unknown:
+        raise UserError(
+            f"no process {', '.join(unknown)} in {file}; its processes: "
+            f"{', '.join(project.processes)}"
+        )
+    launcher = Launcher(project, only=only, exclude=exclude, swaps=swaps)
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: launcher.stop())
     raise typer.Exit(launcher.run())

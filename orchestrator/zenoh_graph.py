@@ -14,14 +14,15 @@ import signal
 import socket
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
 from orchestrator import compose
 from orchestrator.launcher import Launcher
 from schemas import keys
-from services.runtime import Node, ZenohBus, zenoh_config
+from services.runtime import Node
+from services.runtime.zenoh_bus import client_bus
 
 READY_S = 180.0
 """Wall seconds for every service to come up (torch imports take long on a loaded machine)."""
@@ -64,19 +65,39 @@ def zenoh_graph(
     thread = threading.Thread(target=launcher.run, daemon=True)
     signal.signal(signal.SIGTERM, _interrupt)  # unwind through the finally below: no orphans
     thread.start()
-    node = Node(ZenohBus(zenoh_config.client_config()), "orchestrator", robot, world)
     try:
-        end = time.monotonic() + READY_S
-        for service in processes:
-            served = "all" if service == "sim" else robot
-            while not node.bus.alive(keys.alive(world, service, served), timeout_s=1.0):
-                if time.monotonic() > end or not thread.is_alive():
-                    raise RuntimeError(f"{service} did not come up (see {run_dir}/services.log)")
-        node.ready()
-        yield node
+        with attached(world, robot, list(processes), None, READY_S, thread.is_alive) as node:
+            yield node
+    except TimeoutError as exc:
+        raise RuntimeError(f"{exc} (see {run_dir}/services.log)") from None
     finally:
-        node.close()
         launcher.stop()
         thread.join(timeout=30.0)
         launcher.shutdown()  # whatever a stuck thread left: every process group is stopped
         log.close()
+
+
+@contextmanager
+def attached(
+    world: str,
+    robot: str,
+    services: list[str],
+    config: Path | None = None,
+    ready_s: float = READY_S,
+    running: Callable[[], bool] = lambda: True,
+) -> Iterator[Node]:
+    """The experimenter's node on a running graph (``config``, else ``$VM_ZENOH_CONFIG``, else
+    the loopback router), once each of ``services`` is alive for ``robot`` (the sim for all)."""
+    bus = client_bus(config)
+    node = Node(bus, "orchestrator", robot, world)
+    try:
+        end = time.monotonic() + ready_s
+        for service in services:
+            served = "all" if service == "sim" else robot
+            while not node.bus.alive(keys.alive(world, service, served), timeout_s=1.0):
+                if time.monotonic() > end or not running():
+                    raise TimeoutError(f"{service} for {served} in world {world} is not up")
+        node.ready()
+        yield node
+    finally:
+        node.close()

@@ -8,6 +8,8 @@ from typing import Annotated
 
 import typer
 
+from services.runtime.errors import UserError
+
 
 def register(eval_app: typer.Typer) -> None:
     """Add ``approach`` to the ``eval`` sub-app."""
@@ -17,10 +19,14 @@ def register(eval_app: typer.Typer) -> None:
         robot: Annotated[
             str, typer.Option(help="hoap1 or hoap2 (a spec in sim/robots/).")
         ] = "hoap1",
-        trials: Annotated[int, typer.Option(help="Placements, each run by every controller.")] = 20,
-        seed: Annotated[int, typer.Option(help="Seed of the world, babbling and placements.")] = 0,
-        babble: Annotated[int, typer.Option(help="Walking primitives of babbling.")] = 500,
-        max_primitives: Annotated[int, typer.Option(help="Primitives per trial.")] = 30,
+        trials: Annotated[
+            int, typer.Option(min=1, help="Placements, each run by every controller.")
+        ] = 20,
+        seed: Annotated[
+            int, typer.Option(min=0, help="Seed of the world, babbling and placements.")
+        ] = 0,
+        babble: Annotated[int, typer.Option(min=1, help="Walking primitives of babbling.")] = 500,
+        max_primitives: Annotated[int, typer.Option(min=1, help="Primitives per trial.")] = 30,
         run_dir: Annotated[
             Path | None,
             typer.Option(
@@ -38,6 +44,10 @@ def register(eval_app: typer.Typer) -> None:
         ] = False,
     ) -> None:
         """Learn a humanoid's approach maps, then walk to the kicking position (pass paper §3.1)."""
+        from sim.spec import load
+
+        if load(robot).kind != "humanoid":
+            raise UserError(f"--robot {robot}: the approach is for a humanoid (hoap1, hoap2)")
         from orchestrator.approach.evaluate import run
 
         folder = run_dir or Path("runs") / f"approach-{robot}-{seed}"

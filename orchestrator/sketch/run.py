@@ -12,6 +12,7 @@ import shutil
 import tempfile
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 
 from rich.console import Console
@@ -30,7 +31,7 @@ from orchestrator.sketch.phases import (
     run_sketch,
 )
 from orchestrator.sketch.processes import PROCESSES, ROBOT, WORLD, settings, variables
-from orchestrator.zenoh_graph import zenoh_graph
+from orchestrator.zenoh_graph import attached, zenoh_graph
 from services.learner.service import LearnerSettings
 from services.learner.service import attach as attach_learner
 from services.models.motion_basis import MotionBasis
@@ -88,11 +89,26 @@ class SketchGraph(InProcessGraph):
         self.orchestrator = self.node("orchestrator", ROBOT)
 
 
+@dataclass(frozen=True)
+class Attach:
+    """A sketch graph that already runs (``visuomotor up``, process-compose, other hosts): the
+    zenoh config that reaches its router and the model store its services write to."""
+
+    zenoh_config: Path | None = None
+    store_dir: Path = Path("models")
+
+
 @contextmanager
 def experimenter(
-    compose_file: Path, run_dir: Path, seed: int, in_process: bool
+    compose_file: Path, run_dir: Path, seed: int, in_process: bool, attach: Attach | None = None
 ) -> Iterator[Experimenter]:
-    """The experimenter on the compose graph's processes, or on the in-process graph."""
+    """The experimenter on the compose graph's processes, on a running graph, or on the
+    in-process graph."""
+    if attach is not None:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        with attached(WORLD, ROBOT, list(PROCESSES), attach.zenoh_config) as node:
+            yield Experimenter(node, WORLD, ROBOT, log=run_dir / "episodes.jsonl")
+        return
     if not in_process:
         with graph(compose_file, run_dir, seed) as node:
             yield Experimenter(node, WORLD, ROBOT, log=run_dir / "episodes.jsonl")
@@ -142,8 +158,9 @@ def execute(
     budget: Budget,
     console: Console,
     in_process: bool = False,
+    attach: Attach | None = None,
 ) -> SketchResults:
-    """The whole experiment with progress bars."""
+    """The whole experiment with progress bars (on a running graph with ``attach``)."""
     run_dir.mkdir(parents=True, exist_ok=True)
     columns = (
         TextColumn("{task.description:<34}"),
@@ -153,7 +170,7 @@ def execute(
     )
     with (
         Progress(*columns, console=console) as bars,
-        experimenter(compose_file, run_dir, seed, in_process) as ex,
+        experimenter(compose_file, run_dir, seed, in_process, attach) as ex,
     ):
 
         def progress(name: str, total: int) -> Callable[[int], None]:
@@ -162,7 +179,8 @@ def execute(
             task = bars.add_task(name, total=total)
             return lambda n: bars.advance(task, n)
 
-        return run_sketch(ex, ModelStore(run_dir / "models"), seed, budget, progress)
+        store = ModelStore(attach.store_dir if attach else run_dir / "models")
+        return run_sketch(ex, store, seed, budget, progress)
 
 
 def evaluate_stored(

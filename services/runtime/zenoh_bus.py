@@ -16,11 +16,15 @@ logs like any other bad payload.
 from __future__ import annotations
 
 import logging
+import os
+from pathlib import Path
 
 import zenoh
 
 from schemas.codec import MAX_PAYLOAD_BYTES
+from services.runtime import zenoh_config
 from services.runtime.bus import AliveCallback, Answer, SampleCallback
+from services.runtime.errors import UserError
 
 log = logging.getLogger(__name__)
 
@@ -112,3 +116,20 @@ class ZenohBus:
         self._declared.clear()
         self._publishers.clear()
         self.session.close()
+
+
+#: How long a command waits for the router it connects to.
+CONNECT_MS = 5000
+
+
+def client_bus(config: Path | None = None, connect_ms: int = CONNECT_MS) -> ZenohBus:
+    """A bus on the router ``config`` reaches (else ``$VM_ZENOH_CONFIG``, else the loopback
+    one); a :class:`UserError` naming the router when none answers within ``connect_ms``."""
+    try:
+        return ZenohBus(zenoh_config.load(config, connect_timeout_ms=connect_ms))
+    except zenoh.ZError:
+        where = config or os.environ.get(zenoh_config.CONFIG_ENV) or zenoh_config.endpoint()
+        raise UserError(
+            f"no zenoh router at {where} answered within {connect_ms / 1000:g} s; "
+            "start the graph with `visuomotor up` (or point --zenoh-config at its router)"
+        ) from None

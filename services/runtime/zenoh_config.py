@@ -55,11 +55,12 @@ def peer_config(listen: list[str], connect: list[str]) -> zenoh.Config:
     return zenoh.Config.from_json5(json.dumps(conf))
 
 
-def load(path: str | Path | None = None) -> zenoh.Config:
-    """The config a service opens: ``path``, else ``$VM_ZENOH_CONFIG``, else the loopback client."""
+def load(path: str | Path | None = None, connect_timeout_ms: int = -1) -> zenoh.Config:
+    """The config a service opens: ``path``, else ``$VM_ZENOH_CONFIG``, else the loopback client
+    (which waits ``connect_timeout_ms`` for the router; -1: as long as it takes)."""
     chosen = path or os.environ.get(CONFIG_ENV)
     if not chosen:
-        return client_config()
+        return client_config(connect_timeout_ms)
     file = Path(chosen)
     if not file.is_file():
         raise FileNotFoundError(f"zenoh config {file} does not exist")
