@@ -20,7 +20,7 @@ if TYPE_CHECKING:
     from orchestrator.inspect import KeyRate
     from services.runtime.zenoh_bus import ZenohBus
 
-app = typer.Typer(help=__doc__, no_args_is_help=True, add_completion=False)
+app = typer.Typer(help=__doc__, no_args_is_help=True, add_completion=False, rich_markup_mode=None)
 schemas_app = typer.Typer(help="Message schemas.", no_args_is_help=True)
 probe_app = typer.Typer(help="Readiness probes for the compose file.", no_args_is_help=True)
 app.add_typer(schemas_app, name="schemas")

@@ -143,3 +143,14 @@ def service_settings(
         raise ValueError(f"process {name} runs no service: {project.processes[name].command}")
     service, args = found
     return settings_from_args(settings_cls, args, service)
+
+
+def with_dependencies(processes: Mapping[str, Process], names: list[str]) -> list[str]:
+    """``names`` and every process they depend on, directly or not, in the file's order."""
+    wanted, todo = set(), list(names)
+    while todo:
+        name = todo.pop()
+        if name in processes and name not in wanted:
+            wanted.add(name)
+            todo.extend(processes[name].depends_on)
+    return [n for n in processes if n in wanted]

@@ -21,7 +21,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from orchestrator.compose import Process, Project, variables
+from orchestrator.compose import Process, Project, variables, with_dependencies
 
 POLL_S = 0.05
 PR_SET_PDEATHSIG = 1  # from <linux/prctl.h>
@@ -60,7 +60,7 @@ class Launcher:
         if unknown:
             raise ValueError(f"no such process: {', '.join(sorted(unknown))}")
         if only:
-            processes = {n: processes[n] for n in self._with_dependencies(processes, only)}
+            processes = {n: processes[n] for n in with_dependencies(processes, only)}
         for name in exclude or []:
             processes.pop(name, None)
         for name, command in (swaps or {}).items():
@@ -73,16 +73,6 @@ class Launcher:
         self.stop_event = threading.Event()
         self._out = out or _print
         self._lock = threading.Lock()
-
-    @staticmethod
-    def _with_dependencies(processes: dict[str, Process], names: list[str]) -> list[str]:
-        wanted, todo = set(), list(names)
-        while todo:
-            name = todo.pop()
-            if name in processes and name not in wanted:
-                wanted.add(name)
-                todo.extend(processes[name].depends_on)
-        return [n for n in processes if n in wanted]
 
     @staticmethod
     def _check_acyclic(processes: dict[str, Process]) -> None:

@@ -37,12 +37,12 @@ class SimSettings(ServiceSettings):
         default="pass", description="World layout: a name in sim/worlds/ or a TOML path."
     )
     robots: list[str] = Field(
-        default_factory=list,
+        default=[],
         description="Robots as 'name=spec' or a spec name/path (--robot-spec); empty: the "
         "layout's robots.",
     )
     robot_spec: list[str] = Field(
-        default_factory=list,
+        default=[],
         description="More robots from spec files (--robot-spec PATH, repeatable); added to "
         "robots, and like them they replace the layout's robots.",
     )

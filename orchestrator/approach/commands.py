@@ -46,6 +46,8 @@ def register(eval_app: typer.Typer) -> None:
         """Learn a humanoid's approach maps, then walk to the kicking position (pass paper §3.1)."""
         from sim.spec import load
 
+        if run_dir is not None and run_dir.exists() and not run_dir.is_dir():
+            raise UserError(f"--run-dir {run_dir} is a file; give a folder (new or a run's)")
         if load(robot).kind != "humanoid":
             raise UserError(f"--robot {robot}: the approach is for a humanoid (hoap1, hoap2)")
         from orchestrator.approach.evaluate import run

@@ -76,9 +76,19 @@ def _sketch(
     if attach and in_process:
         raise UserError("--attach drives a running graph; --in-process starts its own: pick one")
     running = Attach(store_dir=store_dir) if attach else None
+    console.print(f"motion sketch, seed {seed}: everything goes to {run_dir}")
     results = execute(file, run_dir, seed, budget, console, in_process, running)
+    console.print("writing the report and its figures")
     summary = report.write(results, run_dir, seed, " ".join(["visuomotor", *sys.argv[1:]]))
-    console.print(f"report: {run_dir / 'report.md'}")
+    rows = report.goal_rows(summary)
+    met = sum(row.met == "yes" for row in rows)
+    console.print(
+        f"goals met: {met} of {len(rows)}; the report sets each against the five-seed "
+        "benchmark, what to expect of one run"
+    )
+    if not (in_process or attach):
+        console.print(f"services' log: {run_dir / 'services.log'}")
+    console.print(f"report: {run_dir / 'report.md'} (figures beside it)")
     return summary
 
 

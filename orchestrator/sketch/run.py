@@ -10,14 +10,17 @@ from __future__ import annotations
 
 import shutil
 import tempfile
+import threading
+import time
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+from orchestrator import compose
 from orchestrator.in_process import InProcessGraph
 from orchestrator.paths import DEFAULT_COMPOSE
 from orchestrator.sketch.experiment import Experimenter
@@ -151,6 +154,69 @@ def copied_models(run_dir: Path) -> Iterator[Path]:
         yield work
 
 
+#: What each phase does, printed as it starts (``{n}``: its actions or episodes).
+PHASE_LINES = {
+    "stage 1: wander": "stage 1: wandering {n} random actions to learn the floor-flow basis "
+    "(LMedS means of each action's flow, then SVD)",
+    "stage 2: learn pursuit": "stage 2: learning target pursuit by Q-learning, {n} episodes "
+    "from easy starts to hard ones",
+    "stage 3: learn obstacle tracking": "stage 3: learning obstacle tracking, {n} episodes "
+    "(avoidance takes an action outside the tracking action's category)",
+    "eval: pursuit": "pursuit, {n} episodes from unseen starts",
+    "eval: avoidance": "avoidance of the box or the shuttle, {n} episodes",
+    "eval: coordination": "coordination (stage 4): the target past the box and the crossing "
+    "shuttle, {n} episodes",
+    "eval: random_pursuit": "baseline: random actions in pursuit, {n} episodes",
+    "eval: random_coordination": "baseline: random actions in coordination, {n} episodes",
+    "eval: pursue_only_coordination": "baseline: pursuit alone in coordination, {n} episodes",
+}
+
+
+def phase_line(name: str, total: int) -> str:
+    """The console line a phase starts with: what it does, and which part of the evaluation."""
+    text = PHASE_LINES.get(name, name).format(n=total)
+    part = name.removeprefix("eval: ")
+    if part != name and part in EVALUATIONS:
+        return f"evaluation {EVALUATIONS.index(part) + 1} of {len(EVALUATIONS)}: {text}"
+    return text
+
+
+def launched(compose_file: Path) -> list[str]:
+    """The services the zenoh graph starts, its router included, in the compose file's order
+    (the sketch's processes and what they depend on)."""
+    processes = compose.load(compose_file).processes
+    service = {process: name for name, process in PROCESSES.items()}
+    wanted = compose.with_dependencies(processes, list(PROCESSES.values()))
+    return [service.get(n, n) for n in wanted]
+
+
+@contextmanager
+def _counting_ready(log: Path, advance: Callable[[int], None]) -> Iterator[None]:
+    """Advance once per process the launcher reports ready in the services' log, while the
+    block runs: the graph's start is the run's longest wait with nothing else to show."""
+    stop = threading.Event()
+
+    def watch() -> None:
+        seen = 0
+        while not stop.wait(0.25):
+            try:
+                lines = log.read_text().splitlines()
+            except OSError:
+                continue
+            ready = sum(ln.startswith("[launcher] ") and ln.endswith(" is ready") for ln in lines)
+            if ready > seen:
+                advance(ready - seen)
+                seen = ready
+
+    thread = threading.Thread(target=watch, name="ready-count", daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        stop.set()
+        thread.join()
+
+
 def execute(
     compose_file: Path,
     run_dir: Path,
@@ -160,7 +226,9 @@ def execute(
     in_process: bool = False,
     attach: Attach | None = None,
 ) -> SketchResults:
-    """The whole experiment with progress bars (on a running graph with ``attach``)."""
+    """The whole experiment with progress bars (on a running graph with ``attach``) and a
+    line per phase as it starts, so the console is never silent for long and says where the
+    services' log is."""
     run_dir.mkdir(parents=True, exist_ok=True)
     columns = (
         TextColumn("{task.description:<34}"),
@@ -168,19 +236,50 @@ def execute(
         MofNCompleteColumn(),
         TimeElapsedColumn(),
     )
-    with (
-        Progress(*columns, console=console) as bars,
-        experimenter(compose_file, run_dir, seed, in_process, attach) as ex,
-    ):
+    with Progress(*columns, console=console) as bars, ExitStack() as stack:
+        started = time.monotonic()
+        if attach is not None:
+            console.print(
+                f"attaching to the running graph's {len(PROCESSES)} services "
+                f"({', '.join(PROCESSES)}); their log is wherever they run"
+            )
+            ex = stack.enter_context(experimenter(compose_file, run_dir, seed, False, attach))
+        elif in_process:
+            services = list(PROCESSES)
+            console.print(
+                f"starting {len(services)} services in this process on the in-memory bus "
+                f"({', '.join(services)})"
+            )
+            ex = stack.enter_context(experimenter(compose_file, run_dir, seed, in_process))
+        else:
+            services, log = launched(compose_file), run_dir / "services.log"
+            console.print(
+                f"starting {len(services)} services ({', '.join(services)}); their log: {log}"
+            )
+            task = bars.add_task("services up", total=len(services))
+            with _counting_ready(log, lambda n: bars.advance(task, n)):
+                ex = stack.enter_context(experimenter(compose_file, run_dir, seed, in_process))
+            bars.update(task, completed=len(services))
+        console.print(f"services up in {time.monotonic() - started:.0f} s")
+        learning = [0.0]
 
         def progress(name: str, total: int) -> Callable[[int], None]:
             if total <= 0:  # a phase the budget leaves out gets no bar
                 return lambda n: None
+            now = time.monotonic()
+            if name.startswith("stage 1"):
+                learning[0] = now
+            elif name.startswith("eval: ") and learning[0]:
+                console.print(f"learned stages 1–3 in {now - learning[0]:.0f} s; evaluating")
+                learning[0] = 0.0
+            console.print(phase_line(name, total))
             task = bars.add_task(name, total=total)
             return lambda n: bars.advance(task, n)
 
         store = ModelStore(attach.store_dir if attach else run_dir / "models")
-        return run_sketch(ex, store, seed, budget, progress)
+        results = run_sketch(ex, store, seed, budget, progress)
+        console.print("evaluation done" + ("" if attach else "; stopping the services"))
+    return results
 
 
 def evaluate_stored(

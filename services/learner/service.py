@@ -16,7 +16,6 @@ from pydantic import Field
 from pydantic_settings import SettingsConfigDict
 
 from schemas.commands import RobotDescription
-from services.learner.approach_service import attach_humanoid
 from services.learner.mobile import WanderLearner
 from services.models.motion_basis import MotionBasis
 from services.models.names import BASIS_MODEL
@@ -37,7 +36,9 @@ class LearnerSettings(BrainSettings):
 def attach(node: Node, settings: LearnerSettings, description: RobotDescription) -> TaskCore:
     """The learner the body's kind calls for, bound to the node."""
     outbox = Outbox(node, settings.store_dir)
-    if description.body_kind == "humanoid":
+    if description.body_kind == "humanoid":  # torch loads only for a humanoid's learner
+        from services.learner.approach_service import attach_humanoid
+
         return attach_humanoid(outbox, description, settings.store_dir)
     core = WanderLearner(description)
     outbox.run_tasks(core)

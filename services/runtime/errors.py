@@ -18,7 +18,8 @@ def user_message(exc: BaseException) -> str | None:
     """The one-line message for an error a user can fix; None for a bug (keep its traceback)."""
     if os.environ.get(DEBUG_ENV):
         return None
-    if isinstance(exc, UserError | ValueError | FileNotFoundError | TimeoutError | KeyError):
+    files = FileNotFoundError | FileExistsError | IsADirectoryError | NotADirectoryError
+    if isinstance(exc, UserError | ValueError | TimeoutError | KeyError | files | PermissionError):
         if type(exc).__name__ == "ValidationError":
             return _validation(exc)
         text = str(exc.args[0]) if isinstance(exc, KeyError) and exc.args else str(exc)

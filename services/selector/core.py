@@ -103,7 +103,7 @@ class SelectorConfig(BaseModel):
     look_s: float = Field(default=0.2, gt=0.0, description="Length of the look on a new request.")
     look_first: bool = Field(default=True, description="Look before the first decision.")
     receiver_labels: list[str] = Field(
-        default_factory=lambda: ["knee", "pole"],
+        default=["knee", "pole"],
         description="Vision labels of the receiver, in order of preference.",
     )
     proportional_gain_per_px: float = Field(

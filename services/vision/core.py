@@ -59,10 +59,10 @@ class VisionConfig(BaseModel):
         description="Match distinctness (grey levels per pixel) below which a window is NaN.",
     )
     colours: list[ColourClass] = Field(
-        default_factory=lambda: list(DEFAULT_COLOURS), description="HSV ranges per object label."
+        default=list(DEFAULT_COLOURS), description="HSV ranges per object label."
     )
     tracked_labels: list[str] = Field(
-        default_factory=lambda: ["target"],
+        default=["target"],
         description="Labels followed by a five-window tracker, started from their colour blob.",
     )
 

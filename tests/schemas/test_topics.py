@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import NamedTuple
 
 from schemas import keys
+from schemas.export import export
 from schemas.topics import BRAIN_SERVICES, TOPICS, topic_for_key
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -153,3 +154,12 @@ def test_what_a_service_reads_in_code_the_table_lists_it_reading() -> None:
     """A key a service's code reads names that service among the key's readers."""
     wrong = _against_table(READING, "subscribers")
     assert not wrong, "\n".join(wrong)
+
+
+def test_the_published_wire_guide_is_what_the_code_exports(tmp_path: Path) -> None:
+    """docs/schemas/ (WIRE.md, the JSON Schemas) is what the models export (`make schemas`)."""
+    written = export(tmp_path)
+    published = Path(__file__).resolve().parents[2] / "docs" / "schemas"
+    assert sorted(p.name for p in written) == sorted(p.name for p in published.iterdir())
+    for path in written:
+        assert path.read_text() == (published / path.name).read_text(), path.name
