@@ -26,6 +26,7 @@ from minisom import MiniSom
 from torch import nn
 
 from schemas.commands import PrimitiveSpec
+from services.models.nets import fit, mlp, run
 
 SOM_SIDE = 15
 #: Quantile of the experienced ball flow lengths taken as Δr_max: the plain maximum would be one
@@ -85,28 +86,11 @@ class Samples:
 
 
 def _mlp() -> nn.Sequential:
-    return nn.Sequential(
-        nn.Linear(4, HIDDEN), nn.Tanh(), nn.Linear(HIDDEN, HIDDEN), nn.Tanh(), nn.Linear(HIDDEN, 2)
-    )
+    return mlp(4, 2, HIDDEN)
 
 
 def _fit(net: nn.Module, x: np.ndarray, y: np.ndarray, steps: int) -> None:
-    """Full-batch backprop (AdamW on a Huber loss, robust to the odd glitch): the data sets are
-    a few hundred rows."""
-    xt, yt = torch.as_tensor(x, dtype=torch.float32), torch.as_tensor(y, dtype=torch.float32)
-    optimiser = torch.optim.AdamW(net.parameters(), lr=1e-2, weight_decay=WEIGHT_DECAY)
-    schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, steps)
-    for _ in range(steps):
-        optimiser.zero_grad()
-        loss = nn.functional.huber_loss(net(xt), yt, delta=HUBER_DELTA)
-        loss.backward()
-        optimiser.step()
-        schedule.step()
-
-
-def _run(net: nn.Module, x: np.ndarray) -> np.ndarray:
-    with torch.no_grad():
-        return net(torch.as_tensor(x, dtype=torch.float32)).numpy().astype(np.float64)
+    fit(net, x, y, steps, weight_decay=WEIGHT_DECAY, huber_delta=HUBER_DELTA)
 
 
 @dataclass
@@ -141,11 +125,11 @@ class ApproachMaps:
         """f^i(r, a^i): the image motion of an object at ``r_px`` (rows) under parameters ``a``
         (scaled to [0, 1])."""
         x = np.hstack([self._r(r_px), np.atleast_2d(a)])
-        return _run(self.forward[primitive], x) * self.dr_scale_px
+        return run(self.forward[primitive], x) * self.dr_scale_px
 
     def params_for(self, primitive: str, r_px: np.ndarray, dr_px: np.ndarray) -> np.ndarray:
         """g_p^i(r, Δr): parameters (scaled to [0, 1], not yet clamped) that give the flow."""
-        return _run(self.inverse[primitive], np.hstack([self._r(r_px), self._dr(dr_px)]))
+        return run(self.inverse[primitive], np.hstack([self._r(r_px), self._dr(dr_px)]))
 
     def dr_max_at(self, r_px: np.ndarray, toward: np.ndarray) -> float:
         """Δr_max of eq. 8 near ``r_px`` and along ``toward``: a high quantile of the ball's flow
@@ -349,7 +333,7 @@ def train_maps(
         _fit(forward, np.hstack([r, a])[train], dr[train], steps)
         _fit(inverse, np.hstack([r, dr])[train], a[train], steps)
         maps.forward[primitive], maps.inverse[primitive] = forward.eval(), inverse.eval()
-        predicted = _run(forward, np.hstack([r, a])[test]) * maps.dr_scale_px
+        predicted = run(forward, np.hstack([r, a])[test]) * maps.dr_scale_px
         error = np.linalg.norm(predicted - mine.dr_px[test], axis=1)
         maps.metrics[f"forward_err_px/{primitive}"] = float(error.mean())
         baseline = np.linalg.norm(mine.dr_px[test] - mine.dr_px[train].mean(axis=0), axis=1)

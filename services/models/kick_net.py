@@ -1,0 +1,136 @@
+"""A humanoid's kick net (pass paper §3.2): what it sees before a kick → the kick's parameters.
+
+Direct inverse modelling: after each kick the robot knows where in its view the kicked ball
+went (the image point where its self-motion-compensated trace crossed the pole's image row),
+so the kick it made is the right kick for a pole standing there. The net learns
+(ball, reached point) → parameters from every kick so far and is asked (ball, pole) →
+parameters. Inputs are image fractions and outputs the parameters scaled to [0, 1], so no body
+or camera is special. Why this form and not a forward model inverted by search: the parameter
+sets the swing direction monotonically, so the inverse is a function, and one net evaluation
+per kick is all a selector needs.
+"""
+
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass, field
+from pickle import UnpicklingError
+
+import numpy as np
+import torch
+from torch import nn
+
+from services.models.nets import fit, mlp, run
+
+#: Backprop steps per update, on every kick so far, continuing from the net as it was.
+STEPS = 200
+LR = 1e-2
+#: Exploration noise (in parameter units) of the first kick, halved every ``HALF_LIFE`` kicks:
+#: the first kicks of an untrained net would all be alike, and an inverse model learns only
+#: the outcomes it has seen.
+EXPLORE = 0.25
+HALF_LIFE = 4.0
+
+
+@dataclass(frozen=True)
+class KickSample:
+    """One kick: the ball before it, where its trace crossed the pole's row, the parameters."""
+
+    ball_px: tuple[float, float]
+    reached_px: tuple[float, float]
+    params: tuple[float, ...]
+    """The kick's parameters scaled to [0, 1]."""
+
+
+@dataclass
+class KickNet:
+    """The kick primitive's parameters from the ball's and the pole's image positions."""
+
+    image_size_px: tuple[int, int]
+    param_names: list[str]
+    samples: list[KickSample] = field(default_factory=list)
+    net: nn.Module | None = None
+    metrics: dict[str, float] = field(default_factory=dict)
+
+    def _x(self, ball_px: np.ndarray, point_px: np.ndarray) -> np.ndarray:
+        size = np.asarray(self.image_size_px, dtype=np.float64)
+        ball = 2.0 * np.atleast_2d(ball_px) / size - 1.0
+        point = 2.0 * np.atleast_2d(point_px) / size - 1.0
+        return np.hstack([ball, point])
+
+    def params_for(self, ball_px: np.ndarray, pole_px: np.ndarray) -> np.ndarray:
+        """The scaled parameters in [0, 1] that send the ball at the pole (the middle of the
+        range before any kick)."""
+        if self.net is None:
+            return np.full(len(self.param_names), 0.5)
+        return np.clip(run(self.net, self._x(ball_px, pole_px))[0], 0.0, 1.0)
+
+    def explore(self, params: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """``params`` with the exploration noise due at this many kicks, kept in [0, 1]."""
+        scale = EXPLORE * 0.5 ** (len(self.samples) / HALF_LIFE)
+        return np.clip(params + rng.normal(0.0, scale, len(params)), 0.0, 1.0)
+
+    def learn(self, sample: KickSample, seed: int = 0) -> None:
+        """Add one kick and go on training on every kick so far (backprop after every trial);
+        ``seed`` sets the first kick's initial weights."""
+        if len(sample.params) != len(self.param_names):
+            raise ValueError(f"{len(sample.params)} parameters, the kick has {self.param_names}")
+        self.samples.append(sample)
+        ball = np.array([s.ball_px for s in self.samples])
+        reached = np.array([s.reached_px for s in self.samples])
+        y = np.array([s.params for s in self.samples])
+        if self.net is None:
+            torch.manual_seed(seed)
+            self.net = mlp(4, len(self.param_names))
+        net = self.net
+        fit(net, self._x(ball, reached), y, STEPS, weight_decay=0.0, lr=LR)
+        error = np.abs(run(net, self._x(ball, reached)) - y).mean()
+        self.metrics = {"kicks": float(len(self.samples)), "train_error": float(error)}
+
+    # --- serialisation ------------------------------------------------------------------
+    def to_bytes(self) -> bytes:
+        """torch.save of tensors, lists and numbers only, so loading needs no pickled code."""
+        state = {
+            "image_size_px": list(self.image_size_px),
+            "param_names": list(self.param_names),
+            "ball_px": _rows([s.ball_px for s in self.samples], 2),
+            "reached_px": _rows([s.reached_px for s in self.samples], 2),
+            "params": _rows([s.params for s in self.samples], len(self.param_names)),
+            "net": None if self.net is None else self.net.state_dict(),
+            "metrics": dict(self.metrics),
+        }
+        buffer = io.BytesIO()
+        torch.save(state, buffer)
+        return buffer.getvalue()
+
+    @classmethod
+    def from_bytes(cls, payload: bytes) -> KickNet:
+        """The net :meth:`to_bytes` wrote; ValueError when its parts do not fit together."""
+        try:
+            state = torch.load(io.BytesIO(payload), weights_only=True)
+            names = [str(n) for n in state["param_names"]]
+            width, height = (int(v) for v in state["image_size_px"])
+            ball, reached = state["ball_px"].numpy(), state["reached_px"].numpy()
+            params = state["params"].numpy()
+            net = None
+            if state["net"] is not None:
+                net = mlp(4, len(names))
+                net.load_state_dict(state["net"])
+        except (KeyError, TypeError, RuntimeError, ValueError, EOFError, UnpicklingError) as exc:
+            raise ValueError(f"not a kick net: {exc}") from None
+        count = len(params)
+        if ball.shape != (count, 2) or reached.shape != (count, 2):
+            raise ValueError(f"kick net: {count} kicks but points of {ball.shape}, {reached.shape}")
+        if params.shape != (count, len(names)):
+            raise ValueError(f"kick net: parameters {params.shape}, names {names}")
+        samples = [
+            KickSample((float(b[0]), float(b[1])), (float(r[0]), float(r[1])), tuple(map(float, p)))
+            for b, r, p in zip(ball, reached, params, strict=True)
+        ]
+        metrics = {str(k): float(v) for k, v in state["metrics"].items()}
+        return cls((width, height), names, samples, net, metrics)
+
+
+def _rows(values: list[tuple[float, ...]], width: int) -> torch.Tensor:
+    """``values`` as a float64 tensor of ``width`` columns (also when empty)."""
+    return torch.as_tensor(np.array(values, dtype=np.float64).reshape(-1, width))

@@ -1,0 +1,65 @@
+"""The kicked ball's trace in the robot's own view, with the kick's self-motion taken out.
+
+The trace starts where the ball is first seen and adds, frame by frame, the ball blob's
+compensated motion: its image motion minus the flow of the static scene that the robot learned
+for the running primitive (the vision subtracts it), so the swing of the robot's own head
+does not bend the trace (pass paper, the discussion of self-motion compensation).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from schemas.cues import VisionCues
+
+
+class KickTrace:
+    """Ball positions a frame apart: compensated (``points_px``) and as seen (``seen_px``)."""
+
+    def __init__(self, label: str = "ball") -> None:
+        self.label = label
+        self.points: list[np.ndarray] = []
+        self.seen: list[np.ndarray] = []
+
+    def add(self, cues: VisionCues) -> None:
+        """One frame: the ball's own motion extends the trace; a frame without it adds nothing."""
+        blob = cues.blob(self.label)
+        if blob is None:
+            return
+        here = np.array(blob.center_px, dtype=np.float64)
+        if not self.points:
+            self.points.append(here)
+        elif blob.compensated_flow_px is not None:
+            self.points.append(self.points[-1] + np.array(blob.compensated_flow_px))
+        else:  # seen again after a gap: nothing to add its motion to
+            self.points.append(here)
+        self.seen.append(here)
+
+    @property
+    def points_px(self) -> np.ndarray:
+        """The compensated trace, T×2."""
+        return np.array(self.points).reshape(-1, 2)
+
+    @property
+    def seen_px(self) -> np.ndarray:
+        """The ball's image centres as seen, T×2 (the self-motion left in)."""
+        return np.array(self.seen).reshape(-1, 2)
+
+    def crossing(self, row_px: float) -> np.ndarray | None:
+        """Where the trace reaches image row ``row_px`` (a pole's base): interpolated between the
+        two points either side, else extrapolated along the last stretch that moved towards
+        it; None when the ball never moved towards the row."""
+        points = self.points_px
+        if len(points) < 2:
+            return None
+        side = np.sign(points[:, 1] - row_px)
+        for i in range(1, len(points)):
+            if side[i] == 0 or side[i] != side[i - 1]:
+                a, b = points[i - 1], points[i]
+                f = 0.0 if b[1] == a[1] else (row_px - a[1]) / (b[1] - a[1])
+                return np.asarray(a + f * (b - a))
+        start, end = points[0], points[-1]
+        step = end[1] - start[1]
+        if step == 0.0 or np.sign(step) != np.sign(row_px - start[1]):
+            return None
+        return np.asarray(start + (row_px - start[1]) / step * (end - start))
