@@ -34,7 +34,11 @@ class SelectorDecision(Message):
     robot: Name
     module: Name
     candidates: list[str] = Field(default_factory=list)
-    values: dict[str, float] = Field(default_factory=dict, description="V(m_i) per candidate.")
+    values: dict[str, float] = Field(
+        default_factory=dict,
+        description="V(m_i) per candidate; for a kick, the ball's and the pole's image "
+        "positions it aimed from (ball_x_px, ball_y_px, pole_x_px, pole_y_px).",
+    )
     chosen: str = ""
     params: dict[str, float] = Field(default_factory=dict)
     reason: str = ""

@@ -23,6 +23,7 @@ Task = Literal[
     "save",
     "babble",
     "calibrate",
+    "kick_watch",
 ]
 
 

@@ -86,7 +86,7 @@ TOPICS: tuple[Topic, ...] = (
         {"vision", "selector", "qlearner", "orchestrator"},
     ),
     _t("module_request", keys.module_request, ModuleRequest, {"orchestrator"}, {"selector"}),
-    _t("decision", keys.decision, SelectorDecision, {"selector"}, {"orchestrator"}),
+    _t("decision", keys.decision, SelectorDecision, {"selector"}, {"learner", "orchestrator"}),
     _t("task", keys.task, TaskRequest, {"orchestrator"}, {"learner", "qlearner"}),
     _t("task_report", keys.task_report, TaskReport, {"learner", "qlearner"}, {"orchestrator"}),
     _t("clock", keys.clock, SimClock, {"sim"}, {"orchestrator"}),

@@ -13,12 +13,19 @@ from pathlib import Path
 
 import torch
 
-from schemas.commands import RobotDescription
+from schemas import keys
+from schemas.commands import PrimitiveStatus, RobotDescription
+from schemas.cues import VisionCues
+from schemas.learning import SelectorDecision
+from schemas.tasks import TaskRequest
 from services.learner.babbling import ApproachBabbler, Dataset
+from services.learner.kicking import KickLearner
 from services.models.approach_maps import ApproachMaps
-from services.models.names import MAPS_MODEL, STATIC_FLOW_MODEL
+from services.models.kick_net import KickNet
+from services.models.names import KICK_MODEL, MAPS_MODEL, STATIC_FLOW_MODEL
 from services.models.static_flow import static_flow_from_bytes
 from services.runtime.outbox import Outbox
+from services.runtime.outputs import Output
 
 log = logging.getLogger("visuomotor.learner")
 
@@ -38,12 +45,42 @@ def attach_humanoid(
     core = ApproachBabbler(
         description, Dataset(dataset_path(store_dir, robot)), train_steps=train_steps
     )
-    outbox.run_tasks(core)
     assert outbox.store is not None
-    validators = {STATIC_FLOW_MODEL: static_flow_from_bytes, MAPS_MODEL: ApproachMaps.from_bytes}
+    if any(p.module == "kick" for p in description.primitives):
+        kicks = KickLearner(description, outbox.store.latest(robot, KICK_MODEL, KickNet.from_bytes))
+        outbox.run_tasks(Watching(core, kicks))
+        outbox.on(keys.decision, SelectorDecision, kicks.on_decision)
+    else:
+        outbox.run_tasks(core)
+    validators = {
+        STATIC_FLOW_MODEL: static_flow_from_bytes,
+        MAPS_MODEL: ApproachMaps.from_bytes,
+        KICK_MODEL: KickNet.from_bytes,
+    }
     for name, validator in validators.items():
         stored = outbox.store.latest_announcement(robot, name, validator)
         if stored is not None:
             outbox.announce(stored)
             log.info("learner: %s v%d", name, stored.version)
     return core
+
+
+class Watching:
+    """The babbler, with the kick learner watching the same tasks and cues beside it."""
+
+    def __init__(self, babbler: ApproachBabbler, kicks: KickLearner) -> None:
+        self.babbler, self.kicks = babbler, kicks
+        self.driver = babbler.driver
+
+    @property
+    def request(self) -> TaskRequest | None:
+        return self.babbler.request
+
+    def on_task(self, request: TaskRequest) -> list[Output]:
+        return [*self.babbler.on_task(request), *self.kicks.on_task(request)]
+
+    def on_status(self, status: PrimitiveStatus) -> list[Output]:
+        return list(self.babbler.on_status(status))
+
+    def on_cues(self, cues: VisionCues) -> list[Output]:
+        return [*self.babbler.on_cues(cues), *self.kicks.on_cues(cues)]

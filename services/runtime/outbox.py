@@ -34,7 +34,10 @@ class TaskCore(Protocol):
     """A brain core that runs the experimenter's tasks with primitives (learners, agents)."""
 
     driver: ActionDriver
-    request: TaskRequest | None
+
+    @property
+    def request(self) -> TaskRequest | None:
+        """The task running now, if any."""
 
     def on_task(self, request: TaskRequest) -> Sequence[Output]: ...
     def on_status(self, status: PrimitiveStatus) -> Sequence[Output]: ...
@@ -61,7 +64,6 @@ class Outbox:
     def __init__(self, node: Node, store_dir: Path | None = None) -> None:
         self.node = node
         self.store = ModelStore(store_dir) if store_dir is not None else None
-        self.repeats = Repeats()
         routes = _robot_keys(node.service)
         self.publishers: dict[type[Message], Publisher[Any]] = {
             model: node.publisher(key(node.world, node.robot), model)
@@ -119,20 +121,23 @@ class Outbox:
     ) -> None:
         """Like :meth:`on`, but a request equal to the one before (a resent copy) is dropped."""
 
+        repeats = Repeats()
+
         def fresh(request: M) -> Sequence[Output]:
-            return handler(request) if self.repeats.fresh(*identity(request)) else []
+            return handler(request) if repeats.fresh(*identity(request)) else []
 
         self.on(key, model, fresh)
 
     def run_tasks(self, core: TaskCore) -> None:
         """Feed ``core`` its robot's task requests, statuses and cues; after a handler error,
         resend its last command while a task runs."""
-        self.on_request(keys.task, TaskRequest, _task_identity, core.on_task)
+        self.on_request(keys.task, TaskRequest, task_identity, core.on_task)
         self.on(keys.primitive_status, PrimitiveStatus, core.on_status)
         self.on(keys.cues, VisionCues, core.on_cues)
         resend = self.publisher(PrimitiveCommand).put
         self.node.after_error = core.driver.resumer(lambda: core.request is not None, resend)
 
 
-def _task_identity(request: TaskRequest) -> tuple[object, ...]:
+def task_identity(request: TaskRequest) -> tuple[object, ...]:
+    """What makes a task request a new one (a resent copy has the same)."""
     return request.task, request.episode, request.attempt

@@ -10,6 +10,7 @@ Run: ``python -m services.selector --world W --robot R --store-dir D``.
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from pathlib import Path
 
 import torch
@@ -21,13 +22,21 @@ from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription
 from schemas.cues import VisionCues
 from schemas.learning import ModelAnnouncement, ModuleRequest
 from services.models.approach_maps import ApproachMaps
-from services.models.names import MAPS_MODEL
+from services.models.kick_net import KickNet
+from services.models.names import KICK_MODEL, MAPS_MODEL
 from services.runtime import BrainSettings, Node, open_node
 from services.runtime.model_store import ModelStore
 from services.runtime.outbox import Outbox
 from services.selector.core import ApproachSelector, Out, SelectorConfig
+from services.selector.kick import KICK_MODULES, KickConfig, KickSelector
 
 log = logging.getLogger("visuomotor.selector")
+
+#: The learned models the selector acts on, with the validator each is read with.
+MODELS: dict[str, Callable[[bytes], ApproachMaps | KickNet]] = {
+    MAPS_MODEL: ApproachMaps.from_bytes,
+    KICK_MODEL: KickNet.from_bytes,
+}
 
 
 class SelectorSettings(BrainSettings, SelectorConfig):
@@ -45,36 +54,54 @@ class SelectorService:
         self.core = ApproachSelector(
             description, SelectorConfig.model_validate(settings, from_attributes=True)
         )
+        self.kick = KickSelector(description, KickConfig(seed=settings.seed), self.core.driver)
         self.store = ModelStore(settings.store_dir)
         self.latest_cues: VisionCues | None = None
-        self.maps_version = 0
+        self.versions: dict[str, int] = {}
         outbox = Outbox(node)
         outbox.on_request(
             keys.module_request, ModuleRequest, lambda r: (r.module, r.trial), self._on_request
         )
-        outbox.on(keys.primitive_status, PrimitiveStatus, self.core.on_status)
+        outbox.on(keys.primitive_status, PrimitiveStatus, self._on_status)
         outbox.on(keys.cues, VisionCues, self._on_cues)
         node.subscribe(keys.models(node.world, node.robot), ModelAnnouncement, self._on_model)
         resend = outbox.publisher(PrimitiveCommand).put
-        node.after_error = self.core.driver.resumer(lambda: self.core.module is not None, resend)
-        stored = self.store.latest_announcement(node.robot, MAPS_MODEL, ApproachMaps.from_bytes)
-        if stored is not None:
-            self._on_model(stored)
+        busy = lambda: self.core.module is not None or self.kick.module is not None  # noqa: E731
+        node.after_error = self.core.driver.resumer(busy, resend)
+        for name, validator in MODELS.items():
+            stored = self.store.latest_announcement(node.robot, name, validator)
+            if stored is not None:
+                self._on_model(stored)
 
     def _on_model(self, announcement: ModelAnnouncement) -> None:
-        if announcement.model_name != MAPS_MODEL or announcement.version <= self.maps_version:
+        name = announcement.model_name
+        if name not in MODELS or announcement.version <= self.versions.get(name, 0):
             return
-        self.core.set_maps(self.store.read(announcement, ApproachMaps.from_bytes))
-        self.maps_version = announcement.version
-        log.info("selector: approach maps v%d", announcement.version)
+        model = self.store.read(announcement, MODELS[name])
+        if isinstance(model, ApproachMaps):
+            self.core.set_maps(model)
+        else:
+            self.kick.set_net(model)
+        self.versions[name] = announcement.version
+        log.info("selector: %s v%d", name, announcement.version)
 
     def _on_request(self, request: ModuleRequest) -> list[Out]:
+        """One module at a time: the request goes to the core that runs it; the other stops."""
+        if request.module in KICK_MODULES:
+            self.core.on_request(request)
+            return list(self.kick.on_request(request))
+        self.kick.on_request(request)
         return self.core.on_request(request, self.latest_cues)
+
+    def _on_status(self, status: PrimitiveStatus) -> list[Out]:
+        running = self.kick if self.kick.module is not None else self.core
+        return list(running.on_status(status))
 
     def _on_cues(self, cues: VisionCues) -> list[Out]:
         if cues.last_of_command:
             self.latest_cues = cues
-        return self.core.on_cues(cues)
+        running = self.kick if self.kick.module is not None else self.core
+        return list(running.on_cues(cues))
 
 
 def main(settings: SelectorSettings | None = None) -> None:

@@ -1,0 +1,155 @@
+"""The selector's kick module (pass paper §3.2): look, kick at the pole, watch the ball roll.
+
+Pure core, no I/O. On the cues of a short look, the foot on the ball's side of the image's
+middle kicks, with the kick net's parameters for the ball's and the pole's image positions
+(``kick``; ``kick_learn`` adds the net's exploration noise, seeded by the trial). Then the
+robot stands and watches while the ball rolls, so the learner sees the whole trace. Two
+baselines share the look and the watch: ``kick_zero`` (the swing straight ahead, the middle of
+every other parameter) and ``kick_geometric`` (the swing along the image direction from the
+ball to the pole's base, no learning).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydantic import BaseModel, Field
+
+from schemas.commands import PrimitiveCommand, PrimitiveSpec, PrimitiveStatus, RobotDescription
+from schemas.cues import VisionCues
+from schemas.learning import ModuleRequest, SelectorDecision
+from services.models.approach_maps import scaled
+from services.models.kick_net import KickNet
+from services.perception.cues import ball_px
+from services.runtime.action_driver import ActionDriver, Finished
+
+KICK_MODULES = ("kick", "kick_learn", "kick_zero", "kick_geometric")
+LOOK_PRIMITIVE = "idle"
+DIRECTION_PARAM = "hip_yaw"
+"""The kick's parameter that sets the swing direction (the geometric baseline aims it)."""
+
+Out = PrimitiveCommand | SelectorDecision
+
+
+class KickConfig(BaseModel):
+    """The kick module's timing and its random seed."""
+
+    look_s: float = Field(default=0.3, gt=0.0, description="The look before the kick.")
+    watch_s: float = Field(
+        default=3.0, gt=0.0, description="How long the robot watches the kicked ball roll."
+    )
+    seed: int = Field(default=0, ge=0, description="Seeds the exploration, with the trial.")
+
+
+def pole_base_px(cues: VisionCues) -> np.ndarray | None:
+    """Where the largest pole blob meets the floor in the image (its bottom centre)."""
+    pole = cues.blob("pole")
+    if pole is None:
+        return None
+    x, y, width, height = pole.bbox_px
+    return np.array([x + width / 2.0, float(y + height)])
+
+
+class KickSelector:
+    """One robot's kick module: a look, one kick, a watch."""
+
+    def __init__(
+        self,
+        description: RobotDescription,
+        config: KickConfig | None = None,
+        driver: ActionDriver | None = None,
+    ) -> None:
+        """``driver``: the one the robot's other modules use, so command numbers never repeat."""
+        self.config = config or KickConfig()
+        self.robot = description.robot
+        self.specs = {p.name: p for p in description.primitives if p.module == "kick"}
+        self.width_px = description.camera.width_px
+        self.height_px = description.camera.height_px
+        self.driver = driver or ActionDriver(description.robot)
+        self.net: KickNet | None = None
+        self.module: str | None = None
+        self.phase = ""
+        self.rng = np.random.default_rng(self.config.seed)
+        self.kick: SelectorDecision | None = None
+
+    def set_net(self, net: KickNet) -> None:
+        self.net = net
+
+    def on_request(self, request: ModuleRequest) -> list[Out]:
+        """Start a kick module (anything else stops): a look first."""
+        self.driver.cancel()
+        self.module, self.kick = None, None
+        if request.module not in KICK_MODULES:
+            return []
+        self.module, self.phase = request.module, "look"
+        self.rng = np.random.default_rng([self.config.seed, request.trial])
+        return [self.driver.command(LOOK_PRIMITIVE, {"duration": self.config.look_s})]
+
+    def on_status(self, status: PrimitiveStatus) -> list[Out]:
+        return self._step(self.driver.on_status(status))
+
+    def on_cues(self, cues: VisionCues) -> list[Out]:
+        return self._step(self.driver.on_cues(cues))
+
+    def _step(self, finished: Finished | None) -> list[Out]:
+        if finished is None or self.module is None:
+            return []
+        if finished.status.state != "done" or finished.cues is None:
+            return [self._stop(f"stopped: {finished.status.state} {finished.status.reason}")]
+        if self.phase == "look":
+            return self._kick(finished.cues)
+        if self.phase == "kick":
+            self.phase = "watch"
+            return [self.driver.command(LOOK_PRIMITIVE, {"duration": self.config.watch_s})]
+        kick = self.kick
+        assert kick is not None
+        self.module = None
+        return [kick.model_copy(update={"reason": "kicked"})]
+
+    def _stop(self, reason: str) -> SelectorDecision:
+        module = self.module or "kick"
+        self.module = None
+        return SelectorDecision(robot=self.robot, module=module, reason=reason)
+
+    def _kick(self, cues: VisionCues) -> list[Out]:
+        ball, pole = ball_px(cues), pole_base_px(cues)
+        if ball is None:
+            return [self._stop("search: ball not seen")]
+        if pole is None:
+            return [self._stop("search: pole not seen")]
+        foot = "left" if ball[0] < self.width_px / 2.0 else "right"
+        spec = self.specs.get(f"kick_{foot}")
+        if spec is None:
+            return [self._stop(f"no kick_{foot} primitive")]
+        a = self._params(spec, ball, pole)
+        params = scaled(spec, a)
+        self.phase = "kick"
+        self.kick = SelectorDecision(
+            robot=self.robot,
+            module=self.module or "kick",
+            candidates=[spec.name],
+            values={"ball_x_px": float(ball[0]), "ball_y_px": float(ball[1])}
+            | {"pole_x_px": float(pole[0]), "pole_y_px": float(pole[1])},
+            chosen=spec.name,
+            params=params,
+            reason="kick",
+        )
+        return [self.kick, self.driver.command(spec.name, params)]
+
+    def _params(self, spec: PrimitiveSpec, ball: np.ndarray, pole: np.ndarray) -> np.ndarray:
+        """The kick's parameters scaled to [0, 1] for the running module."""
+        middle = np.full(len(spec.params), 0.5)
+        names = [p.name for p in spec.params]
+        if self.module == "kick_zero" or self.module == "kick_geometric":
+            if DIRECTION_PARAM in names and self.module == "kick_geometric":
+                yaw = math.atan2(pole[0] - ball[0], ball[1] - pole[1])  # left of the image: +
+                param = spec.params[names.index(DIRECTION_PARAM)]
+                middle[names.index(DIRECTION_PARAM)] = (-yaw - param.min) / (param.max - param.min)
+            elif DIRECTION_PARAM in names:
+                param = spec.params[names.index(DIRECTION_PARAM)]
+                middle[names.index(DIRECTION_PARAM)] = -param.min / (param.max - param.min)
+            return np.clip(middle, 0.0, 1.0)
+        net = self.net if self.net is not None else KickNet((self.width_px, self.height_px), names)
+        a = net.params_for(ball, pole)
+        return net.explore(a, self.rng) if self.module == "kick_learn" else a

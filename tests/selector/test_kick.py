@@ -1,0 +1,120 @@
+"""The kick module: a look, the kick the net or a baseline chooses, a watch, then ``kicked``;
+the learner turns the watched trace into a kick-net sample."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from schemas.commands import (
+    ParamSpec,
+    PrimitiveCommand,
+    PrimitiveSpec,
+    PrimitiveStatus,
+)
+from schemas.cues import Blob, VisionCues
+from schemas.learning import ModuleRequest, SelectorDecision
+from schemas.tasks import TaskReport, TaskRequest
+from services.learner.kicking import KickLearner
+from services.models.names import KICK_MODEL
+from services.runtime.outputs import Stored
+from services.selector.kick import KickSelector, Out
+from tests.learner.approach_fakes import description
+
+YAW = ParamSpec(name="hip_yaw", min=-0.35, max=0.35, unit="rad", meaning="+ to the left")
+SWING = ParamSpec(name="swing", min=0.0, max=1.0, unit="1", meaning="speed")
+
+
+def _humanoid():  # type: ignore[no-untyped-def]
+    """The fake humanoid with two kicks of a direction and a swing parameter."""
+    base = description()
+    kicks = [
+        PrimitiveSpec(name=f"kick_{s}", module="kick", params=[YAW, SWING])
+        for s in ("left", "right")
+    ]
+    return base.model_copy(update={"primitives": [*base.primitives, *kicks]})
+
+
+def _frame(
+    seq: int, ball: tuple[float, float] | None, own: tuple[float, float] | None = None
+) -> VisionCues:
+    """A frame of command ``seq`` with the ball (and its own motion) and the pole at (40, 40–60)."""
+    blobs = [Blob(label="pole", center_px=(40.0, 50.0), area_px=40.0, bbox_px=(38, 40, 4, 20))]
+    if ball is not None:
+        blobs.append(
+            Blob(
+                label="ball",
+                center_px=ball,
+                area_px=30.0,
+                bbox_px=(0, 0, 1, 1),
+                compensated_flow_px=own,
+            )
+        )
+    zero = np.zeros((24, 2))
+    return VisionCues(
+        robot="hoap1",
+        frame_index=seq,
+        command_seq=seq,
+        last_of_command=True,
+        blobs=blobs,
+        flow_centers_px=zero,
+        flow_px=zero,
+        compensated_flow_px=zero,
+        latency_s=0.0,
+    )
+
+
+def _done(selector: KickSelector, command: PrimitiveCommand, frame: VisionCues) -> list[Out]:
+    """The frame, then the command's ``done``: what the selector answers."""
+    selector.on_cues(frame)
+    status = PrimitiveStatus(
+        robot="hoap1", command_seq=command.seq, primitive=command.primitive, state="done"
+    )
+    return selector.on_status(status)
+
+
+def _kick(module: str) -> tuple[KickSelector, PrimitiveCommand, SelectorDecision]:
+    """A kick module up to its kick: the selector, the kick command, its decision."""
+    selector = KickSelector(_humanoid())
+    [look] = selector.on_request(ModuleRequest(robot="hoap1", module=module, trial=1))
+    assert isinstance(look, PrimitiveCommand) and look.primitive == "idle"
+    out = _done(selector, look, _frame(look.seq, (70.0, 100.0)))
+    decision, command = out
+    assert isinstance(decision, SelectorDecision) and isinstance(command, PrimitiveCommand)
+    return selector, command, decision
+
+
+def test_the_ball_left_of_the_middle_is_kicked_with_the_left_foot_then_watched() -> None:
+    """Look, kick, watch, ``kicked`` carrying where the ball and the pole were."""
+    selector, kick, decision = _kick("kick")
+    assert kick.primitive == "kick_left" and decision.values["pole_y_px"] == 60.0
+    [watch] = _done(selector, kick, _frame(kick.seq, (70.0, 90.0)))
+    assert isinstance(watch, PrimitiveCommand) and watch.primitive == "idle"
+    assert watch.params["duration"] == 3.0
+    [end] = _done(selector, watch, _frame(watch.seq, None))
+    assert isinstance(end, SelectorDecision) and end.reason == "kicked"
+    assert selector.module is None
+
+
+def test_the_baselines_aim_straight_and_at_the_pole() -> None:
+    """kick_zero swings straight ahead; kick_geometric swings left for a pole left of the ball."""
+    _, zero, _ = _kick("kick_zero")
+    _, aimed, _ = _kick("kick_geometric")
+    assert abs(zero.params["hip_yaw"]) < 1e-9
+    assert aimed.params["hip_yaw"] > 0.1
+
+
+def test_a_watched_kick_teaches_the_kick_net() -> None:
+    """The trace's crossing of the pole's row is the sample; the net is stored, its error told."""
+    learner = KickLearner(_humanoid())
+    learner.on_task(TaskRequest(robot="hoap1", task="kick_watch", episode=1))
+    learner.on_cues(_frame(1, (70.0, 100.0)))
+    for k in range(2, 8):
+        learner.on_cues(_frame(k, (0.0, 0.0), own=(-4.0, -8.0)))
+    _, _, decision = _kick("kick")
+    out = learner.on_decision(decision.model_copy(update={"reason": "kicked"}))
+    stored, report = out
+    assert isinstance(stored, Stored) and stored.model_name == KICK_MODEL
+    assert isinstance(report, TaskReport) and report.finished
+    assert abs(report.metrics["reached_x_px"] - 50.0) < 1e-6  # 40 px up at 1 px left per 2 px
+    assert abs(report.metrics["error_px"] - 10.0) < 1e-6
+    assert learner.net.metrics["kicks"] == 1.0
