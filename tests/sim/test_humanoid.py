@@ -55,18 +55,32 @@ def test_200_random_primitives_do_not_fall(spec: spec_mod.RobotSpec) -> None:
     assert _random_walk(spec, seed=11, count=200) == []
 
 
+def kick_spot_xy(bench: Bench, kicker: int) -> tuple[float, float]:
+    """Where the firmware expects the ball for a kick with this foot, in the world."""
+    gait = bench.firmware.gait  # type: ignore[attr-defined]
+    spot, home = gait.kick_spot(kicker), gait.stance()[kicker]
+    ankle, _ = bench.body.link_frame(bench.body.feet[kicker][1])
+    return (float(ankle[0]) + spot[0] - home.x_m, float(ankle[1]) + spot[1] - home.y_m)
+
+
+def middle_swing(bench: Bench) -> float:
+    """The middle of the kick's swing range."""
+    kick = next(p for p in bench.firmware.primitives() if p.name == "kick_left")
+    swing = next(p for p in kick.params if p.name == "swing")
+    return 0.5 * (swing.min + swing.max)
+
+
 def _kick(spec: spec_mod.RobotSpec, cop_gain: float, hip_yaw_rad: float) -> tuple[float, float]:
     """Kick a ball with the left foot: (support-foot CoP RMS deviation, ball heading)."""
     bench = Bench(spec, ball=True)
     try:
         bench.firmware.cop_gain_rad_per_m_s = cop_gain  # type: ignore[attr-defined]
-        gait = bench.firmware.gait  # type: ignore[attr-defined]
-        ball_xy = (gait.foot_centre_x_m + gait.foot_length_m / 2 + 0.06, gait.stance_half_width_m)
+        ball_xy = kick_spot_xy(bench, 0)
         bench.world.place_ball(ball_xy, 0.0, 0.0)
         right = spec.feet[1]
         centre_y_m = float(np.mean([p[1] for p in right.sensors_xy_m]))
         cop_y_m = []
-        bench.firmware.start("kick_left", {"hip_yaw": hip_yaw_rad})
+        bench.firmware.start("kick_left", {"hip_yaw": hip_yaw_rad, "swing": middle_swing(bench)})
         while not bench.firmware.tick(1.0 / 120.0):
             bench.step()
             forces, cops = bench.body.foot_sensors()
@@ -92,11 +106,9 @@ def test_cop_feedback_steadies_the_support_foot(spec: spec_mod.RobotSpec) -> Non
 
 
 def test_kick_direction_follows_the_hip_yaw(spec: spec_mod.RobotSpec) -> None:
-    headings = [
-        _kick(spec, spec.controller.params["cop_gain_rad_per_m_s"], y)[1] for y in (-0.3, 0.0, 0.3)
-    ]
-    assert headings[0] < -0.05 and headings[2] > 0.05
-    assert headings[0] < headings[1] < headings[2]
+    yaws = (-0.3, 0.0, 0.3)
+    headings = [_kick(spec, spec.controller.params["cop_gain_rad_per_m_s"], y)[1] for y in yaws]
+    assert headings == pytest.approx(yaws, abs=0.05), "the ball leaves along the hip yaw"
 
 
 @pytest.mark.parametrize("side", ["left", "right"])
@@ -151,7 +163,9 @@ def test_parameters_out_of_range_or_nan_are_refused(spec: spec_mod.RobotSpec) ->
         walk = by_name["curve_walk_left"]
         assert "not finite" in (walk.refuse({"stride": math.nan, "turn": 0.5}) or "")
         assert "outside" in (walk.refuse({"stride": 0.5, "turn": 1.5}) or "")
-        assert by_name["kick_right"].refuse({"hip_yaw": 0.2}) is None
+        kick = by_name["kick_right"]
+        assert kick.refuse({"hip_yaw": 0.2, "swing": kick.params[1].min}) is None
+        assert "needs parameter swing" in (kick.refuse({"hip_yaw": 0.2}) or "")
     finally:
         bench.close()
 

@@ -65,6 +65,13 @@ class Humanoid:
             ),
             foot_centre_x_m=spec.link(foot.link).xyz_m[0],
             foot_length_m=float(np.ptp([p[0] for p in foot.sensors_xy_m])),
+            com_from_hips_xy_m=(
+                float(self._com_from_hips_xy_m[0]),
+                float(self._com_from_hips_xy_m[1]),
+            ),
+            joint_speed_rad_s=min(
+                joints[name].max_velocity_rad_s or math.inf for leg in legs for name in leg
+            ),
         )
         self._table = primitives(self.gait)
         self._targets = np.zeros(len(order))
@@ -158,11 +165,13 @@ class Humanoid:
         hips_y = plan.com_xy_m[k, 1] - (s * cx + c * cy)
         hip_z = self.ankle_height_m + self.gait.hip_below_m - plan.pelvis_drop_m[k]
         for foot, side in ((LEFT, 1.0), (RIGHT, -1.0)):
-            x, y, z, foot_yaw = plan.feet[foot, k]
+            x, y, z, foot_yaw, foot_pitch = plan.feet[foot, k]
             dx = x - (hips_x - s * side * self._hip_half_width_m)
             dy = y - (hips_y + c * side * self._hip_half_width_m)
             ankle = (c * dx + s * dy, -s * dx + c * dy, self.ankle_height_m + z - hip_z)
-            self._targets[self._leg_slots[foot]] = leg_ik(self.leg, ankle, foot_yaw - yaw)
+            self._targets[self._leg_slots[foot]] = leg_ik(
+                self.leg, ankle, foot_yaw - yaw, foot_pitch
+            )
 
     def _balance(self, plan: Plan, k: int, dt_s: float) -> None:
         """Tilt feedback on the supporting ankle(s); CoP feedback on a kick's support ankle."""

@@ -11,6 +11,7 @@ whatever ran before it, which is what a learner fitting maps to primitives needs
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -23,12 +24,18 @@ LEFT, RIGHT, BOTH = 0, 1, 2
 
 @dataclass(frozen=True)
 class FootPose:
-    """A foot on (or above) the floor in the plan frame: ankle point over the floor, sole yaw."""
+    """A foot on (or above) the floor in the plan frame: ankle point over the floor, sole yaw,
+    and the sole's pitch (+ toe down) for a foot in the air."""
 
     x_m: float
     y_m: float
     yaw_rad: float
     z_m: float = 0.0
+    pitch_rad: float = 0.0
+
+    def array(self) -> np.ndarray:
+        """x, y, z, yaw, pitch: a row of ``Plan.feet``."""
+        return np.array([self.x_m, self.y_m, self.z_m, self.yaw_rad, self.pitch_rad])
 
 
 @dataclass(frozen=True)
@@ -42,6 +49,9 @@ class Phase:
     lift_m: float = 0.0
     pelvis_drop_m: float = 0.0
     """How far the pelvis is lowered below its walking height at the end of the phase."""
+    path: Callable[[np.ndarray], np.ndarray] | None = None
+    """Instead of a target: the moving foot's rows (x, y, z, yaw, pitch) at these times since
+    the phase began, for a motion timed to the second rather than to the phase (a kick)."""
 
 
 @dataclass(frozen=True)
@@ -52,7 +62,7 @@ class Plan:
     com_xy_m: np.ndarray
     """(N, 2) centre of mass over the floor."""
     feet: np.ndarray
-    """(2, N, 4) x, y, z, yaw of each foot (left first)."""
+    """(2, N, 5) x, y, z, yaw, pitch of each foot (left first)."""
     zmp_xy_m: np.ndarray
     """(N, 2) reference ZMP the CoM path was solved for."""
     phase_index: np.ndarray
@@ -89,12 +99,12 @@ def plan_motion(
     """Sample feet and ZMP phase by phase, then solve the CoM path from the ZMP."""
     counts = [max(1, round(p.duration_s / dt_s)) for p in phases]
     total = sum(counts)
-    feet = np.empty((2, total, 4))
+    feet = np.empty((2, total, 5))
     zmp = np.empty((total, 2))
     phase_index = np.empty(total, dtype=int)
     support = np.empty(total, dtype=int)
     drop = np.empty(total)
-    poses = [np.array([f.x_m, f.y_m, f.z_m, f.yaw_rad]) for f in start]
+    poses = [f.array() for f in start]
     zmp_now = np.asarray(zmp_start_m, dtype=float)
     drop_now = 0.0
     k = 0
@@ -103,10 +113,12 @@ def plan_motion(
         span = slice(k, k + n)
         for foot in (LEFT, RIGHT):
             feet[foot, span] = poses[foot]
-        if phase.foot is not None and phase.target is not None:
-            goal = np.array(
-                [phase.target.x_m, phase.target.y_m, phase.target.z_m, phase.target.yaw_rad]
-            )
+        if phase.foot is not None and phase.path is not None:
+            rows = phase.path(dt_s * np.arange(1, n + 1))
+            feet[phase.foot, span] = rows
+            poses[phase.foot] = rows[-1].copy()
+        elif phase.foot is not None and phase.target is not None:
+            goal = phase.target.array()
             goal[3] = poses[phase.foot][3] + math.remainder(
                 goal[3] - poses[phase.foot][3], math.tau
             )

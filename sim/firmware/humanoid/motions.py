@@ -4,7 +4,8 @@ Everything a motion needs is derived from the body's geometry (``Gait.from_body`
 period from the CoM height (an inverted pendulum's time constant), lengths from the leg length.
 Walking parameters are fractions of the body's own largest stable step, so every body can use
 its whole range and two bodies given the same parameters take different steps, as two robots
-with their own motor parameters would.
+with their own motor parameters would. A kick's swing is a foot speed (m/s), the same kick on
+every body, up to what each body's joints allow.
 """
 
 from __future__ import annotations
@@ -13,9 +14,11 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
+
 from schemas.commands import ParamSpec, PrimitiveSpec
 from sim.firmware.humanoid.gait import GRAVITY_M_S2, LEFT, RIGHT, FootPose, Phase
-from sim.firmware.humanoid.ik import LegGeometry
+from sim.firmware.humanoid.ik import LegGeometry, leg_fk, leg_ik
 
 STEP_PERIOD_PER_TIME_CONSTANT = 1.8
 """Half-step period over sqrt(z_CoM / g): 0.30 s for a 0.27 m CoM (a walking biped, measured)."""
@@ -41,6 +44,11 @@ class Gait:
     kick_lift_m: float
     max_trap_reach_m: float
     trap_hold_s: float
+    hip_half_width_m: float = 0.0
+    com_from_hips_xy_m: tuple[float, float] = (0.0, 0.0)
+    """The centre of mass relative to the middle of the hips, in the pelvis frame."""
+    joint_speed_rad_s: float = 5.0
+    """The leg joints' speed limit (the slowest joint's)."""
 
     @classmethod
     def from_body(
@@ -50,11 +58,16 @@ class Gait:
         com_height_m: float,
         foot_centre_x_m: float,
         foot_length_m: float,
+        com_from_hips_xy_m: tuple[float, float] = (0.0, 0.0),
+        joint_speed_rad_s: float = 5.0,
     ) -> Gait:
         """A gait scaled to the body: lengths by leg length, times by the pendulum constant."""
         length = leg.length_m
         return cls(
             leg=leg,
+            hip_half_width_m=hip_half_width_m,
+            com_from_hips_xy_m=com_from_hips_xy_m,
+            joint_speed_rad_s=joint_speed_rad_s,
             com_height_m=com_height_m,
             step_s=STEP_PERIOD_PER_TIME_CONSTANT * math.sqrt(com_height_m / GRAVITY_M_S2),
             double_support_fraction=0.25,
@@ -90,6 +103,17 @@ class Gait:
         (ax, ay), (bx, by) = self.centre(a), self.centre(b)
         return (0.5 * (ax + bx), 0.5 * (ay + by))
 
+    def kick_spot(self, kicker: int) -> tuple[float, float]:
+        """Where a kick with this foot expects the ball's centre, in the plan frame."""
+        home = self.stance()[kicker]
+        toe = self.foot_centre_x_m + self.foot_length_m / 2
+        return (home.x_m + toe + KICK_SPOT_AHEAD_OF_TOE_M, home.y_m)
+
+    @property
+    def kick_hip_m(self) -> float:
+        """Hip height over the ankles' floor level while kicking (risen by ``KICK_RAISE``)."""
+        return self.hip_below_m + KICK_RAISE * self.leg.length_m
+
     @property
     def swing_s(self) -> float:
         """Single-support time of one step."""
@@ -115,26 +139,161 @@ def step_phases(gait: Gait, lead: int, dx_m: float, dy_m: float, dyaw_rad: float
     ]
 
 
-def kick_phases(gait: Gait, kicker: int, hip_yaw_rad: float) -> list[Phase]:
-    """Stand on one foot, lift the other, swing it back and through along ``hip_yaw_rad``."""
+KICK_SPOT_AHEAD_OF_TOE_M = 0.09
+"""Where a kick expects the ball's centre: this far ahead of the front foot sensors in the
+stance, on the kicking foot's line (the approach's kicking position, 0.13 m ahead of the root:
+a 0.04 m ball about 4 cm clear of the toe)."""
+KICK_TOE_TO_BALL_M = 0.05
+"""At the middle of the strike the front sensors are this far behind the expected ball centre,
+where the toe (a centimetre ahead of them) meets a 0.04 m ball."""
+KICK_SOLE_HEIGHT_M = 0.028
+"""Sole height through the strike: the foot's front face then spans the ball's centre height."""
+KICK_WINDOW_RAD = (0.12, 0.2)
+"""Hip and knee travel at full speed before and after the middle of the strike: the ball is
+met at that speed anywhere ±2 cm from where it is expected, and pushed on for a while."""
+KICK_RAMP_RAD = (0.25, 0.2)
+"""Hip and knee travel to reach full speed from the backswing and to stop after the ball."""
+KICK_RAISE = 0.04
+"""How far the pelvis rises for a kick, in leg lengths: the straighter legs swing the foot
+faster and need less hip roll (measured on hoap1's fastest kicks: 1.80–2.19 m, not 1.71–2.09)."""
+KICK_SLOWEST_M_S = 0.85
+"""The slowest kick's foot speed through the ball, the same for every body: the ball leaves at
+about the foot's speed, and on the field's 0.25 m/s² rolling resistance it rolls 1.2–1.45 m."""
+
+
+@dataclass(frozen=True)
+class Strike:
+    """A kick's swing as a straight line in joint space through the contact posture.
+
+    Hip pitch and knee turn together (the hip flexes as the knee straightens), which moves the
+    ankle forward along the hip yaw at a nearly constant speed and height around the contact,
+    the fastest way the joint speed limits allow. The ankle pitch turns at most at its own
+    limit, so a fast swing meets the ball with the sole level, toe down before, toe up after.
+    """
+
+    gait: Gait
+    hip_xy_m: np.ndarray
+    """The kicking hip over the floor (plan frame) while the body stands on the other foot."""
+    pelvis_yaw_rad: float
+    yaw_rad: float
+    at_contact_rad: np.ndarray
+    """Leg joints at the middle of the strike."""
+    per_rad: np.ndarray
+    """Leg joint change per radian of hip travel."""
+    speed_rad_s: float
+    """Hip and knee speed through the window."""
+    metres_per_rad: float
+    """Foot travel per radian of hip travel at the contact."""
+
+    @property
+    def foot_m_s(self) -> float:
+        """The foot's speed at the contact."""
+        return self.speed_rad_s * self.metres_per_rad
+
+    @classmethod
+    def design(cls, gait: Gait, kicker: int, hip_yaw_rad: float, foot_m_s: float) -> Strike:
+        """The strike of a kick along ``hip_yaw_rad`` with the foot meeting the ball at
+        ``foot_m_s`` (at most what the joint speed limits allow)."""
+        side = 1.0 if kicker == LEFT else -1.0
+        support = gait.centre(gait.stance()[RIGHT - kicker])
+        pelvis_yaw = 0.5 * hip_yaw_rad  # halfway between the feet, as the plan turns it
+        c, s = math.cos(pelvis_yaw), math.sin(pelvis_yaw)
+        cx, cy = gait.com_from_hips_xy_m
+        w = side * gait.hip_half_width_m
+        hip = np.array(support) - np.array([c * cx - s * cy, s * cx + c * cy])
+        hip += np.array([-s * w, c * w])
+        toe = gait.foot_centre_x_m + gait.foot_length_m / 2
+        u = np.array([math.cos(hip_yaw_rad), math.sin(hip_yaw_rad)])
+        contact = np.array(gait.kick_spot(kicker)) - (toe + KICK_TOE_TO_BALL_M) * u
+        dx, dy = contact - hip
+        ankle = (c * dx + s * dy, -s * dx + c * dy, KICK_SOLE_HEIGHT_M - gait.kick_hip_m)
+        at_contact = np.array(leg_ik(gait.leg, ankle, hip_yaw_rad - pelvis_yaw))
+        fastest = gait.joint_speed_rad_s
+        sweep = np.array([0.0, 0.0, -1.0, -1.0, 0.0, 0.0])
+        metres_per_rad = float(
+            np.linalg.norm(
+                leg_fk(gait.leg, at_contact + 1e-4 * sweep) - leg_fk(gait.leg, at_contact)
+            )
+            / 1e-4
+        )
+        speed = min(fastest, foot_m_s / metres_per_rad)
+        sweep[4] = min(2.0, fastest / speed)  # the ankle keeps the sole level if it can
+        return cls(gait, hip, pelvis_yaw, hip_yaw_rad, at_contact, sweep, speed, metres_per_rad)
+
+    def rows(self, travel_rad: np.ndarray) -> np.ndarray:
+        """Foot rows (x, y, z, yaw, pitch) at these hip travels from the contact posture."""
+        out = np.empty((len(travel_rad), 5))
+        c, s = math.cos(self.pelvis_yaw_rad), math.sin(self.pelvis_yaw_rad)
+        for i, travel in enumerate(travel_rad):
+            angles = self.at_contact_rad + travel * self.per_rad
+            x, y, z = leg_fk(self.gait.leg, angles)
+            out[i, :3] = (
+                self.hip_xy_m[0] + c * x - s * y,
+                self.hip_xy_m[1] + s * x + c * y,
+                z + self.gait.kick_hip_m,
+            )
+            out[i, 4] = float(angles[2] + angles[3] + angles[4])
+        out[:, 3] = self.yaw_rad
+        return out
+
+    def pose(self, travel_rad: float) -> FootPose:
+        """The foot at one hip travel from the contact posture."""
+        x, y, z, yaw, pitch = self.rows(np.array([travel_rad]))[0]
+        return FootPose(float(x), float(y), float(yaw), float(z), float(pitch))
+
+    @property
+    def start_rad(self) -> float:
+        """Hip travel of the backswing, where the strike starts from rest."""
+        return -KICK_WINDOW_RAD[0] - KICK_RAMP_RAD[0]
+
+    @property
+    def duration_s(self) -> float:
+        """From the backswing to the stop after the ball."""
+        return (2.0 * sum(KICK_RAMP_RAD) + sum(KICK_WINDOW_RAD)) / self.speed_rad_s
+
+    def travel_rad(self, t_s: np.ndarray) -> np.ndarray:
+        """Hip travel at these times since the backswing: speed up, constant speed, slow down.
+
+        The speed rises and falls as 3u² − 2u³, so the acceleration is continuous.
+        """
+        w = self.speed_rad_s
+        t_in, t_out = 2.0 * KICK_RAMP_RAD[0] / w, 2.0 * KICK_RAMP_RAD[1] / w
+        t_slow = t_in + sum(KICK_WINDOW_RAD) / w
+        u = np.clip(t_s / t_in, 0.0, 1.0)
+        v = np.clip((t_s - t_slow) / t_out, 0.0, 1.0)
+        cruise = np.clip(t_s - t_in, 0.0, t_slow - t_in)
+        ramp_in = w * t_in * (u**3 - u**4 / 2)
+        ramp_out = w * t_out * (v - v**3 + v**4 / 2)
+        return self.start_rad + ramp_in + w * cruise + ramp_out
+
+    def path(self, t_s: np.ndarray) -> np.ndarray:
+        """Foot rows at these times since the backswing (a ``Phase.path``)."""
+        return self.rows(self.travel_rad(t_s))
+
+
+def fastest_kick_m_s(gait: Gait) -> float:
+    """The foot speed of this body's fastest straight kick (joints at the planned limit)."""
+    return Strike.design(gait, LEFT, 0.0, math.inf).foot_m_s
+
+
+def kick_phases(gait: Gait, kicker: int, hip_yaw_rad: float, swing_m_s: float) -> list[Phase]:
+    """Stand on one foot, lift the other to a backswing, strike along ``hip_yaw_rad`` through
+    where the ball is expected with the foot at ``swing_m_s``, then put the foot back."""
     support = RIGHT - kicker
     stance = gait.stance()
     home = stance[kicker]
     on_support = gait.centre(stance[support])
-    c, s = math.cos(hip_yaw_rad), math.sin(hip_yaw_rad)
-    back, through = -0.25 * gait.leg.length_m, 0.45 * gait.leg.length_m
-
-    def along(distance_m: float, z_m: float) -> FootPose:
-        return FootPose(home.x_m + c * distance_m, home.y_m + s * distance_m, hip_yaw_rad, z_m)
-
+    strike = Strike.design(gait, kicker, hip_yaw_rad, swing_m_s)
     lift = gait.kick_lift_m
+    up = gait.hip_below_m - gait.kick_hip_m  # negative: a rise
+    backswing = strike.pose(strike.start_rad)
     return [
-        Phase(gait.shift_s, on_support),
-        Phase(0.25, on_support, kicker, along(0.0, lift)),
-        Phase(0.2, on_support, kicker, along(back, lift)),
-        Phase(0.12, on_support, kicker, along(through, 0.4 * lift)),
-        Phase(0.35, on_support, kicker, along(0.0, lift)),
-        Phase(0.3, on_support, kicker, home),
+        Phase(gait.shift_s, on_support, pelvis_drop_m=up),
+        Phase(0.4, on_support, kicker, backswing, 0.25 * lift, pelvis_drop_m=up),
+        Phase(0.15, on_support, kicker, backswing, pelvis_drop_m=up),
+        Phase(strike.duration_s + 0.05, on_support, kicker, pelvis_drop_m=up, path=strike.path),
+        Phase(0.45, on_support, kicker, FootPose(home.x_m, home.y_m, 0.0, lift), pelvis_drop_m=up),
+        Phase(0.3, on_support, kicker, home, pelvis_drop_m=up),
         Phase(gait.shift_s, gait.mid(*stance)),
     ]
 
@@ -241,7 +400,10 @@ def _sided(gait: Gait, name: str, sign: float, lead: int) -> dict[str, Primitive
             name=f"kick_{name}",
             module="kick",
             meaning=f"kick with the {name} foot, standing on the other; its ankle roll takes "
-            "the CoP feedback dθ/dt = −K (y_CoP − y0_CoP)",
+            "the CoP feedback dθ/dt = −K (y_CoP − y0_CoP). The ball is expected "
+            f"{KICK_SPOT_AHEAD_OF_TOE_M:.2f} m ahead of the toe on the foot's line. hip_yaw "
+            "aims; swing sets how far the ball rolls, which a direction alone cannot: a pass "
+            "must reach a partner 1–1.5 m away slowly enough to be trapped",
             params=[
                 ParamSpec(
                     name="hip_yaw",
@@ -249,10 +411,19 @@ def _sided(gait: Gait, name: str, sign: float, lead: int) -> dict[str, Primitive
                     max=0.35,
                     unit="rad",
                     meaning="hip yaw of the kicking leg: the swing direction, + to the left",
-                )
+                ),
+                ParamSpec(
+                    name="swing",
+                    min=KICK_SLOWEST_M_S,
+                    max=math.floor(100 * fastest_kick_m_s(gait)) / 100,
+                    unit="m/s",
+                    meaning="speed of the kicking foot through the ball: the ball leaves at "
+                    "about this speed and rolls further the higher it is (the max is what this "
+                    "body's joint speed limits allow)",
+                ),
             ],
         ),
-        lambda p: kick_phases(gait, lead, p["hip_yaw"]),
+        lambda p: kick_phases(gait, lead, p["hip_yaw"], p["swing"]),
         cop_feedback=True,
     )
     table[f"trap_{name}"] = Primitive(
