@@ -139,17 +139,17 @@ class KickSelector:
 
     def _params(self, spec: PrimitiveSpec, ball: np.ndarray, pole: np.ndarray) -> np.ndarray:
         """The kick's parameters scaled to [0, 1] for the running module."""
-        middle = np.full(len(spec.params), 0.5)
         names = [p.name for p in spec.params]
-        if self.module == "kick_zero" or self.module == "kick_geometric":
-            if DIRECTION_PARAM in names and self.module == "kick_geometric":
-                yaw = math.atan2(pole[0] - ball[0], ball[1] - pole[1])  # left of the image: +
-                param = spec.params[names.index(DIRECTION_PARAM)]
-                middle[names.index(DIRECTION_PARAM)] = (-yaw - param.min) / (param.max - param.min)
-            elif DIRECTION_PARAM in names:
-                param = spec.params[names.index(DIRECTION_PARAM)]
-                middle[names.index(DIRECTION_PARAM)] = -param.min / (param.max - param.min)
-            return np.clip(middle, 0.0, 1.0)
-        net = self.net if self.net is not None else KickNet((self.width_px, self.height_px), names)
-        a = net.params_for(ball, pole)
-        return net.explore(a, self.rng) if self.module == "kick_learn" else a
+        if self.module in ("kick", "kick_learn"):
+            size = (self.width_px, self.height_px)
+            net = self.net if self.net is not None else KickNet(size, names)
+            a = net.params_for(ball, pole)
+            return net.explore(a, self.rng) if self.module == "kick_learn" else a
+        a = np.full(len(spec.params), 0.5)
+        if DIRECTION_PARAM in names:
+            i = names.index(DIRECTION_PARAM)
+            yaw = 0.0  # kick_zero: straight ahead
+            if self.module == "kick_geometric":  # the image direction to the pole, + to the left
+                yaw = -math.atan2(pole[0] - ball[0], ball[1] - pole[1])
+            a[i] = (yaw - spec.params[i].min) / (spec.params[i].max - spec.params[i].min)
+        return np.clip(a, 0.0, 1.0)

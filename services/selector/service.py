@@ -66,12 +66,15 @@ class SelectorService:
         outbox.on(keys.cues, VisionCues, self._on_cues)
         node.subscribe(keys.models(node.world, node.robot), ModelAnnouncement, self._on_model)
         resend = outbox.publisher(PrimitiveCommand).put
-        busy = lambda: self.core.module is not None or self.kick.module is not None  # noqa: E731
-        node.after_error = self.core.driver.resumer(busy, resend)
+        node.after_error = self.core.driver.resumer(self._busy, resend)
         for name, validator in MODELS.items():
             stored = self.store.latest_announcement(node.robot, name, validator)
             if stored is not None:
                 self._on_model(stored)
+
+    def _busy(self) -> bool:
+        """A module runs (its last command is resent after a handler error)."""
+        return self.core.module is not None or self.kick.module is not None
 
     def _on_model(self, announcement: ModelAnnouncement) -> None:
         name = announcement.model_name
@@ -93,15 +96,17 @@ class SelectorService:
         self.kick.on_request(request)
         return self.core.on_request(request, self.latest_cues)
 
+    def _running(self) -> ApproachSelector | KickSelector:
+        """The core whose module runs: statuses and cues go to it alone (they share a driver)."""
+        return self.kick if self.kick.module is not None else self.core
+
     def _on_status(self, status: PrimitiveStatus) -> list[Out]:
-        running = self.kick if self.kick.module is not None else self.core
-        return list(running.on_status(status))
+        return list(self._running().on_status(status))
 
     def _on_cues(self, cues: VisionCues) -> list[Out]:
         if cues.last_of_command:
             self.latest_cues = cues
-        running = self.kick if self.kick.module is not None else self.core
-        return list(running.on_cues(cues))
+        return list(self._running().on_cues(cues))
 
 
 def main(settings: SelectorSettings | None = None) -> None:
