@@ -16,20 +16,18 @@ import math
 import numpy as np
 from pydantic import BaseModel, Field
 
-from schemas.commands import PrimitiveCommand, PrimitiveSpec, PrimitiveStatus, RobotDescription
+from schemas.commands import PrimitiveSpec, PrimitiveStatus, RobotDescription
 from schemas.cues import VisionCues
 from schemas.learning import ModuleRequest, SelectorDecision
 from services.models.approach_maps import scaled
 from services.models.kick_net import KickNet
 from services.perception.cues import ball_px
 from services.runtime.action_driver import ActionDriver, Finished
+from services.selector.core import LOOK_PRIMITIVE, Out
 
 KICK_MODULES = ("kick", "kick_learn", "kick_zero", "kick_geometric")
-LOOK_PRIMITIVE = "idle"
 DIRECTION_PARAM = "hip_yaw"
 """The kick's parameter that sets the swing direction (the geometric baseline aims it)."""
-
-Out = PrimitiveCommand | SelectorDecision
 
 
 class KickConfig(BaseModel):
