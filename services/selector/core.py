@@ -51,17 +51,15 @@ from __future__ import annotations
 import numpy as np
 from pydantic import BaseModel, Field
 
-from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription
+from schemas.commands import RobotDescription
 from schemas.cues import VisionCues
 from schemas.learning import ModuleRequest, SelectorDecision
 from services.models.approach_maps import ApproachMaps, scaled
 from services.perception.cues import ball_px, receiver_px
-from services.runtime.action_driver import ActionDriver, Finished
+from services.runtime.action_driver import ActionDriver
+from services.selector.module import LOOK_PRIMITIVE, ModuleRunner, Out
 
 APPROACH_MODULES = ("approach", "approach_random", "approach_proportional")
-LOOK_PRIMITIVE = "idle"
-
-Out = PrimitiveCommand | SelectorDecision
 
 
 class SelectorConfig(BaseModel):
@@ -196,8 +194,10 @@ def evaluate(
     return params, values, n_step
 
 
-class ApproachSelector:
-    """One robot's selector: a module at a time, one primitive at a time."""
+class ApproachSelector(ModuleRunner):
+    """One robot's approach modules: a module at a time, one primitive at a time."""
+
+    family = "approach"
 
     def __init__(self, description: RobotDescription, config: SelectorConfig | None = None):
         self.config = config or SelectorConfig()
@@ -227,24 +227,8 @@ class ApproachSelector:
             return [self.driver.command(LOOK_PRIMITIVE, {"duration": self.config.look_s})]
         return self.decide(cues)
 
-    def on_status(self, status: PrimitiveStatus) -> list[Out]:
-        return self._step(self.driver.on_status(status))
-
-    def on_cues(self, cues: VisionCues) -> list[Out]:
-        return self._step(self.driver.on_cues(cues))
-
-    def _step(self, finished: Finished | None) -> list[Out]:
-        if finished is None or self.module is None:
-            return []
-        if finished.status.state != "done" or finished.cues is None:
-            return [self._stop(f"stopped: {finished.status.state} {finished.status.reason}")]
-        return self.decide(finished.cues)
-
-    # --- deciding -----------------------------------------------------------------------
-    def _stop(self, reason: str, **fields: object) -> SelectorDecision:
-        module = self.module or "approach"
-        self.module = None
-        return SelectorDecision(robot=self.robot, module=module, reason=reason, **fields)  # type: ignore[arg-type]
+    def next(self, cues: VisionCues) -> list[Out]:
+        return self.decide(cues)
 
     def decide(self, cues: VisionCues) -> list[Out]:
         """The next primitive for the running module on these cues, with its logged decision."""

@@ -16,14 +16,14 @@ import math
 import numpy as np
 from pydantic import BaseModel, Field
 
-from schemas.commands import PrimitiveSpec, PrimitiveStatus, RobotDescription
+from schemas.commands import PrimitiveSpec, RobotDescription
 from schemas.cues import VisionCues
 from schemas.learning import ModuleRequest, SelectorDecision
 from services.models.approach_maps import scaled
 from services.models.kick_net import KickNet
 from services.perception.cues import ball_px
-from services.runtime.action_driver import ActionDriver, Finished
-from services.selector.core import LOOK_PRIMITIVE, Out
+from services.runtime.action_driver import ActionDriver
+from services.selector.module import LOOK_PRIMITIVE, ModuleRunner, Out
 
 KICK_MODULES = ("kick", "kick_learn", "kick_zero", "kick_geometric")
 DIRECTION_PARAM = "hip_yaw"
@@ -49,8 +49,10 @@ def pole_base_px(cues: VisionCues) -> np.ndarray | None:
     return np.array([x + width / 2.0, float(y + height)])
 
 
-class KickSelector:
+class KickSelector(ModuleRunner):
     """One robot's kick module: a look, one kick, a watch."""
+
+    family = "kick"
 
     def __init__(
         self,
@@ -84,19 +86,10 @@ class KickSelector:
         self.rng = np.random.default_rng([self.config.seed, request.trial])
         return [self.driver.command(LOOK_PRIMITIVE, {"duration": self.config.look_s})]
 
-    def on_status(self, status: PrimitiveStatus) -> list[Out]:
-        return self._step(self.driver.on_status(status))
-
-    def on_cues(self, cues: VisionCues) -> list[Out]:
-        return self._step(self.driver.on_cues(cues))
-
-    def _step(self, finished: Finished | None) -> list[Out]:
-        if finished is None or self.module is None:
-            return []
-        if finished.status.state != "done" or finished.cues is None:
-            return [self._stop(f"stopped: {finished.status.state} {finished.status.reason}")]
+    def next(self, cues: VisionCues) -> list[Out]:
+        """Kick after the look, watch after the kick, then report the kick."""
         if self.phase == "look":
-            return self._kick(finished.cues)
+            return self._kick(cues)
         if self.phase == "kick":
             self.phase = "watch"
             return [self.driver.command(LOOK_PRIMITIVE, {"duration": self.config.watch_s})]
@@ -104,11 +97,6 @@ class KickSelector:
         assert kick is not None
         self.module = None
         return [kick.model_copy(update={"reason": "kicked"})]
-
-    def _stop(self, reason: str) -> SelectorDecision:
-        module = self.module or "kick"
-        self.module = None
-        return SelectorDecision(robot=self.robot, module=module, reason=reason)
 
     def _kick(self, cues: VisionCues) -> list[Out]:
         ball, pole = ball_px(cues), pole_base_px(cues)

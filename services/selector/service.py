@@ -27,8 +27,9 @@ from services.models.names import KICK_MODEL, MAPS_MODEL
 from services.runtime import BrainSettings, Node, open_node
 from services.runtime.model_store import ModelStore
 from services.runtime.outbox import Outbox
-from services.selector.core import ApproachSelector, Out, SelectorConfig
+from services.selector.core import ApproachSelector, SelectorConfig
 from services.selector.kick import KICK_MODULES, KickConfig, KickSelector
+from services.selector.module import Out
 
 log = logging.getLogger("visuomotor.selector")
 

@@ -17,7 +17,8 @@ from schemas.tasks import TaskReport, TaskRequest
 from services.learner.kicking import KickLearner
 from services.models.names import KICK_MODEL
 from services.runtime.outputs import Stored
-from services.selector.kick import KickSelector, Out
+from services.selector.kick import KickSelector
+from services.selector.module import Out
 from tests.learner.approach_fakes import description
 
 YAW = ParamSpec(name="hip_yaw", min=-0.35, max=0.35, unit="rad", meaning="+ to the left")

@@ -1,0 +1,44 @@
+"""What every module of the selector shares: one module at a time, one primitive at a time."""
+
+from __future__ import annotations
+
+from schemas.commands import PrimitiveCommand, PrimitiveStatus
+from schemas.cues import VisionCues
+from schemas.learning import SelectorDecision
+from services.runtime.action_driver import ActionDriver, Finished
+
+LOOK_PRIMITIVE = "idle"
+Out = PrimitiveCommand | SelectorDecision
+
+
+class ModuleRunner:
+    """Runs a module's primitives: each finished one's last cues go to :meth:`next`; a primitive
+    that did not end ``done`` stops the module with a logged decision."""
+
+    robot: str
+    driver: ActionDriver
+    module: str | None
+    family = "module"
+    """The module name a stop is logged under when none runs."""
+
+    def on_status(self, status: PrimitiveStatus) -> list[Out]:
+        return self._step(self.driver.on_status(status))
+
+    def on_cues(self, cues: VisionCues) -> list[Out]:
+        return self._step(self.driver.on_cues(cues))
+
+    def _step(self, finished: Finished | None) -> list[Out]:
+        if finished is None or self.module is None:
+            return []
+        if finished.status.state != "done" or finished.cues is None:
+            return [self._stop(f"stopped: {finished.status.state} {finished.status.reason}")]
+        return self.next(finished.cues)
+
+    def next(self, cues: VisionCues) -> list[Out]:
+        """The module's next outputs on the last cues of its finished primitive."""
+        raise NotImplementedError
+
+    def _stop(self, reason: str, **fields: object) -> SelectorDecision:
+        module = self.module or self.family
+        self.module = None
+        return SelectorDecision(robot=self.robot, module=module, reason=reason, **fields)  # type: ignore[arg-type]
