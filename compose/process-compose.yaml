@@ -94,8 +94,8 @@ processes:
       failure_threshold: 120
   # --- the approach (the pass paper §3.1): one humanoid and a post for the partner on world "pass" --
   sim-approach:
-    description: pybullet sim of the approach layout (one humanoid, the ball, a post for the partner)
-    command: python -m sim --world pass --layout approach --robots "${VM_APPROACH_ROBOT:-hoap1}=${VM_APPROACH_ROBOT:-hoap1}" --seed "${VM_SIM_SEED:-0}"
+    description: pybullet sim of one humanoid's layout (approach, or kick for the kick and the trap)
+    command: python -m sim --world pass --layout "${VM_APPROACH_LAYOUT:-approach}" --robots "${VM_APPROACH_ROBOT:-hoap1}=${VM_APPROACH_ROBOT:-hoap1}" --seed "${VM_SIM_SEED:-0}"
     availability:
       restart: on_failure
       backoff_seconds: 1

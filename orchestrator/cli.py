@@ -13,6 +13,7 @@ from rich.console import Console
 from rich.table import Table
 
 from orchestrator.approach import commands as approach_commands
+from orchestrator.kick import commands as kick_commands
 from orchestrator.paths import DEFAULT_COMPOSE
 from orchestrator.sketch import commands as sketch_commands
 
@@ -27,6 +28,7 @@ app.add_typer(schemas_app, name="schemas")
 app.add_typer(probe_app, name="probe")
 app.add_typer(sketch_commands.run_app, name="run")
 approach_commands.register(sketch_commands.eval_app)
+kick_commands.register(sketch_commands.eval_app)
 app.add_typer(sketch_commands.eval_app, name="eval")
 console = Console()
 

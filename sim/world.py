@@ -71,12 +71,12 @@ class BallSpec(_Strict):
 
 
 class PoleSpec(_Strict):
-    """A white pole (the paper's 10 cm 'poll' the kicker aims at)."""
+    """A green pole (the paper's 10 cm 'poll' the kicker aims at; green is the vision's pole)."""
 
     xy_m: tuple[float, float]
     width_m: float = Field(default=0.1, gt=0.0)
     height_m: float = Field(default=0.6, gt=0.0)
-    color: Colour = "white"
+    color: Colour = "green"
 
 
 class ObstacleSpec(_Strict):

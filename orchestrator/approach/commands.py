@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from services.runtime.errors import UserError
+from orchestrator.options import AsJson, InProcess, Robot, check_humanoid
 
 
 def register(eval_app: typer.Typer) -> None:
@@ -16,9 +16,7 @@ def register(eval_app: typer.Typer) -> None:
 
     @eval_app.command("approach")
     def eval_approach(
-        robot: Annotated[
-            str, typer.Option(help="hoap1 or hoap2 (a spec in sim/robots/).")
-        ] = "hoap1",
+        robot: Robot = "hoap1",
         trials: Annotated[
             int, typer.Option(min=1, help="Placements, each run by every controller.")
         ] = 20,
@@ -33,23 +31,11 @@ def register(eval_app: typer.Typer) -> None:
                 help="Run folder (default runs/approach-<robot>-<seed>); its models are reused."
             ),
         ] = None,
-        as_json: Annotated[
-            bool, typer.Option("--json", help="Print only the JSON object.")
-        ] = False,
-        local: Annotated[
-            bool,
-            typer.Option(
-                "--in-process", help="The same services in this process, on the in-memory bus."
-            ),
-        ] = False,
+        as_json: AsJson = False,
+        local: InProcess = False,
     ) -> None:
         """Learn a humanoid's approach maps, then walk to the kicking position (pass paper §3.1)."""
-        from sim.spec import load
-
-        if run_dir is not None and run_dir.exists() and not run_dir.is_dir():
-            raise UserError(f"--run-dir {run_dir} is a file; give a folder (new or a run's)")
-        if load(robot).kind != "humanoid":
-            raise UserError(f"--robot {robot}: the approach is for a humanoid (hoap1, hoap2)")
+        check_humanoid(robot, run_dir, "approach")
         from orchestrator.approach.evaluate import run
 
         folder = run_dir or Path("runs") / f"approach-{robot}-{seed}"

@@ -101,16 +101,17 @@ def trajectory_figure(
 
 @contextlib.contextmanager
 def rig_on_graph(
-    robot: str, seed: int, run_dir: Path, local: bool
+    robot: str, seed: int, run_dir: Path, local: bool, layout: str = "approach"
 ) -> Iterator[tuple[Rig, CameraInfo]]:
-    """The experimenter's rig on the zenoh graph (or the in-process one), and the camera."""
+    """The experimenter's rig on the zenoh graph (or the in-process one) of one humanoid on
+    ``layout``, and its camera."""
     store_dir = run_dir / "models"
     if local:
-        with in_process(robot, seed, store_dir) as graph:
+        with in_process(robot, seed, store_dir, layout) as graph:
             camera = graph.core.description(robot).camera
             yield Rig(graph.orchestrator, WORLD, robot, graph.pump, camera.height_px), camera
         return
-    env = variables(robot, seed, store_dir)
+    env = variables(robot, seed, store_dir, layout)
     with zenoh_graph(DEFAULT_COMPOSE, run_dir, WORLD, robot, PROCESSES, env) as node:
         camera = node.robot_description().camera
         yield Rig(node, WORLD, robot, lambda: node.spin_once(0.02), camera.height_px), camera

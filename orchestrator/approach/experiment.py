@@ -32,6 +32,7 @@ from schemas.referee import BodyPose, RefereeEvent, RefereeState
 from schemas.tasks import Task, TaskReport, TaskRequest
 from services.learner.babbling import RECEIVER_LABELS
 from services.perception.cues import ball_px, receiver_px
+from services.perception.kick_trace import KickTrace
 from services.runtime import Node
 from sim.world import load_world
 
@@ -151,12 +152,16 @@ class Rig:
         self.tasks = node.publisher(keys.task(world, robot), TaskRequest)
         self.requests = node.publisher(keys.module_request(world, robot), ModuleRequest)
         self.poses: dict[str, BodyPose] = {}
+        self.ball_track: list[tuple[float, float, float]] = []
+        """The ball's ground truth in every referee state: x, y (world) and speed."""
         self.reports: list[TaskReport] = []
         self.models: list[ModelAnnouncement] = []
         self.decisions: list[SelectorDecision] = []
         self.statuses: list[PrimitiveStatus] = []
         self.falls = 0
         self.tracks: list[tuple[Point | None, Point | None]] = []
+        self.watch: KickTrace | None = None
+        """The ball's trace in the robot's view while the experimenter keeps one."""
         self.own_px = np.zeros((0, 2))
         """Where the robot sees its own knees (its maps'), left out of the receiver track."""
         node.subscribe(keys.referee_state(world), RefereeState, self._on_state)
@@ -177,6 +182,9 @@ class Rig:
     # --- eyes ---------------------------------------------------------------------------
     def _on_state(self, state: RefereeState) -> None:
         self.poses = {b.name: b for b in state.bodies}
+        ball = self.poses.get("ball")
+        if ball is not None:
+            self.ball_track.append((ball.x_m, ball.y_m, math.hypot(*state.ball_velocity_m_s)))
 
     def _on_event(self, event: RefereeEvent) -> None:
         if event.kind == "fall" and event.robot == self.robot:
@@ -187,7 +195,10 @@ class Rig:
             self.statuses.append(status)
 
     def _on_cues(self, cues: VisionCues) -> None:
-        """Where the ball and the receiver were seen at the end of each primitive (Fig. 7)."""
+        """Where the ball and the receiver were seen at the end of each primitive (Fig. 7);
+        every frame's ball to the watched trace, while one is kept (Fig. 11)."""
+        if self.watch is not None:
+            self.watch.add(cues)
         if cues.last_of_command:
             ball = ball_px(cues)
             receiver = receiver_px(cues, RECEIVER_LABELS, self.height_px, self.own_px)
@@ -213,12 +224,18 @@ class Rig:
 
     def place(self, placement: Placement) -> None:
         """The robot at HOME facing +x, then the ball and the partner (its commands gated)."""
+        self.place_at(placement.ball_xy_m, {PARTNER: placement.partner_xy_m})
+
+    def place_at(self, ball_xy_m: Point, obstacles: dict[str, Point]) -> None:
+        """The robot at HOME facing +x (its commands gated), the ball and the named obstacles
+        at these HOME-frame points."""
         if not self._gated:
             self.fixture("gate_robot", *HOME, target=self.robot)
             self._gated = True
         self.fixture("place_robot", *HOME, target=self.robot)
-        self.fixture("place_ball", *in_world(placement.ball_xy_m))
-        self.fixture("place_obstacle", *in_world(placement.partner_xy_m), target=PARTNER)
+        self.fixture("place_ball", *in_world(ball_xy_m))
+        for name, xy in obstacles.items():
+            self.fixture("place_obstacle", *in_world(xy), target=name)
 
     def task(
         self,

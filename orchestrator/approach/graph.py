@@ -28,12 +28,13 @@ PROCESSES = {
 }
 
 
-def variables(robot: str, seed: int, store_dir: Path) -> dict[str, str]:
-    """The compose variables of one run: the humanoid, the sim's seed and the model store."""
+def variables(robot: str, seed: int, store_dir: Path, layout: str = "approach") -> dict[str, str]:
+    """The compose variables of one run: the humanoid, the sim's seed and layout, the store."""
     return {
         "VM_SIM_SEED": str(seed),
         "VM_APPROACH_ROBOT": robot,
         "VM_APPROACH_STORE_DIR": str(store_dir),
+        "VM_APPROACH_LAYOUT": layout,
     }
 
 
@@ -41,10 +42,15 @@ class ApproachGraph(InProcessGraph):
     """Every service of one robot's approach on one broker."""
 
     def __init__(
-        self, robot: str, seed: int, store_dir: Path, compose_file: Path = DEFAULT_COMPOSE
+        self,
+        robot: str,
+        seed: int,
+        store_dir: Path,
+        layout: str = "approach",
+        compose_file: Path = DEFAULT_COMPOSE,
     ) -> None:
         torch.set_num_threads(1)
-        project, env = compose.load(compose_file), variables(robot, seed, store_dir)
+        project, env = compose.load(compose_file), variables(robot, seed, store_dir, layout)
 
         def settings(service: str, settings_cls: type[compose.S]) -> compose.S:
             return compose.service_settings(project, PROCESSES[service], settings_cls, env)
@@ -61,8 +67,10 @@ class ApproachGraph(InProcessGraph):
 
 
 @contextlib.contextmanager
-def in_process(robot: str, seed: int, store_dir: Path) -> Iterator[ApproachGraph]:
-    graph = ApproachGraph(robot, seed, store_dir)
+def in_process(
+    robot: str, seed: int, store_dir: Path, layout: str = "approach"
+) -> Iterator[ApproachGraph]:
+    graph = ApproachGraph(robot, seed, store_dir, layout)
     try:
         yield graph
     finally:

@@ -22,7 +22,7 @@ from services.learner.babbling import ApproachBabbler, Dataset
 from services.learner.kicking import KickLearner
 from services.models.approach_maps import ApproachMaps
 from services.models.kick_net import KickNet
-from services.models.names import KICK_MODEL, MAPS_MODEL, STATIC_FLOW_MODEL
+from services.models.names import KICK_FLOW_MODEL, KICK_MODEL, MAPS_MODEL, STATIC_FLOW_MODEL
 from services.models.static_flow import static_flow_from_bytes
 from services.runtime.outbox import Outbox
 from services.runtime.outputs import Output
@@ -47,13 +47,18 @@ def attach_humanoid(
     )
     assert outbox.store is not None
     if any(p.module == "kick" for p in description.primitives):
-        kicks = KickLearner(description, outbox.store.latest(robot, KICK_MODEL, KickNet.from_bytes))
+        store = outbox.store
+        net = store.latest(robot, KICK_MODEL, KickNet.from_bytes)
+        kicks = KickLearner(
+            description, net, store.latest(robot, KICK_FLOW_MODEL, static_flow_from_bytes)
+        )
         outbox.run_tasks(Watching(core, kicks))
         outbox.on(keys.decision, SelectorDecision, kicks.on_decision)
     else:
         outbox.run_tasks(core)
     validators = {
         STATIC_FLOW_MODEL: static_flow_from_bytes,
+        KICK_FLOW_MODEL: static_flow_from_bytes,
         MAPS_MODEL: ApproachMaps.from_bytes,
         KICK_MODEL: KickNet.from_bytes,
     }
@@ -80,7 +85,7 @@ class Watching:
         return [*self.babbler.on_task(request), *self.kicks.on_task(request)]
 
     def on_status(self, status: PrimitiveStatus) -> list[Output]:
-        return list(self.babbler.on_status(status))
+        return [*self.babbler.on_status(status), *self.kicks.on_status(status)]
 
     def on_cues(self, cues: VisionCues) -> list[Output]:
         return [*self.babbler.on_cues(cues), *self.kicks.on_cues(cues)]

@@ -20,6 +20,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from schemas.commands import PrimitiveSpec
 from services.models.nets import fit, mlp, run
 
 #: Backprop steps per update, on every kick so far, continuing from the net as it was.
@@ -33,13 +34,43 @@ HALF_LIFE = 4.0
 
 
 @dataclass(frozen=True)
+class KickRanges:
+    """Each kick parameter's range over both feet's kicks: the net's [0, 1] spans it, so one
+    value means the same swing whichever foot kicks (each foot's own range may differ)."""
+
+    names: list[str]
+    low: np.ndarray
+    high: np.ndarray
+
+    @classmethod
+    def of(cls, kicks: list[PrimitiveSpec]) -> KickRanges:
+        names = [p.name for p in kicks[0].params] if kicks else []
+        ranges = [[q for k in kicks for q in k.params if q.name == name] for name in names]
+        low = np.array([min(q.min for q in r) for r in ranges])
+        return cls(names, low, np.array([max(q.max for q in r) for r in ranges]))
+
+    def unit(self, params: dict[str, float]) -> tuple[float, ...]:
+        """Parameter values scaled to [0, 1] of these ranges."""
+        values = np.array([params[name] for name in self.names])
+        return tuple(float(u) for u in (values - self.low) / (self.high - self.low))
+
+    def values(self, a: np.ndarray, spec: PrimitiveSpec) -> dict[str, float]:
+        """Scaled values back to parameters, kept within ``spec``'s own ranges."""
+        values = self.low + np.clip(a, 0.0, 1.0) * (self.high - self.low)
+        return {
+            p.name: float(np.clip(v, p.min, p.max))
+            for p, v in zip(spec.params, values, strict=True)
+        }
+
+
+@dataclass(frozen=True)
 class KickSample:
     """One kick: the ball before it, where its trace crossed the pole's row, the parameters."""
 
     ball_px: tuple[float, float]
     reached_px: tuple[float, float]
     params: tuple[float, ...]
-    """The kick's parameters scaled to [0, 1]."""
+    """The kick's parameters scaled to [0, 1] of the :class:`KickRanges`."""
 
 
 @dataclass

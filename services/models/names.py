@@ -9,7 +9,11 @@ KICK_MODEL = "kick_net"
 TRAP_MODEL = "trap_predictor"
 """A humanoid's arrival predictor of a rolling ball, with its reach calibration."""
 STATIC_FLOW_MODEL = "static_flow"
-"""A humanoid's static-scene flow per primitive, for self-motion compensation."""
+"""A humanoid's static-scene flow per walking primitive, for self-motion compensation."""
+KICK_FLOW_MODEL = "kick_static_flow"
+"""A humanoid's static-scene flow per frame of each kick, learned from its own kicks."""
+STATIC_FLOW_MODELS = (STATIC_FLOW_MODEL, KICK_FLOW_MODEL)
+"""The models the vision compensates self-motion with."""
 
 
 def q_model(task: str) -> str:

@@ -20,7 +20,7 @@ from schemas.commands import PrimitiveSpec, RobotDescription
 from schemas.cues import VisionCues
 from schemas.learning import ModuleRequest, SelectorDecision
 from services.models.approach_maps import scaled
-from services.models.kick_net import KickNet
+from services.models.kick_net import KickNet, KickRanges
 from services.perception.cues import ball_px
 from services.runtime.action_driver import ActionDriver
 from services.selector.module import LOOK_PRIMITIVE, ModuleRunner, Out
@@ -35,7 +35,7 @@ class KickConfig(BaseModel):
 
     look_s: float = Field(default=0.3, gt=0.0, description="The look before the kick.")
     watch_s: float = Field(
-        default=3.0, gt=0.0, description="How long the robot watches the kicked ball roll."
+        default=4.0, gt=0.0, description="How long the robot watches the kicked ball roll."
     )
     seed: int = Field(default=0, ge=0, description="Seeds the exploration, with the trial.")
 
@@ -64,6 +64,7 @@ class KickSelector(ModuleRunner):
         self.config = config or KickConfig()
         self.robot = description.robot
         self.specs = {p.name: p for p in description.primitives if p.module == "kick"}
+        self.ranges = KickRanges.of(list(self.specs.values()))
         self.width_px = description.camera.width_px
         self.height_px = description.camera.height_px
         self.driver = driver or ActionDriver(description.robot)
@@ -108,8 +109,7 @@ class KickSelector(ModuleRunner):
         spec = self.specs.get(f"kick_{foot}")
         if spec is None:
             return [self._stop(f"no kick_{foot} primitive")]
-        a = self._params(spec, ball, pole)
-        params = scaled(spec, a)
+        params = self._params(spec, ball, pole)
         self.phase = "kick"
         self.kick = SelectorDecision(
             robot=self.robot,
@@ -123,14 +123,15 @@ class KickSelector(ModuleRunner):
         )
         return [self.kick, self.driver.command(spec.name, params)]
 
-    def _params(self, spec: PrimitiveSpec, ball: np.ndarray, pole: np.ndarray) -> np.ndarray:
-        """The kick's parameters scaled to [0, 1] for the running module."""
+    def _params(self, spec: PrimitiveSpec, ball: np.ndarray, pole: np.ndarray) -> dict[str, float]:
+        """The kick's parameters for the running module."""
         names = [p.name for p in spec.params]
         if self.module in ("kick", "kick_learn"):
             size = (self.width_px, self.height_px)
-            net = self.net if self.net is not None else KickNet(size, names)
+            net = self.net if self.net is not None else KickNet(size, self.ranges.names)
             a = net.params_for(ball, pole)
-            return net.explore(a, self.rng) if self.module == "kick_learn" else a
+            a = net.explore(a, self.rng) if self.module == "kick_learn" else a
+            return self.ranges.values(a, spec)
         a = np.full(len(spec.params), 0.5)
         if DIRECTION_PARAM in names:
             i = names.index(DIRECTION_PARAM)
@@ -138,4 +139,4 @@ class KickSelector(ModuleRunner):
             if self.module == "kick_geometric":  # the image direction to the pole, + to the left
                 yaw = -math.atan2(pole[0] - ball[0], ball[1] - pole[1])
             a[i] = (yaw - spec.params[i].min) / (spec.params[i].max - spec.params[i].min)
-        return np.clip(a, 0.0, 1.0)
+        return scaled(spec, a)

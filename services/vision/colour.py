@@ -44,7 +44,7 @@ DEFAULT_COLOURS: tuple[ColourClass, ...] = (
     ColourClass(label="ball", ranges=[_r((5, 120, 90), (20, 255, 255))]),
     # 4 knees: the partner's two and the robot's own two at the bottom of its view.
     ColourClass(label="knee", ranges=[_r((24, 110, 90), (36, 255, 255))], max_count=4),
-    ColourClass(label="pole", ranges=[_r((0, 0, 200), (179, 40, 255))], max_count=4),
+    ColourClass(label="pole", ranges=[_r((55, 120, 50), (80, 255, 255))]),
     ColourClass(label="target", ranges=[_r((100, 120, 60), (125, 255, 255))]),
     ColourClass(
         label="obstacle",

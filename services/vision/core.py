@@ -102,6 +102,7 @@ class VisionCore:
         self.refused: Counter[str] = Counter()
         self._static_flow: dict[str, np.ndarray] = {}
         self._primitive_by_seq: dict[int, str] = {}
+        self._frames_of_command: dict[int, int] = {}
         self._forget()
         self._produced = 0
 
@@ -124,13 +125,22 @@ class VisionCore:
             del self._primitive_by_seq[min(self._primitive_by_seq)]
 
     def set_static_flow(self, primitive: str, flow_px: np.ndarray) -> None:
-        """The static environment's flow under ``primitive`` at the window centres (N×2)."""
+        """The static environment's flow under ``primitive`` at the window centres: N×2 for
+        every frame alike, or F×N×2 for each frame of the command (the last for later ones)."""
         flow = np.asarray(flow_px, dtype=np.float64)
-        if flow.shape != self.centers_px.shape:
+        if flow.shape[-2:] != self.centers_px.shape or flow.ndim not in (2, 3):
             raise ValueError(
-                f"static flow of {primitive} is {flow.shape}, needs {self.centers_px.shape}"
+                f"static flow of {primitive} is {flow.shape}, needs {self.centers_px.shape} "
+                f"or F×{self.centers_px.shape}"
             )
-        self._static_flow[primitive] = flow.copy()
+        self._static_flow[primitive] = flow.reshape(-1, *self.centers_px.shape).copy()
+
+    def _static_of(self, image: CameraImage) -> np.ndarray | None:
+        """The static flow for this frame of its command (frame 0 the command's first)."""
+        frames = self._static_flow.get(self._primitive_by_seq.get(image.command_seq, ""))
+        frame = self._frames_of_command.get(image.command_seq, 0)
+        self._frames_of_command = {image.command_seq: frame + 1}
+        return None if frames is None else frames[min(frame, len(frames) - 1)]
 
     def _refuse(self, reason: str, detail: str) -> FrameError:
         self.refused[reason] += 1
@@ -175,7 +185,7 @@ class VisionCore:
                 subpixel=self.config.subpixel,
                 min_contrast_per_px=self.config.min_contrast_per_px,
             )
-        static = self._static_flow.get(self._primitive_by_seq.get(image.command_seq, ""))
+        static = self._static_of(image)
         compensated = flow if static is None else flow - static
         blobs = [self._with_motion(b, static) for b in detect_blobs(hsv, self.config.colours)]
         targets = [self._track(label, gray, blobs) for label in self._trackers]

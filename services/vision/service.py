@@ -18,7 +18,7 @@ from schemas import keys
 from schemas.commands import PrimitiveStatus, RobotDescription
 from schemas.learning import ModelAnnouncement
 from schemas.sensors import CameraImage
-from services.models.names import STATIC_FLOW_MODEL
+from services.models.names import STATIC_FLOW_MODELS
 from services.models.static_flow import static_flow_from_bytes
 from services.runtime import BrainSettings, Node, open_node
 from services.runtime.model_store import ModelStore
@@ -45,7 +45,7 @@ def attach(node: Node, settings: VisionSettings, description: RobotDescription) 
     store = ModelStore(settings.store_dir)
 
     def on_model(announcement: ModelAnnouncement) -> None:
-        if announcement.model_name == STATIC_FLOW_MODEL:
+        if announcement.model_name in STATIC_FLOW_MODELS:
             for primitive, flow in store.read(announcement, static_flow_from_bytes).items():
                 core.set_static_flow(primitive, flow)
 

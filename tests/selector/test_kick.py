@@ -14,8 +14,9 @@ from schemas.commands import (
 from schemas.cues import Blob, VisionCues
 from schemas.learning import ModuleRequest, SelectorDecision
 from schemas.tasks import TaskReport, TaskRequest
-from services.learner.kicking import KickLearner
-from services.models.names import KICK_MODEL
+from services.learner.kicking import WATCHING, KickLearner
+from services.models.names import KICK_FLOW_MODEL, KICK_MODEL
+from services.models.static_flow import static_flow_from_bytes
 from services.runtime.outputs import Stored
 from services.selector.kick import KickSelector
 from services.selector.module import Out
@@ -90,7 +91,7 @@ def test_the_ball_left_of_the_middle_is_kicked_with_the_left_foot_then_watched()
     assert kick.primitive == "kick_left" and decision.values["pole_y_px"] == 60.0
     [watch] = _done(selector, kick, _frame(kick.seq, (70.0, 90.0)))
     assert isinstance(watch, PrimitiveCommand) and watch.primitive == "idle"
-    assert watch.params["duration"] == 3.0
+    assert watch.params["duration"] == 4.0
     [end] = _done(selector, watch, _frame(watch.seq, None))
     assert isinstance(end, SelectorDecision) and end.reason == "kicked"
     assert selector.module is None
@@ -107,11 +108,13 @@ def test_the_baselines_aim_straight_and_at_the_pole() -> None:
 def test_a_watched_kick_teaches_the_kick_net() -> None:
     """The trace's crossing of the pole's row is the sample; the net is stored, its error told."""
     learner = KickLearner(_humanoid())
-    learner.on_task(TaskRequest(robot="hoap1", task="kick_watch", episode=1))
+    [ack] = learner.on_task(TaskRequest(robot="hoap1", task="kick_watch", episode=1))
+    assert isinstance(ack, TaskReport) and ack.reason == WATCHING and not ack.finished
     learner.on_cues(_frame(1, (70.0, 100.0)))
     for k in range(2, 8):
         learner.on_cues(_frame(k, (0.0, 0.0), own=(-4.0, -8.0)))
     _, _, decision = _kick("kick")
+    assert learner.on_decision(decision) == [], "the kick's start is no end"
     out = learner.on_decision(decision.model_copy(update={"reason": "kicked"}))
     stored, report = out
     assert isinstance(stored, Stored) and stored.model_name == KICK_MODEL
@@ -119,3 +122,25 @@ def test_a_watched_kick_teaches_the_kick_net() -> None:
     assert abs(report.metrics["reached_x_px"] - 50.0) < 1e-6  # 40 px up at 1 px left per 2 px
     assert abs(report.metrics["error_px"] - 10.0) < 1e-6
     assert learner.net.metrics["kicks"] == 1.0
+
+
+def test_the_kicks_frames_become_the_kicks_static_flow() -> None:
+    """The raw flow of each frame of the kick command, median over kicks, stored per frame."""
+    learner = KickLearner(_humanoid())
+    for kick, sway in enumerate((2.0, 4.0, 3.0)):
+        learner.on_task(TaskRequest(robot="hoap1", task="kick_watch", episode=kick))
+        learner.on_cues(_frame(10 * kick, (70.0, 100.0)))
+        seq = 10 * kick + 1
+        learner.on_status(
+            PrimitiveStatus(robot="hoap1", command_seq=seq, primitive="kick_left", state="running")
+        )
+        for k in range(3 + kick):  # the kick's frames: their flow sways out by ``sway``·k
+            frame = _frame(seq, (70.0, 100.0 - 8.0 * k), own=(0.0, -8.0))
+            learner.on_cues(frame.model_copy(update={"flow_px": np.full((24, 2), sway * k)}))
+        learner.on_cues(_frame(seq + 1, (70.0, 20.0), own=(0.0, -8.0)))
+        _, _, decision = _kick("kick")
+        out = learner.on_decision(decision.model_copy(update={"reason": "kicked"}))
+    flows = [o for o in out if isinstance(o, Stored) and o.model_name == KICK_FLOW_MODEL]
+    [flow] = static_flow_from_bytes(flows[0].payload).values()
+    assert flow.shape == (5, 24, 2), "one N×2 per frame of the longest kick"
+    np.testing.assert_allclose(flow[:, 0, 0], [0.0, 3.0, 6.0, 10.5, 12.0])  # lacking frames: NaN

@@ -171,7 +171,7 @@ def test_kick_strikes_through_the_ball_along_the_hip_yaw(kicker: int, hip_yaw: f
     np.testing.assert_allclose(foot[-1], [0.0, home.y_m, 0.0, 0.0, 0.0], atol=1e-9)
 
 
-@pytest.mark.parametrize("hip_yaw", [-0.35, 0.0, 0.35])
+@pytest.mark.parametrize("hip_yaw", [-0.4, 0.0, 0.6])  # the left kick's range
 def test_the_fastest_kick_swings_at_the_joint_speed_limit(hip_yaw: float) -> None:
     plan = _kick_plan(LEFT, hip_yaw, 10.0)
     rates = np.abs(np.diff(_leg_angles(plan, LEFT), axis=0)) / DT_S

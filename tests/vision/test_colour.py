@@ -7,7 +7,7 @@ import numpy as np
 
 from services.vision.colour import DEFAULT_COLOURS, detect_blobs
 
-GREEN = (40, 120, 40)
+GREY = (110, 110, 110)
 ORANGE = (255, 120, 0)
 YELLOW = (230, 210, 0)
 BLUE = (0, 60, 220)
@@ -24,7 +24,7 @@ def _blobs(rgb: np.ndarray):  # type: ignore[no-untyped-def]
 
 
 def test_disc_centres_within_one_pixel_and_absent_objects_absent() -> None:
-    image = np.full((120, 160, 3), GREEN, np.uint8)
+    image = np.full((120, 160, 3), GREY, np.uint8)
     _disc(image, (52.3, 40.7), 9.0, ORANGE)
     _disc(image, (110.6, 80.2), 6.0, YELLOW)
     _disc(image, (130.1, 30.4), 5.0, YELLOW)
@@ -41,7 +41,7 @@ def test_disc_centres_within_one_pixel_and_absent_objects_absent() -> None:
 
 
 def test_half_hidden_ball_is_still_found() -> None:
-    image = np.full((120, 160, 3), GREEN, np.uint8)
+    image = np.full((120, 160, 3), GREY, np.uint8)
     _disc(image, (80.0, 60.0), 10.0, ORANGE)
     image[:, 80:] = BLUE  # a blue obstacle hides the right half of the ball
     blobs = _blobs(image)
@@ -52,4 +52,4 @@ def test_half_hidden_ball_is_still_found() -> None:
 
 
 def test_empty_scene_has_no_blobs() -> None:
-    assert _blobs(np.full((120, 160, 3), GREEN, np.uint8)) == []
+    assert _blobs(np.full((120, 160, 3), GREY, np.uint8)) == []

@@ -292,7 +292,7 @@ def kick_phases(gait: Gait, kicker: int, hip_yaw_rad: float, swing_m_s: float) -
         Phase(0.4, on_support, kicker, backswing, 0.25 * lift, pelvis_drop_m=up),
         Phase(0.15, on_support, kicker, backswing, pelvis_drop_m=up),
         Phase(strike.duration_s + 0.05, on_support, kicker, pelvis_drop_m=up, path=strike.path),
-        Phase(0.45, on_support, kicker, FootPose(home.x_m, home.y_m, 0.0, lift), pelvis_drop_m=up),
+        Phase(0.6, on_support, kicker, FootPose(home.x_m, home.y_m, 0.0, lift), pelvis_drop_m=up),
         Phase(0.3, on_support, kicker, home, pelvis_drop_m=up),
         Phase(gait.shift_s, gait.mid(*stance)),
     ]
@@ -364,6 +364,12 @@ def primitives(gait: Gait) -> dict[str, Primitive]:
     return table
 
 
+KICK_YAW_OUT_RAD = 0.6
+KICK_YAW_IN_RAD = 0.4
+"""How far a kick may aim away from the support leg, and across in front of it: the swing
+across asks the hip pitch for more than its speed limit sooner (1.3× at 0.4 rad)."""
+
+
 def _sided(gait: Gait, name: str, sign: float, lead: int) -> dict[str, Primitive]:
     """The walking, kicking and trapping primitives led by the ``name`` foot."""
     stride, side, turn = gait.max_stride_m, gait.max_side_m, gait.max_turn_rad
@@ -407,8 +413,8 @@ def _sided(gait: Gait, name: str, sign: float, lead: int) -> dict[str, Primitive
             params=[
                 ParamSpec(
                     name="hip_yaw",
-                    min=-0.35,
-                    max=0.35,
+                    min=min(sign * KICK_YAW_OUT_RAD, -sign * KICK_YAW_IN_RAD),
+                    max=max(sign * KICK_YAW_OUT_RAD, -sign * KICK_YAW_IN_RAD),
                     unit="rad",
                     meaning="hip yaw of the kicking leg: the swing direction, + to the left",
                 ),

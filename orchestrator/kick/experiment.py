@@ -1,0 +1,189 @@
+"""The kick experiment (pass paper §3.2, Figs. 10–11): kick at a pole, learn, then aim.
+
+The experimenter puts the robot at HOME, the ball at a kicking position (within what the
+approach delivers) and the 10 cm pole 0.8–1.5 m ahead, ±0.4 m sideways. A learning trial asks
+the learner to watch (``kick_watch``) and the selector for ``kick_learn``; the learner's report
+carries the kick's error in the robot's own view. An evaluation trial asks for ``kick`` or a
+baseline and the referee judges where the ball passed the pole (only this side reads ground
+truth). Every decision is taken at the robot's gate, as in the approach experiment.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from orchestrator.approach.experiment import FOOT_Y_M, HOME, KICK_SPOT_X_M, Point, Rig
+from schemas.learning import SelectorDecision
+from schemas.tasks import TaskReport, TaskRequest
+from services.learner.kicking import KICK_TASK, WATCHING
+from services.perception.kick_trace import KickTrace
+
+POLE = "pole"
+"""The kick layout's pole (an obstacle the experimenter moves)."""
+BALL_JITTER_M = (0.02, 0.015)
+"""Largest offset of the ball from the kicking position, ahead and sideways: inside the
+approach's kicking zone (0.09–0.19 m ahead, ±0.035 m of the foot's line)."""
+POLE_AHEAD_M = (0.8, 1.5)
+POLE_SIDE_M = 0.4
+HIT_M = 0.08
+"""A kick hits when the ball's path passes this close to the pole's centre."""
+CONTACT_M = 0.15
+"""Ball centre to pole centre below which the path may bend on the pole (half its 0.1 m width,
+the ball's 0.04 m radius and a margin): the path is judged on the way there."""
+LINE_M = 0.3
+"""The stretch of free path whose straight line is extended to the pole."""
+ARRIVAL_M_S = (0.3, 1.0)
+"""Speeds at the partner that a trap can stop."""
+
+
+@dataclass(frozen=True)
+class KickPlacement:
+    """The ball and the pole for one kick, in the frame of the robot at HOME facing +x."""
+
+    ball_xy_m: Point
+    pole_xy_m: Point
+
+
+def random_kick_placement(rng: np.random.Generator) -> KickPlacement:
+    """The ball at either foot's kicking position (jittered), the pole ahead and aside."""
+    side = float(rng.choice([1.0, -1.0]))
+    ball = (
+        KICK_SPOT_X_M + rng.uniform(-BALL_JITTER_M[0], BALL_JITTER_M[0]),
+        side * FOOT_Y_M + rng.uniform(-BALL_JITTER_M[1], BALL_JITTER_M[1]),
+    )
+    pole = (rng.uniform(*POLE_AHEAD_M), rng.uniform(-POLE_SIDE_M, POLE_SIDE_M))
+    return KickPlacement(ball, pole)
+
+
+@dataclass(frozen=True)
+class KickVerdict:
+    """Where the kicked ball passed the pole, as the referee saw it."""
+
+    miss_m: float
+    """Distance of the ball's path from the pole's centre."""
+    speed_m_s: float
+    """The ball's speed as it reached the pole (0 when it stopped short)."""
+    reached: bool
+    """The ball got to the pole's distance."""
+    detail: str
+
+    @property
+    def hit(self) -> bool:
+        return self.reached and self.miss_m <= HIT_M
+
+
+def judge_kick(track: np.ndarray, pole_xy_m: Point) -> KickVerdict:
+    """The verdict on a ball track (T×3: x, y, speed; the pole's frame) and the pole.
+
+    The path is judged up to where it comes within CONTACT_M of the pole: the straight line
+    through its last LINE_M is extended to the pole, so a ball stopped or deflected by the pole
+    is judged by where it was heading.
+    """
+    pole = np.asarray(pole_xy_m, dtype=np.float64)
+    xy, speed = track[:, :2], track[:, 2]
+    distance = np.hypot(*(xy - pole).T)
+    near = np.nonzero(distance < CONTACT_M)[0]
+    end = int(near[0]) + 1 if len(near) else len(xy)
+    path = xy[:end]
+    travelled = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path, axis=0).T))])
+    if travelled[-1] < 0.05:
+        return KickVerdict(float(distance[0]), 0.0, False, "the ball did not move")
+    tail = path[travelled >= travelled[-1] - LINE_M]
+    heading = tail[-1] - tail[0]
+    heading /= max(float(np.hypot(*heading)), 1e-9)
+    rel = pole - tail[-1]
+    along = float(rel @ heading)
+    lateral = abs(float(heading[0] * rel[1] - heading[1] * rel[0]))
+    if len(near):
+        return KickVerdict(
+            lateral, float(speed[end - 1]), True, f"at the pole, {lateral:.3f} m off"
+        )
+    if along <= 0.0:
+        closest = int(np.argmin(distance))
+        miss = float(distance[closest])
+        return KickVerdict(miss, float(speed[closest]), True, f"passed {miss:.3f} m from the pole")
+    short = float(np.hypot(along, lateral))
+    return KickVerdict(short, 0.0, False, f"stopped {short:.2f} m short of the pole")
+
+
+@dataclass
+class KickTrial:
+    """One kick from one placement, as the robot, the referee and the selector saw it."""
+
+    module: str
+    placement: KickPlacement
+    ended: str = ""
+    fell: bool = False
+    verdict: KickVerdict | None = None
+    decision: SelectorDecision | None = None
+    error_px: float = math.nan
+    """The learner's own error: pole to where the trace crossed its row (learning trials)."""
+    trace: KickTrace = field(default_factory=KickTrace)
+
+
+def kick_trial(
+    rig: Rig, module: str, placement: KickPlacement, index: int, learn: bool
+) -> KickTrial:
+    """Trial ``index``: place, (have the learner watch,) request the kick, judge it (run again
+    from the placement if a restart cuts it)."""
+    return rig.restarts.run(
+        f"{module} kick {index}", lambda: _kick(rig, module, placement, index, learn)
+    )
+
+
+def _kick(rig: Rig, module: str, placement: KickPlacement, index: int, learn: bool) -> KickTrial:
+    """One try of a kick trial."""
+    trial = KickTrial(module, placement)
+    rig.place_at(placement.ball_xy_m, {POLE: placement.pole_xy_m})
+    falls, decisions, reports = rig.falls, len(rig.decisions), len(rig.reports)
+    if learn:
+        _watch(rig, index)
+        reports = len(rig.reports)
+    rig.watch, track = trial.trace, len(rig.ball_track)
+
+    def end() -> SelectorDecision | None:
+        return next(
+            (d for d in rig.decisions[decisions:] if d.reason == "kicked" or not d.chosen), None
+        )
+
+    def report() -> TaskReport | None:
+        return next((r for r in rig.reports[reports:] if r.reason != WATCHING), None)
+
+    def over() -> bool:
+        decision = end()
+        return decision is not None and (not learn or decision.reason != "kicked" or bool(report()))
+
+    ask = lambda: rig.request(module, index)  # noqa: E731
+    ask()
+    rig.gate.run(rig.pump, over, lambda: end() is not None, rig.timeout_s, "the kick", ask)
+    rig.watch = None
+    trial.decision = end()
+    assert trial.decision is not None
+    trial.fell = rig.falls > falls
+    trial.ended = "fell" if trial.fell else trial.decision.reason
+    learned = report()
+    if learned is not None and "error_px" in learned.metrics:
+        trial.error_px = learned.metrics["error_px"]
+    if trial.decision.reason == "kicked":
+        world = np.array(rig.ball_track[track:]).reshape(-1, 3)
+        world[:, :2] -= np.asarray(HOME)
+        trial.verdict = judge_kick(world, placement.pole_xy_m)
+    rig.request("stop")
+    return trial
+
+
+def _watch(rig: Rig, episode: int) -> None:
+    """Ask the learner to watch the next kick and wait until it says it does."""
+    tasks = rig.tasks
+    request = TaskRequest(robot=rig.robot, task=KICK_TASK, episode=episode)
+    ask = lambda: tasks.put(request.model_copy(update={"seq": tasks.next_seq()}))  # noqa: E731
+    ask()
+    seen = len(rig.reports)
+
+    def watching() -> bool:
+        return any(r.episode == episode and r.reason == WATCHING for r in rig.reports[seen:])
+
+    rig.gate.run(rig.pump, watching, watching, rig.timeout_s, "the learner's watch", ask)
