@@ -24,6 +24,9 @@ Task = Literal[
     "babble",
     "calibrate",
     "kick_watch",
+    "trap_calibrate",
+    "trap_watch",
+    "trap_train",
 ]
 
 

@@ -152,8 +152,8 @@ class Rig:
         self.tasks = node.publisher(keys.task(world, robot), TaskRequest)
         self.requests = node.publisher(keys.module_request(world, robot), ModuleRequest)
         self.poses: dict[str, BodyPose] = {}
-        self.ball_track: list[tuple[float, float, float]] = []
-        """The ball's ground truth in every referee state: x, y (world) and speed."""
+        self.ball_track: list[tuple[float, float, float, float]] = []
+        """The ball's ground truth in every referee state: sim time, x, y (world) and speed."""
         self.reports: list[TaskReport] = []
         self.models: list[ModelAnnouncement] = []
         self.decisions: list[SelectorDecision] = []
@@ -184,7 +184,8 @@ class Rig:
         self.poses = {b.name: b for b in state.bodies}
         ball = self.poses.get("ball")
         if ball is not None:
-            self.ball_track.append((ball.x_m, ball.y_m, math.hypot(*state.ball_velocity_m_s)))
+            speed = math.hypot(*state.ball_velocity_m_s)
+            self.ball_track.append((state.stamp_s, ball.x_m, ball.y_m, speed))
 
     def _on_event(self, event: RefereeEvent) -> None:
         if event.kind == "fall" and event.robot == self.robot:
@@ -213,10 +214,12 @@ class Rig:
             self.pump()
 
     # --- hands --------------------------------------------------------------------------
-    def fixture(self, action: FixtureAction, x_m: float, y_m: float, target: str = "") -> None:
-        """Apply a fixture and wait for the sim's ack."""
+    def fixture(
+        self, action: FixtureAction, x_m: float, y_m: float, target: str = "", **motion: float
+    ) -> None:
+        """Apply a fixture (``motion``: its speed and heading) and wait for the sim's ack."""
         message = SimFixture(
-            seq=self.fixtures.next_seq(), action=action, target=target, x_m=x_m, y_m=y_m
+            seq=self.fixtures.next_seq(), action=action, target=target, x_m=x_m, y_m=y_m, **motion
         )
         ack = self.gate.apply(message, self.pump, self.timeout_s)
         if not ack.ok:
@@ -276,6 +279,32 @@ class Rig:
             return report
 
         return self.restarts.run(f"the learner's {task} {episode}", attempt)
+
+    def ask(self, task: Task, episode: int, seed: int = 0, reason: str = "") -> TaskReport:
+        """Ask the learner for a task on the world as it is, within a step (no placement, no
+        retry of its own), and wait for its first report of the episode (with ``reason``)."""
+        request = TaskRequest(robot=self.robot, task=task, episode=episode, seed=seed)
+        seen = len(self.reports)
+
+        def found() -> TaskReport | None:
+            return next(
+                (
+                    r
+                    for r in self.reports[seen:]
+                    if r.episode == episode and reason in ("", r.reason)
+                ),
+                None,
+            )
+
+        ask = lambda: self.tasks.put(  # noqa: E731
+            request.model_copy(update={"seq": self.tasks.next_seq()})
+        )
+        ask()
+        done = lambda: found() is not None  # noqa: E731
+        self.gate.run(self.pump, done, done, self.timeout_s, f"the learner's {task}", ask)
+        report = found()
+        assert report is not None
+        return report
 
     def request(self, module: str, trial: int = 0) -> None:
         self.requests.put(

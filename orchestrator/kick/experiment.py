@@ -17,7 +17,7 @@ import numpy as np
 
 from orchestrator.approach.experiment import FOOT_Y_M, HOME, KICK_SPOT_X_M, Point, Rig
 from schemas.learning import SelectorDecision
-from schemas.tasks import TaskReport, TaskRequest
+from schemas.tasks import TaskReport
 from services.learner.kicking import KICK_TASK, WATCHING
 from services.perception.kick_trace import KickTrace
 
@@ -140,7 +140,7 @@ def _kick(rig: Rig, module: str, placement: KickPlacement, index: int, learn: bo
     rig.place_at(placement.ball_xy_m, {POLE: placement.pole_xy_m})
     falls, decisions, reports = rig.falls, len(rig.decisions), len(rig.reports)
     if learn:
-        _watch(rig, index)
+        rig.ask(KICK_TASK, index, reason=WATCHING)
         reports = len(rig.reports)
     rig.watch, track = trial.trace, len(rig.ball_track)
 
@@ -168,22 +168,8 @@ def _kick(rig: Rig, module: str, placement: KickPlacement, index: int, learn: bo
     if learned is not None and "error_px" in learned.metrics:
         trial.error_px = learned.metrics["error_px"]
     if trial.decision.reason == "kicked":
-        world = np.array(rig.ball_track[track:]).reshape(-1, 3)
+        world = np.array(rig.ball_track[track:]).reshape(-1, 4)[:, 1:]
         world[:, :2] -= np.asarray(HOME)
         trial.verdict = judge_kick(world, placement.pole_xy_m)
     rig.request("stop")
     return trial
-
-
-def _watch(rig: Rig, episode: int) -> None:
-    """Ask the learner to watch the next kick and wait until it says it does."""
-    tasks = rig.tasks
-    request = TaskRequest(robot=rig.robot, task=KICK_TASK, episode=episode)
-    ask = lambda: tasks.put(request.model_copy(update={"seq": tasks.next_seq()}))  # noqa: E731
-    ask()
-    seen = len(rig.reports)
-
-    def watching() -> bool:
-        return any(r.episode == episode and r.reason == WATCHING for r in rig.reports[seen:])
-
-    rig.gate.run(rig.pump, watching, watching, rig.timeout_s, "the learner's watch", ask)

@@ -20,10 +20,18 @@ from schemas.learning import SelectorDecision
 from schemas.tasks import TaskRequest
 from services.learner.babbling import ApproachBabbler, Dataset
 from services.learner.kicking import KickLearner
+from services.learner.trapping import TrapLearner
 from services.models.approach_maps import ApproachMaps
 from services.models.kick_net import KickNet
-from services.models.names import KICK_FLOW_MODEL, KICK_MODEL, MAPS_MODEL, STATIC_FLOW_MODEL
+from services.models.names import (
+    KICK_FLOW_MODEL,
+    KICK_MODEL,
+    MAPS_MODEL,
+    STATIC_FLOW_MODEL,
+    TRAP_MODEL,
+)
 from services.models.static_flow import static_flow_from_bytes
+from services.models.trap_predictor import TrapPredictor
 from services.runtime.outbox import Outbox
 from services.runtime.outputs import Output
 
@@ -52,7 +60,7 @@ def attach_humanoid(
         kicks = KickLearner(
             description, net, store.latest(robot, KICK_FLOW_MODEL, static_flow_from_bytes)
         )
-        outbox.run_tasks(Watching(core, kicks))
+        outbox.run_tasks(Watching(core, kicks, TrapLearner(description, core.driver)))
         outbox.on(keys.decision, SelectorDecision, kicks.on_decision)
     else:
         outbox.run_tasks(core)
@@ -61,6 +69,7 @@ def attach_humanoid(
         KICK_FLOW_MODEL: static_flow_from_bytes,
         MAPS_MODEL: ApproachMaps.from_bytes,
         KICK_MODEL: KickNet.from_bytes,
+        TRAP_MODEL: TrapPredictor.from_bytes,
     }
     for name, validator in validators.items():
         stored = outbox.store.latest_announcement(robot, name, validator)
@@ -71,21 +80,26 @@ def attach_humanoid(
 
 
 class Watching:
-    """The babbler, with the kick learner watching the same tasks and cues beside it."""
+    """The babbler and the trap learner (sharing one driver: whichever runs a task gets the
+    statuses and cues), with the kick learner watching every task and frame beside them."""
 
-    def __init__(self, babbler: ApproachBabbler, kicks: KickLearner) -> None:
-        self.babbler, self.kicks = babbler, kicks
+    def __init__(self, babbler: ApproachBabbler, kicks: KickLearner, traps: TrapLearner) -> None:
+        self.babbler, self.kicks, self.traps = babbler, kicks, traps
         self.driver = babbler.driver
 
     @property
     def request(self) -> TaskRequest | None:
-        return self.babbler.request
+        return self.babbler.request or self.traps.request
+
+    def _acting(self) -> ApproachBabbler | TrapLearner:
+        return self.traps if self.traps.request is not None else self.babbler
 
     def on_task(self, request: TaskRequest) -> list[Output]:
-        return [*self.babbler.on_task(request), *self.kicks.on_task(request)]
+        own = [*self.babbler.on_task(request), *self.traps.on_task(request)]
+        return [*own, *self.kicks.on_task(request)]
 
     def on_status(self, status: PrimitiveStatus) -> list[Output]:
-        return [*self.babbler.on_status(status), *self.kicks.on_status(status)]
+        return [*self._acting().on_status(status), *self.kicks.on_status(status)]
 
     def on_cues(self, cues: VisionCues) -> list[Output]:
-        return [*self.babbler.on_cues(cues), *self.kicks.on_cues(cues)]
+        return [*self._acting().on_cues(cues), *self.kicks.on_cues(cues)]

@@ -18,14 +18,14 @@ import numpy as np
 from schemas.commands import PrimitiveStatus, RobotDescription
 from schemas.cues import VisionCues
 from schemas.learning import SelectorDecision
-from schemas.tasks import TaskReport, TaskRequest
+from schemas.tasks import Task, TaskReport, TaskRequest
 from services.models.kick_net import KickNet, KickRanges, KickSample
 from services.models.names import KICK_FLOW_MODEL, KICK_MODEL
 from services.models.static_flow import per_frame_median, static_flow_bytes
 from services.perception.kick_trace import KickTrace
 from services.runtime.outputs import Output, Stored
 
-KICK_TASK = "kick_watch"
+KICK_TASK: Task = "kick_watch"
 WATCHING = "watching"
 """The reason of the report that acknowledges a ``kick_watch``; the kick's report follows."""
 

@@ -23,20 +23,23 @@ from schemas.cues import VisionCues
 from schemas.learning import ModelAnnouncement, ModuleRequest
 from services.models.approach_maps import ApproachMaps
 from services.models.kick_net import KickNet
-from services.models.names import KICK_MODEL, MAPS_MODEL
+from services.models.names import KICK_MODEL, MAPS_MODEL, TRAP_MODEL
+from services.models.trap_predictor import TrapPredictor
 from services.runtime import BrainSettings, Node, open_node
 from services.runtime.model_store import ModelStore
 from services.runtime.outbox import Outbox
 from services.selector.core import ApproachSelector, SelectorConfig
 from services.selector.kick import KICK_MODULES, KickConfig, KickSelector
 from services.selector.module import Out
+from services.selector.trap import TRAP_MODULES, TrapConfig, TrapSelector
 
 log = logging.getLogger("visuomotor.selector")
 
 #: The learned models the selector acts on, with the validator each is read with.
-MODELS: dict[str, Callable[[bytes], ApproachMaps | KickNet]] = {
+MODELS: dict[str, Callable[[bytes], ApproachMaps | KickNet | TrapPredictor]] = {
     MAPS_MODEL: ApproachMaps.from_bytes,
     KICK_MODEL: KickNet.from_bytes,
+    TRAP_MODEL: TrapPredictor.from_bytes,
 }
 
 
@@ -56,6 +59,11 @@ class SelectorService:
             description, SelectorConfig.model_validate(settings, from_attributes=True)
         )
         self.kick = KickSelector(description, KickConfig(seed=settings.seed), self.core.driver)
+        self.trap = TrapSelector(description, TrapConfig(), self.core.driver)
+        self.others: dict[str, KickSelector | TrapSelector] = dict.fromkeys(
+            KICK_MODULES, self.kick
+        ) | dict.fromkeys(TRAP_MODULES, self.trap)
+        """The modules beside the approach, each with the core that runs it."""
         self.store = ModelStore(settings.store_dir)
         self.latest_cues: VisionCues | None = None
         self.versions: dict[str, int] = {}
@@ -75,7 +83,7 @@ class SelectorService:
 
     def _busy(self) -> bool:
         """A module runs (its last command is resent after a handler error)."""
-        return self.core.module is not None or self.kick.module is not None
+        return self._running().module is not None
 
     def _on_model(self, announcement: ModelAnnouncement) -> None:
         name = announcement.model_name
@@ -84,22 +92,27 @@ class SelectorService:
         model = self.store.read(announcement, MODELS[name])
         if isinstance(model, ApproachMaps):
             self.core.set_maps(model)
-        else:
+        elif isinstance(model, KickNet):
             self.kick.set_net(model)
+        else:
+            self.trap.set_predictor(model)
         self.versions[name] = announcement.version
         log.info("selector: %s v%d", name, announcement.version)
 
     def _on_request(self, request: ModuleRequest) -> list[Out]:
-        """One module at a time: the request goes to the core that runs it; the other stops."""
-        if request.module in KICK_MODULES:
-            self.core.on_request(request)
-            return list(self.kick.on_request(request))
-        self.kick.on_request(request)
-        return self.core.on_request(request, self.latest_cues)
+        """One module at a time: the request goes to the core that runs it; the others stop."""
+        target = self.others.get(request.module)
+        for other in (self.kick, self.trap):
+            if other is not target:
+                other.on_request(request)
+        if target is None:
+            return self.core.on_request(request, self.latest_cues)
+        self.core.on_request(request)
+        return list(target.on_request(request))
 
-    def _running(self) -> ApproachSelector | KickSelector:
+    def _running(self) -> ApproachSelector | KickSelector | TrapSelector:
         """The core whose module runs: statuses and cues go to it alone (they share a driver)."""
-        return self.kick if self.kick.module is not None else self.core
+        return next((c for c in (self.kick, self.trap) if c.module is not None), self.core)
 
     def _on_status(self, status: PrimitiveStatus) -> list[Out]:
         return list(self._running().on_status(status))

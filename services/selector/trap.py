@@ -1,0 +1,161 @@
+"""The selector's trap module (pass paper §3.3): watch the coming ball, predict, trap in time.
+
+Pure core, no I/O. The robot stands and looks in ``period_s`` steps (the paper's 0.3 s); at
+the end of each look the ball's image position and motion now and one look earlier go to the
+trap predictor, whose arrival u and time left choose ``trap_left``/``trap_right`` and the reach
+(:class:`TrapDecision`); the trap starts once waiting one more look would be late. Every
+prediction is logged (reason ``predict``) so the experimenter can score it. A ball predicted
+beyond what the body reaches ends the module with ``unreachable`` (no flailing). The baseline
+``trap_fixed_line`` traps with the foot on the ball's side, at no reach, once the ball's image
+crosses a fixed row.
+"""
+
+from __future__ import annotations
+
+from pydantic import BaseModel, Field
+
+from schemas.commands import RobotDescription
+from schemas.cues import VisionCues
+from schemas.learning import ModuleRequest, SelectorDecision
+from services.models.trap_predictor import (
+    LEFT,
+    RIGHT,
+    BallSighting,
+    Prediction,
+    TrapDecision,
+    TrapObservation,
+    TrapPredictor,
+)
+from services.runtime.action_driver import ActionDriver
+from services.selector.module import LOOK_PRIMITIVE, ModuleRunner, Out
+
+TRAP_MODULES = ("trap", "trap_fixed_line")
+
+
+class TrapConfig(BaseModel):
+    """The trap module's timing."""
+
+    period_s: float = Field(default=0.3, gt=0.0, description="Time between predictions.")
+    lead_s: float = Field(
+        default=0.6,
+        gt=0.0,
+        description="Time the trap primitive takes to get the foot out (weight shift, swing).",
+    )
+    wait_s: float = Field(default=8.0, gt=0.0, description="Longest wait for a ball to come.")
+    unreachable_looks: int = Field(
+        default=2, ge=1, description="Predictions in a row beyond reach that end the module."
+    )
+    line_share: float = Field(
+        default=0.6, gt=0.0, lt=1.0, description="The baseline's trigger row, × image height."
+    )
+
+
+class TrapSelector(ModuleRunner):
+    """One robot's trap module: looks, predictions, one trap."""
+
+    family = "trap"
+
+    def __init__(
+        self,
+        description: RobotDescription,
+        config: TrapConfig | None = None,
+        driver: ActionDriver | None = None,
+    ) -> None:
+        """``driver``: the one the robot's other modules use, so command numbers never repeat."""
+        self.config = config or TrapConfig()
+        self.robot = description.robot
+        self.frame_s = description.camera.period_s
+        self.width_px = description.camera.width_px
+        self.height_px = description.camera.height_px
+        self.driver = driver or ActionDriver(description.robot)
+        self.predictor: TrapPredictor | None = None
+        self.module: str | None = None
+        self.phase = ""
+        self.waited_s = 0.0
+        self.unreachable = 0
+        self.before: BallSighting | None = None
+
+    def set_predictor(self, predictor: TrapPredictor) -> None:
+        self.predictor = predictor
+
+    def on_request(self, request: ModuleRequest) -> list[Out]:
+        """Start a trap module (anything else stops): the first look."""
+        self.driver.cancel()
+        self.module = None
+        if request.module not in TRAP_MODULES:
+            return []
+        if request.module == "trap" and (self.predictor is None or self.predictor.reach is None):
+            self.module = request.module
+            return [self._stop("no trap predictor yet")]
+        self.module, self.phase = request.module, "look"
+        self.waited_s, self.unreachable, self.before = 0.0, 0, None
+        return [self._look()]
+
+    def _look(self) -> Out:
+        return self.driver.command(LOOK_PRIMITIVE, {"duration": self.config.period_s})
+
+    def next(self, cues: VisionCues) -> list[Out]:
+        """After a look: predict and trap, look again, or end; after the trap: ``trapped``."""
+        if self.phase == "trap":
+            return [self._stop("trapped")]
+        self.waited_s += self.config.period_s
+        now = BallSighting.from_cues(cues, self.frame_s)
+        before, self.before = self.before, now
+        if now is None:
+            if self.waited_s >= self.config.wait_s:
+                return [self._stop("search: ball not seen")]
+            return [self._look()]
+        if self.module == "trap_fixed_line":
+            return self._fixed_line(now)
+        if before is None:
+            return [self._look()]
+        return self._predicted(now, before, cues.stamp_s)
+
+    def _predicted(self, now: BallSighting, before: BallSighting, t_s: float) -> list[Out]:
+        predictor = self.predictor
+        assert predictor is not None and predictor.reach is not None
+        prediction = predictor.predict(TrapObservation(now, before))
+        decision = TrapDecision(predictor.reach, self.config.lead_s, self.config.period_s)
+        choice = decision.choose(prediction)
+        logged = self._logged(prediction, t_s, "predict" if choice else "predict: unreachable")
+        if choice is None:
+            self.unreachable += 1
+            if self.unreachable >= self.config.unreachable_looks:
+                return [logged, self._stop("unreachable", values=logged.values)]
+            return [logged, self._look()]
+        self.unreachable = 0
+        if not choice.start_now:
+            return [logged, self._look()]
+        return [logged, *self._trap(choice.primitive, choice.reach_m, logged.values)]
+
+    def _fixed_line(self, now: BallSighting) -> list[Out]:
+        if now.v_px < self.config.line_share * self.height_px:
+            if self.waited_s >= self.config.wait_s:
+                return [self._stop("search: the ball never came")]
+            return [self._look()]
+        foot = LEFT if now.u_px < self.width_px / 2.0 else RIGHT
+        return self._trap(foot, 0.0, {"u_px": now.u_px, "v_px": now.v_px})
+
+    def _trap(self, primitive: str, reach_m: float, values: dict[str, float]) -> list[Out]:
+        self.phase = "trap"
+        decision = SelectorDecision(
+            robot=self.robot,
+            module=self.module or "trap",
+            candidates=[LEFT, RIGHT],
+            values=values,
+            chosen=primitive,
+            params={"reach": reach_m},
+            reason="trap",
+        )
+        return [decision, self.driver.command(primitive, {"reach": reach_m})]
+
+    def _logged(self, prediction: Prediction, t_s: float, reason: str) -> SelectorDecision:
+        """One prediction, as the decision log keeps it."""
+        values = {
+            "t_s": t_s,
+            "arrival_u_px": prediction.arrival_u_px,
+            "time_left_s": prediction.time_left_s,
+        }
+        return SelectorDecision(
+            robot=self.robot, module=self.module or "trap", values=values, reason=reason
+        )
