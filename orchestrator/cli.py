@@ -16,6 +16,7 @@ from orchestrator.approach import commands as approach_commands
 from orchestrator.kick import commands as kick_commands
 from orchestrator.paths import DEFAULT_COMPOSE
 from orchestrator.sketch import commands as sketch_commands
+from orchestrator.trap import commands as trap_commands
 
 if TYPE_CHECKING:
     from orchestrator.inspect import KeyRate
@@ -29,6 +30,7 @@ app.add_typer(probe_app, name="probe")
 app.add_typer(sketch_commands.run_app, name="run")
 approach_commands.register(sketch_commands.eval_app)
 kick_commands.register(sketch_commands.eval_app)
+trap_commands.register(sketch_commands.eval_app)
 app.add_typer(sketch_commands.eval_app, name="eval")
 console = Console()
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pybullet as pb
 
 from schemas.referee import BodyPose
@@ -48,9 +49,21 @@ class Referee:
             self._things[body.id] = ("collision", robot)
 
     def poses(self) -> list[BodyPose]:
-        """Every robot's root pose, then the ball, the target and the obstacles."""
+        """Every robot's root pose and each of its feet (``<robot>/<foot link>``: the sole's
+        centre), then the ball, the target and the obstacles."""
         c = self.world.client
         poses = [_pose(c, robot, body.id) for robot, body in self.bodies.items()]
+        for robot, body in self.bodies.items():
+            for foot, link in body.feet:
+                position, rotation = body.link_frame(link)
+                xs, ys = zip(*foot.sensors_xy_m, strict=True)
+                sole = np.array([np.mean(xs), np.mean(ys), foot.sole_z_m])
+                x, y, z = position + np.asarray(rotation).reshape(3, 3) @ sole
+                yaw = math.atan2(rotation[1][0], rotation[0][0])
+                name = f"{robot}/{foot.name}_foot"
+                poses.append(
+                    BodyPose(name=name, x_m=float(x), y_m=float(y), z_m=float(z), yaw_rad=yaw)
+                )
         if self.world.ball_id is not None:
             poses.append(_pose(c, "ball", self.world.ball_id))
         if self.world.target_id is not None:

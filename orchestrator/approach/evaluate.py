@@ -35,7 +35,7 @@ from orchestrator.approach.experiment import (
 from orchestrator.approach.graph import PROCESSES, WORLD, in_process, variables
 from orchestrator.paths import DEFAULT_COMPOSE
 from orchestrator.zenoh_graph import zenoh_graph
-from schemas.commands import CameraInfo
+from schemas.commands import RobotDescription
 from services.models.approach_maps import ApproachMaps
 from services.models.names import MAPS_MODEL
 from services.runtime.model_store import ModelStore
@@ -102,19 +102,21 @@ def trajectory_figure(
 @contextlib.contextmanager
 def rig_on_graph(
     robot: str, seed: int, run_dir: Path, local: bool, layout: str = "approach"
-) -> Iterator[tuple[Rig, CameraInfo]]:
+) -> Iterator[tuple[Rig, RobotDescription]]:
     """The experimenter's rig on the zenoh graph (or the in-process one) of one humanoid on
-    ``layout``, and its camera."""
+    ``layout``, and the humanoid's description."""
     store_dir = run_dir / "models"
     if local:
         with in_process(robot, seed, store_dir, layout) as graph:
-            camera = graph.core.description(robot).camera
-            yield Rig(graph.orchestrator, WORLD, robot, graph.pump, camera.height_px), camera
+            description = graph.core.description(robot)
+            height = description.camera.height_px
+            yield Rig(graph.orchestrator, WORLD, robot, graph.pump, height), description
         return
     env = variables(robot, seed, store_dir, layout)
     with zenoh_graph(DEFAULT_COMPOSE, run_dir, WORLD, robot, PROCESSES, env) as node:
-        camera = node.robot_description().camera
-        yield Rig(node, WORLD, robot, lambda: node.spin_once(0.02), camera.height_px), camera
+        description = node.robot_description()
+        height = description.camera.height_px
+        yield Rig(node, WORLD, robot, lambda: node.spin_once(0.02), height), description
 
 
 def run(
@@ -128,7 +130,8 @@ def run(
 ) -> dict[str, object]:
     """Learn unless the run folder's store has maps, then every controller on every placement."""
     store = ModelStore(run_dir / "models")
-    with rig_on_graph(robot, seed, run_dir, local) as (rig, camera):
+    with rig_on_graph(robot, seed, run_dir, local) as (rig, description):
+        camera = description.camera
         samples, learn_wall_s = 0, 0.0
         stored = store.latest(robot, MAPS_MODEL, ApproachMaps.from_bytes)
         if stored is None:

@@ -152,8 +152,9 @@ class Rig:
         self.tasks = node.publisher(keys.task(world, robot), TaskRequest)
         self.requests = node.publisher(keys.module_request(world, robot), ModuleRequest)
         self.poses: dict[str, BodyPose] = {}
-        self.ball_track: list[tuple[float, float, float, float]] = []
-        """The ball's ground truth in every referee state: sim time, x, y (world) and speed."""
+        self.ball_track: list[tuple[float, ...]] = []
+        """Ground truth in every referee state: sim time, the ball's x, y (world) and speed,
+        and the centres of the robot's left and right soles (x, y each)."""
         self.reports: list[TaskReport] = []
         self.models: list[ModelAnnouncement] = []
         self.decisions: list[SelectorDecision] = []
@@ -185,7 +186,9 @@ class Rig:
         ball = self.poses.get("ball")
         if ball is not None:
             speed = math.hypot(*state.ball_velocity_m_s)
-            self.ball_track.append((state.stamp_s, ball.x_m, ball.y_m, speed))
+            feet = [self.poses.get(f"{self.robot}/{side}_foot") for side in ("left", "right")]
+            soles = [v for f in feet for v in ((f.x_m, f.y_m) if f else (math.nan, math.nan))]
+            self.ball_track.append((state.stamp_s, ball.x_m, ball.y_m, speed, *soles))
 
     def _on_event(self, event: RefereeEvent) -> None:
         if event.kind == "fall" and event.robot == self.robot:

@@ -29,6 +29,7 @@ from orchestrator.kick.experiment import (
     KickPlacement,
     KickTrial,
     kick_trial,
+    learning_placements,
     random_kick_placement,
 )
 
@@ -111,12 +112,12 @@ def run(
     robot: str, trials: int, learn_trials: int, seed: int, run_dir: Path, local: bool = False
 ) -> dict[str, object]:
     """Learn from ``learn_trials`` kicks, then kick at ``trials`` unseen poles, every module."""
-    learning = np.random.default_rng([seed, 0])
-    placements = [random_kick_placement(learning) for _ in range(learn_trials)]
+    placements = learning_placements(np.random.default_rng([seed, 0]), learn_trials)
     unseen = np.random.default_rng([seed, 1])
     tests = [random_kick_placement(unseen) for _ in range(trials)]
     results: dict[str, list[KickTrial]] = {}
-    with rig_on_graph(robot, seed, run_dir, local, LAYOUT) as (rig, camera):
+    with rig_on_graph(robot, seed, run_dir, local, LAYOUT) as (rig, description):
+        camera = description.camera
         with Progress(transient=True) as progress:
             learned, learn_wall_s = learn_kicks(rig, placements, progress)
             for name, module in {"kick": "kick", **BASELINES}.items():

@@ -47,15 +47,35 @@ class KickPlacement:
     pole_xy_m: Point
 
 
-def random_kick_placement(rng: np.random.Generator) -> KickPlacement:
-    """The ball at either foot's kicking position (jittered), the pole ahead and aside."""
-    side = float(rng.choice([1.0, -1.0]))
+def random_kick_placement(
+    rng: np.random.Generator,
+    foot: float | None = None,
+    pole_side_m: tuple[float, float] = (-POLE_SIDE_M, POLE_SIDE_M),
+) -> KickPlacement:
+    """The ball at a foot's kicking position (jittered; ``foot`` +1 left, -1 right, else
+    either), the pole ahead and aside (within ``pole_side_m``)."""
+    side = float(rng.choice([1.0, -1.0])) if foot is None else foot
     ball = (
         KICK_SPOT_X_M + rng.uniform(-BALL_JITTER_M[0], BALL_JITTER_M[0]),
         side * FOOT_Y_M + rng.uniform(-BALL_JITTER_M[1], BALL_JITTER_M[1]),
     )
-    pole = (rng.uniform(*POLE_AHEAD_M), rng.uniform(-POLE_SIDE_M, POLE_SIDE_M))
+    pole = (rng.uniform(*POLE_AHEAD_M), rng.uniform(*pole_side_m))
     return KickPlacement(ball, pole)
+
+
+def learning_placements(rng: np.random.Generator, count: int) -> list[KickPlacement]:
+    """Placements for learning that vary the way the experimenter varies them: in blocks of
+    six, each foot with the pole in each third of the sideways range, in a shuffled order, so
+    every kind of kick comes up early and again (an inverse model learns only what it saw)."""
+    third = 2.0 * POLE_SIDE_M / 3.0
+    kinds = [(foot, k) for foot in (1.0, -1.0) for k in range(3)]
+    placements: list[KickPlacement] = []
+    while len(placements) < count:
+        for i in rng.permutation(len(kinds)):
+            foot, k = kinds[i]
+            low = -POLE_SIDE_M + k * third
+            placements.append(random_kick_placement(rng, foot, (low, low + third)))
+    return placements[:count]
 
 
 @dataclass(frozen=True)
@@ -168,7 +188,7 @@ def _kick(rig: Rig, module: str, placement: KickPlacement, index: int, learn: bo
     if learned is not None and "error_px" in learned.metrics:
         trial.error_px = learned.metrics["error_px"]
     if trial.decision.reason == "kicked":
-        world = np.array(rig.ball_track[track:]).reshape(-1, 4)[:, 1:]
+        world = np.array(rig.ball_track[track:]).reshape(-1, 8)[:, 1:4]
         world[:, :2] -= np.asarray(HOME)
         trial.verdict = judge_kick(world, placement.pole_xy_m)
     rig.request("stop")

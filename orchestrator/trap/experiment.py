@@ -30,10 +30,11 @@ find it; the ball has arrived when it crosses this line."""
 START_AHEAD_M = (0.8, 1.5)
 START_SIDE_M = 0.4
 ARRIVAL_M_S = (0.3, 1.0)
+NEAR_FOOT_M = 0.15
+"""A trapped ball lies this close to a sole's centre (the referee's feet)."""
 UNREACHABLE_MARGIN_M = (0.1, 0.3)
 """How far beyond the traps' reach an unreachable roll passes."""
 SUCCESS_AFTER_S = 1.5
-NEAR_FOOT_M = 0.15
 STOPPED_M_S = 0.05
 PREDICTION_AT_S = 0.6
 """The time before arrival at which prediction errors are reported."""
@@ -111,13 +112,14 @@ def arrival(track: np.ndarray) -> tuple[float, float] | None:
 
 
 def trapped(track: np.ndarray, t_arrival_s: float) -> tuple[bool, str]:
-    """The referee's verdict SUCCESS_AFTER_S after arrival (HOME-frame track, feet at home)."""
+    """The referee's verdict SUCCESS_AFTER_S after arrival, on HOME-frame rows of time, the
+    ball's x, y and speed, and the left and right soles' centres."""
     later = np.nonzero(track[:, 0] >= t_arrival_s + SUCCESS_AFTER_S)[0]
     if not len(later):
         return False, "the world stopped before the verdict"
-    _, x, y, speed = track[int(later[0])]
-    near = min(math.hypot(x, y - side * FOOT_Y_M) for side in (1.0, -1.0))
-    ok = speed < STOPPED_M_S and near <= NEAR_FOOT_M
+    _, x, y, speed, *soles = track[int(later[0])]
+    near = min(math.hypot(x - soles[i], y - soles[i + 1]) for i in (0, 2))
+    ok = bool(speed < STOPPED_M_S and near <= NEAR_FOOT_M)
     return ok, f"{near:.2f} m from a foot at {speed:.2f} m/s"
 
 
@@ -184,8 +186,9 @@ def _trap(
     trial.ended = ended.reason
     trial.decisions = rig.decisions[decisions:]
     trial.fell = rig.falls > falls
-    rows = np.array(rig.ball_track[track:]).reshape(-1, 4)
-    rows[:, 1:3] -= np.asarray(HOME)
+    rows = np.array(rig.ball_track[track:]).reshape(-1, 8)
+    rows[:, [1, 4, 6]] -= HOME[0]
+    rows[:, [2, 5, 7]] -= HOME[1]
     crossing = arrival(rows)
     if crossing is not None:
         trial.arrival_s, trial.arrival_y_m = crossing

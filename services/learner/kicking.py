@@ -88,18 +88,20 @@ class KickLearner:
         self.request = None
         if decision.reason != "kicked":
             return [self._report(request, decision.reason, {}, finished=False)]
+        flows = self._static_flow()  # the sway is the same whatever the ball did
         values = decision.values
         ball = (values["ball_x_px"], values["ball_y_px"])
         pole = (values["pole_x_px"], values["pole_y_px"])
         reached = self.trace.crossing(pole[1])
         if reached is None:
-            return [self._report(request, "the ball never rolled towards the pole", {}, False)]
+            missed = self._report(request, "the ball never rolled towards the pole", {}, False)
+            return [*flows, missed]
         a = self.ranges.unit(decision.params)
         self.net.learn(KickSample(ball, (float(reached[0]), float(reached[1])), a), request.seed)
         error = float(abs(reached[0] - pole[0]))
         metrics = {"error_px": error, "reached_x_px": float(reached[0]), "pole_x_px": pole[0]}
         stored = Stored(KICK_MODEL, self.net.to_bytes(), "pt", dict(self.net.metrics))
-        return [*self._static_flow(), stored, self._report(request, "learned", metrics)]
+        return [*flows, stored, self._report(request, "learned", metrics)]
 
     def _static_flow(self) -> list[Output]:
         """This kick's frames join the static flow of its primitive; the new flows, stored."""

@@ -36,11 +36,12 @@ def static_flow_from_bytes(payload: bytes) -> dict[str, np.ndarray]:
 
 
 def per_frame_median(runs: list[np.ndarray]) -> np.ndarray:
-    """F×N×2 median over runs of one primitive, each Fi×N×2 (frames a run lacks are NaN)."""
+    """F×N×2 median over runs of one primitive, each Fi×N×2 (frames a run lacks are NaN). A
+    window no run matched stays NaN, so the vision leaves it out of the flow at a blob."""
     frames = max(run.shape[0] for run in runs)
     stacked = np.full((len(runs), frames, *runs[0].shape[1:]), np.nan)
     for i, run in enumerate(runs):
         stacked[i, : run.shape[0]] = run
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # a window never matched: 0
-        return np.nan_to_num(np.nanmedian(stacked, axis=0))
+        warnings.simplefilter("ignore", RuntimeWarning)  # a window never matched: NaN
+        return np.asarray(np.nanmedian(stacked, axis=0))
