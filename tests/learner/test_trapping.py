@@ -61,12 +61,19 @@ def _task(task: str, episode: int) -> TaskRequest:
     return TaskRequest(robot="hoap1", task=task, episode=episode)  # type: ignore[arg-type]
 
 
+def _start(learner: TrapLearner, task: str, episode: int) -> PrimitiveCommand:
+    """A look-and-watch task: the look it starts with."""
+    [look] = learner.on_task(_task(task, episode))
+    assert isinstance(look, PrimitiveCommand)
+    return look
+
+
 @pytest.fixture
 def calibrated() -> TrapLearner:
     """Shown: the left foot's ball at u 70 / 60 (reach 0 / 0.05 m), the right's at 90 / 100."""
     learner = TrapLearner(_humanoid())
     for episode, u in enumerate((70.0, 60.0, 90.0, 100.0)):
-        [look] = learner.on_task(_task("trap_calibrate", episode))
+        look = _start(learner, "trap_calibrate", episode)
         [report] = _finish(learner, look, [_cues(look.seq, 0.0, (u, 85.0), True)])
         assert isinstance(report, TaskReport) and report.reason == "shown"
     return learner
@@ -82,7 +89,7 @@ def test_the_shown_traps_give_the_arrival_row_and_each_foots_reach(calibrated) -
 def test_watched_rolls_train_a_predictor_stored_with_the_calibration(calibrated) -> None:  # type: ignore[no-untyped-def]
     rng = np.random.default_rng(0)
     for roll in range(12):
-        [look] = calibrated.on_task(_task("trap_watch", 10 + roll))
+        look = _start(calibrated, "trap_watch", 10 + roll)
         u0, du = rng.uniform(40, 120), rng.uniform(-10, 10)
         t = np.arange(0.0, 3.0, 0.1)
         frames = [_cues(look.seq, s, (u0 + du * s, 30.0 + 25.0 * s), s == t[-1]) for s in t]
@@ -98,7 +105,7 @@ def test_watched_rolls_train_a_predictor_stored_with_the_calibration(calibrated)
 def test_training_before_calibration_or_rolls_is_refused_not_crashed() -> None:
     learner = TrapLearner(_humanoid())
     [report] = learner.on_task(_task("trap_train", 0))
-    assert not report.finished and "no rolls" in report.reason
-    [look] = learner.on_task(_task("trap_watch", 1))
+    assert isinstance(report, TaskReport) and not report.finished and "no rolls" in report.reason
+    look = _start(learner, "trap_watch", 1)
     [report] = _finish(learner, look, [_cues(look.seq, 0.0, (80.0, 40.0), True)])
     assert not report.finished and "not calibrated" in report.reason

@@ -20,7 +20,7 @@ REACH = ReachCalibration(70.0, -200.0, 90.0, 200.0, 0.05, 8.0)
 def _predicting(u_px: float, time_left_s: float) -> TrapPredictor:
     """A predictor that always says the ball arrives at ``u_px`` in ``time_left_s``."""
     predictor = TrapPredictor((160.0, 120.0), 1.0, mlp(8, 2), reach=REACH)
-    predictor.predict = lambda _: Prediction(u_px, time_left_s)  # type: ignore[method-assign]
+    predictor.predict = lambda observation: Prediction(u_px, time_left_s)  # type: ignore[method-assign]
     return predictor
 
 
