@@ -12,6 +12,7 @@ object last::
 
     .venv/bin/python benchmarks/kick_physics.py --trials 4 --brief
     .venv/bin/python benchmarks/kick_physics.py --robots hoap1 --levels 3 --trials 10
+    .venv/bin/python benchmarks/kick_physics.py --trials 1 --brief --cop-figure kick_cop.png
 """
 
 from __future__ import annotations
@@ -112,6 +113,63 @@ def kick_once(
         past = np.nonzero(rows[:, 1] >= mark)[0]
         speed = round(float(rows[past[0], 2]), 3) if len(past) else None
         out[f"speed_at_{mark:.1f}_m_s"] = speed
+    return out
+
+
+def cop_trace(name: str, feedback: bool, side: str = "left") -> tuple[np.ndarray, bool]:
+    """The support foot's y_CoP − y0_CoP through one straight middle-speed kick (single support
+    only, NaN elsewhere), with the CoP feedback on or off; and whether the body fell."""
+    spec = spec_mod.load(name)
+    bench = Bench(spec, ball=True)
+    try:
+        firmware, body = bench.firmware, bench.body
+        if not feedback:
+            firmware.cop_gain_rad_per_m_s = 0.0  # type: ignore[attr-defined]
+        kick = next(p for p in firmware.primitives() if p.name == f"kick_{side}")
+        params = {p.name: 0.0 if p.name == "hip_yaw" else (p.min + p.max) / 2 for p in kick.params}
+        kicker, support = (0, 1) if side == "left" else (1, 0)
+        centre_y_m = float(np.mean([p[1] for p in body.spec.feet[support].sensors_xy_m]))
+        firmware.start(f"kick_{side}", params)
+        rows, fell, done = [], False, False
+        while not done:
+            done = firmware.tick(CONTROL_DT_S)
+            bench.step()
+            forces, cops = body.foot_sensors()
+            single = forces[kicker].sum() == 0.0 and forces[support].sum() > 0.0
+            rows.append(float(cops[support, 1]) - centre_y_m if single else math.nan)
+            fell = fell or firmware.fallen()
+        return np.array(rows), fell
+    finally:
+        bench.close()
+
+
+def cop_figure(robots: list[str], path: str) -> dict[str, Any]:
+    """Fig. 9c: the support foot's CoP through a kick with and without the feedback."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(robots), figsize=(4.5 * len(robots), 3.2), squeeze=False)
+    out: dict[str, Any] = {}
+    for ax, name in zip(axes[0], robots, strict=True):
+        for feedback, style in ((True, "-"), (False, "--")):
+            trace, fell = cop_trace(name, feedback)
+            t = np.arange(len(trace)) * CONTROL_DT_S
+            label = f"feedback {'on' if feedback else 'off'}{' (fell)' if fell else ''}"
+            ax.plot(t, 1000 * trace, style, label=label)
+            rms = float(np.sqrt(np.nanmean(np.square(trace))))
+            out[f"{name}_{'on' if feedback else 'off'}"] = {
+                "cop_y_rms_m": round(rms, 4),
+                "fell": fell,
+            }
+        ax.set_title(f"{name}: support-foot CoP during a kick", fontsize=9)
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("y_CoP − y0_CoP [mm]")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
     return out
 
 
@@ -223,8 +281,11 @@ def main() -> None:
     parser.add_argument("--trials", type=int, default=4, help="kicks per grid point")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--brief", action="store_true", help="leave out the per-kick rows")
+    parser.add_argument("--cop-figure", help="also draw the CoP with and without feedback here")
     args = parser.parse_args()
     result = run(args.robots, args.levels, args.trials, args.seed)
+    if args.cop_figure:
+        result["cop"] = cop_figure(args.robots, args.cop_figure)
     if args.brief:
         for robot in result["robots"].values():
             robot.pop("kicks_raw")

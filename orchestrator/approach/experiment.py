@@ -154,7 +154,7 @@ class Rig:
         self.poses: dict[str, BodyPose] = {}
         self.ball_track: list[tuple[float, ...]] = []
         """Ground truth in every referee state: sim time, the ball's x, y (world) and speed,
-        and the centres of the robot's left and right soles (x, y each)."""
+        and the centre and heading of the robot's left and right soles (x, y, yaw each)."""
         self.reports: list[TaskReport] = []
         self.models: list[ModelAnnouncement] = []
         self.decisions: list[SelectorDecision] = []
@@ -187,7 +187,7 @@ class Rig:
         if ball is not None:
             speed = math.hypot(*state.ball_velocity_m_s)
             feet = [self.poses.get(f"{self.robot}/{side}_foot") for side in ("left", "right")]
-            soles = [v for f in feet for v in ((f.x_m, f.y_m) if f else (math.nan, math.nan))]
+            soles = [v for f in feet for v in ((f.x_m, f.y_m, f.yaw_rad) if f else (math.nan,) * 3)]
             self.ball_track.append((state.stamp_s, ball.x_m, ball.y_m, speed, *soles))
 
     def _on_event(self, event: RefereeEvent) -> None:

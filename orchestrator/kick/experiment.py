@@ -188,7 +188,7 @@ def _kick(rig: Rig, module: str, placement: KickPlacement, index: int, learn: bo
     if learned is not None and "error_px" in learned.metrics:
         trial.error_px = learned.metrics["error_px"]
     if trial.decision.reason == "kicked":
-        world = np.array(rig.ball_track[track:]).reshape(-1, 8)[:, 1:4]
+        world = np.array(rig.ball_track[track:]).reshape(-1, 10)[:, 1:4]
         world[:, :2] -= np.asarray(HOME)
         trial.verdict = judge_kick(world, placement.pole_xy_m)
     rig.request("stop")

@@ -22,6 +22,7 @@ from schemas.learning import SelectorDecision
 from schemas.tasks import TaskReport
 from services.learner.trapping import CALIBRATION
 from services.models.trap_predictor import LEFT, ReachCalibration
+from sim import spec as spec_mod
 from sim.world import load_world
 
 ARRIVAL_X_M = KICK_SPOT_X_M
@@ -31,7 +32,7 @@ START_AHEAD_M = (0.8, 1.5)
 START_SIDE_M = 0.4
 ARRIVAL_M_S = (0.3, 1.0)
 NEAR_FOOT_M = 0.15
-"""A trapped ball lies this close to a sole's centre (the referee's feet)."""
+"""A trapped ball's centre lies this close to a sole (the referee's feet)."""
 UNREACHABLE_MARGIN_M = (0.1, 0.3)
 """How far beyond the traps' reach an unreachable roll passes."""
 SUCCESS_AFTER_S = 1.5
@@ -111,16 +112,33 @@ def arrival(track: np.ndarray) -> tuple[float, float] | None:
     return float(t), float(track[i - 1, 2] + share * (track[i, 2] - track[i - 1, 2]))
 
 
-def trapped(track: np.ndarray, t_arrival_s: float) -> tuple[bool, str]:
+def trapped(track: np.ndarray, t_arrival_s: float, sole_m: tuple[float, float]) -> tuple[bool, str]:
     """The referee's verdict SUCCESS_AFTER_S after arrival, on HOME-frame rows of time, the
-    ball's x, y and speed, and the left and right soles' centres."""
+    ball's x, y and speed, and the left and right soles' centres and headings (x, y, yaw);
+    ``sole_m`` is a sole's length and width: the ball's distance is to the nearest sole."""
     later = np.nonzero(track[:, 0] >= t_arrival_s + SUCCESS_AFTER_S)[0]
     if not len(later):
         return False, "the world stopped before the verdict"
     _, x, y, speed, *soles = track[int(later[0])]
-    near = min(math.hypot(x - soles[i], y - soles[i + 1]) for i in (0, 2))
+    near = min(_to_sole((x, y), soles[i : i + 3], sole_m) for i in (0, 3))
     ok = bool(speed < STOPPED_M_S and near <= NEAR_FOOT_M)
     return ok, f"{near:.2f} m from a foot at {speed:.2f} m/s"
+
+
+def _to_sole(ball: Point, sole: list[float], size_m: tuple[float, float]) -> float:
+    """Distance from a point to a sole's rectangle (centre x, y and yaw; length, width)."""
+    x, y, yaw = sole
+    dx, dy = ball[0] - x, ball[1] - y
+    along = abs(math.cos(yaw) * dx + math.sin(yaw) * dy) - size_m[0] / 2.0
+    across = abs(-math.sin(yaw) * dx + math.cos(yaw) * dy) - size_m[1] / 2.0
+    return math.hypot(max(along, 0.0), max(across, 0.0))
+
+
+def sole_size_m(robot_spec: str) -> tuple[float, float]:
+    """Length and width of a robot's sole: the rectangle of its force sensors."""
+    foot = spec_mod.load(robot_spec).feet[0]
+    xs, ys = zip(*foot.sensors_xy_m, strict=True)
+    return max(xs) - min(xs), max(ys) - min(ys)
 
 
 def lateral_m(reach: ReachCalibration, u_px: float) -> float:
@@ -186,13 +204,13 @@ def _trap(
     trial.ended = ended.reason
     trial.decisions = rig.decisions[decisions:]
     trial.fell = rig.falls > falls
-    rows = np.array(rig.ball_track[track:]).reshape(-1, 8)
-    rows[:, [1, 4, 6]] -= HOME[0]
-    rows[:, [2, 5, 7]] -= HOME[1]
+    rows = np.array(rig.ball_track[track:]).reshape(-1, 10)
+    rows[:, [1, 4, 7]] -= HOME[0]
+    rows[:, [2, 5, 8]] -= HOME[1]
     crossing = arrival(rows)
     if crossing is not None:
         trial.arrival_s, trial.arrival_y_m = crossing
-        ok, trial.verdict = trapped(rows, crossing[0])
+        ok, trial.verdict = trapped(rows, crossing[0], sole_size_m(rig.robot))
         trial.success = ok and not trial.fell
         if reach is not None:
             _score(trial, reach)

@@ -73,15 +73,15 @@ def test_arrival_and_the_trap_verdict_read_the_track() -> None:
     t = np.arange(0.0, 4.0, 0.05)
     x = np.maximum(1.0 - 0.5 * t, 0.08)  # reaches the line at 1.74 s, rests against the toes
     speed = np.where(x > 0.08, 0.5, 0.0)
-    soles = np.tile([0.01, 0.04, 0.01, -0.04], (len(t), 1))
+    soles = np.tile([0.01, 0.04, 0.0, 0.01, -0.04, 0.0], (len(t), 1))
     track = np.column_stack([t, x, np.full_like(t, 0.04), speed, soles])
     when, aside = arrival(track)  # type: ignore[misc]
     assert when == pytest.approx((1.0 - ARRIVAL_X_M) / 0.5, abs=1e-6) and aside == 0.04
-    ok, _ = trapped(track, when)
-    assert ok
+    ok, verdict = trapped(track, when, (0.1, 0.06))
+    assert ok and verdict.startswith("0.02 m"), "0.08 ahead of a sole centre, 0.05 of its toe"
     rolled_on = track.copy()
     rolled_on[:, 3] = 0.5
-    assert not trapped(rolled_on, when)[0]
+    assert not trapped(rolled_on, when, (0.1, 0.06))[0]
 
 
 def test_the_reach_calibration_turns_an_image_u_into_a_place_beside_the_body() -> None:

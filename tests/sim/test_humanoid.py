@@ -166,6 +166,12 @@ def test_parameters_out_of_range_or_nan_are_refused(spec: spec_mod.RobotSpec) ->
         kick = by_name["kick_right"]
         assert kick.refuse({"hip_yaw": 0.2, "swing": kick.params[1].min}) is None
         assert "needs parameter swing" in (kick.refuse({"hip_yaw": 0.2}) or "")
+        swing = kick.params[1].min
+        assert "outside" in (kick.refuse({"hip_yaw": 0.5, "swing": swing}) or ""), "across: 0.4"
+        assert kick.refuse({"hip_yaw": -0.5, "swing": swing}) is None, "away: 0.6"
+        trap = by_name["trap_left"]
+        assert "outside" in (trap.refuse({"reach": trap.params[0].max + 0.01}) or "")
+        assert "no parameter" in (trap.refuse({"reach": 0.0, "speed": 1.0}) or "")
     finally:
         bench.close()
 
