@@ -47,30 +47,35 @@ def linear_samples(
     return Samples(names, a, r, dr, np.ones(len(names), dtype=bool))
 
 
+def frame(
+    seq: int, blobs: list[Blob], stamp_s: float = 0.0, last: bool = True, windows: int = 24
+) -> VisionCues:
+    """A frame of command ``seq`` with these blobs and still flow at ``windows`` windows."""
+    zero = np.zeros((windows, 2))
+    return VisionCues(
+        stamp_s=stamp_s,
+        robot="hoap1",
+        frame_index=seq,
+        command_seq=seq,
+        last_of_command=last,
+        blobs=blobs,
+        flow_centers_px=zero,
+        flow_px=zero,
+        compensated_flow_px=zero,
+        latency_s=0.0,
+    )
+
+
+def blob(label: str, centre_px: tuple[float, float], **motion: object) -> Blob:
+    """A small blob of ``label`` at ``centre_px`` (``motion``: its flow fields)."""
+    x, y = centre_px
+    box = (int(x) - 2, int(y) - 2, 4, 4)
+    return Blob(label=label, center_px=centre_px, area_px=20.0, bbox_px=box, **motion)  # type: ignore[arg-type]
+
+
 def cues(
     ball_px: tuple[float, float] | None, knee_px: tuple[float, float] | None, seq: int = 1
 ) -> VisionCues:
     """The last frame of command ``seq`` with a ball and a knee blob where given."""
-    blobs = []
-    for label, where in (("ball", ball_px), ("knee", knee_px)):
-        if where is not None:
-            x, y = where
-            blobs.append(
-                Blob(
-                    label=label,
-                    center_px=where,
-                    area_px=20.0,
-                    bbox_px=(int(x) - 2, int(y) - 2, 4, 4),
-                )
-            )
-    return VisionCues(
-        robot="hoap1",
-        frame_index=seq,
-        command_seq=seq,
-        last_of_command=True,
-        blobs=blobs,
-        flow_centers_px=np.zeros((24, 2)),
-        flow_px=np.zeros((24, 2)),
-        compensated_flow_px=np.zeros((24, 2)),
-        latency_s=0.0,
-    )
+    blobs = [blob(name, at) for name, at in (("ball", ball_px), ("knee", knee_px)) if at]
+    return frame(seq, blobs)

@@ -8,13 +8,13 @@ import pytest
 import torch
 
 from schemas.commands import ParamSpec, PrimitiveCommand, PrimitiveSpec, PrimitiveStatus
-from schemas.cues import Blob, VisionCues
+from schemas.cues import VisionCues
 from schemas.tasks import TaskReport, TaskRequest
 from services.learner.trapping import TrapLearner
 from services.models.names import TRAP_MODEL
 from services.models.trap_predictor import TrapPredictor
 from services.runtime.outputs import Stored
-from tests.learner.approach_fakes import description
+from tests.learner.approach_fakes import blob, description, frame
 
 torch.set_num_threads(1)
 REACH = ParamSpec(name="reach", min=0.0, max=0.05, unit="m", meaning="out")
@@ -29,28 +29,13 @@ def _humanoid():  # type: ignore[no-untyped-def]
 
 
 def _cues(seq: int, t_s: float, ball: tuple[float, float] | None, last: bool) -> VisionCues:
-    blobs = []
-    if ball is not None:
-        blobs.append(Blob(label="ball", center_px=ball, area_px=50.0, bbox_px=(0, 0, 8, 8)))
-    zero = np.zeros((24, 2))
-    return VisionCues(
-        stamp_s=t_s,
-        robot="hoap1",
-        frame_index=0,
-        command_seq=seq,
-        last_of_command=last,
-        blobs=blobs,
-        flow_centers_px=zero,
-        flow_px=zero,
-        compensated_flow_px=zero,
-        latency_s=0.0,
-    )
+    return frame(seq, [blob("ball", ball)] if ball else [], stamp_s=t_s, last=last)
 
 
 def _finish(learner: TrapLearner, look: PrimitiveCommand, frames: list[VisionCues]) -> list:  # type: ignore[type-arg]
     """The look's frames, then its ``done``: what the learner answers."""
-    for frame in frames:
-        learner.on_cues(frame)
+    for cues in frames:
+        learner.on_cues(cues)
     status = PrimitiveStatus(
         robot="hoap1", command_seq=look.seq, primitive=look.primitive, state="done"
     )

@@ -20,7 +20,7 @@ from services.models.static_flow import static_flow_from_bytes
 from services.runtime.outputs import Stored
 from services.selector.kick import KickSelector
 from services.selector.module import Out
-from tests.learner.approach_fakes import description
+from tests.learner.approach_fakes import blob, description, frame
 
 YAW = ParamSpec(name="hip_yaw", min=-0.35, max=0.35, unit="rad", meaning="+ to the left")
 SWING = ParamSpec(name="swing", min=0.0, max=1.0, unit="1", meaning="speed")
@@ -42,27 +42,8 @@ def _frame(
     """A frame of command ``seq`` with the ball (and its own motion) and the pole at (40, 40–60)."""
     blobs = [Blob(label="pole", center_px=(40.0, 50.0), area_px=40.0, bbox_px=(38, 40, 4, 20))]
     if ball is not None:
-        blobs.append(
-            Blob(
-                label="ball",
-                center_px=ball,
-                area_px=30.0,
-                bbox_px=(0, 0, 1, 1),
-                compensated_flow_px=own,
-            )
-        )
-    zero = np.zeros((24, 2))
-    return VisionCues(
-        robot="hoap1",
-        frame_index=seq,
-        command_seq=seq,
-        last_of_command=True,
-        blobs=blobs,
-        flow_centers_px=zero,
-        flow_px=zero,
-        compensated_flow_px=zero,
-        latency_s=0.0,
-    )
+        blobs.append(blob("ball", ball, compensated_flow_px=own))
+    return frame(seq, blobs)
 
 
 def _done(selector: KickSelector, command: PrimitiveCommand, frame: VisionCues) -> list[Out]:

@@ -3,15 +3,14 @@ ball out of reach; the fixed-line baseline; bad requests refused."""
 
 from __future__ import annotations
 
-import numpy as np
-
 from schemas.commands import PrimitiveCommand, PrimitiveStatus
-from schemas.cues import Blob, VisionCues
+from schemas.cues import VisionCues
 from schemas.learning import ModuleRequest, SelectorDecision
 from services.models.nets import mlp
 from services.models.trap_predictor import Prediction, ReachCalibration, TrapPredictor
 from services.selector.module import Out
 from services.selector.trap import TrapSelector
+from tests.learner.approach_fakes import blob, frame
 from tests.learner.test_trapping import _humanoid
 
 REACH = ReachCalibration(70.0, -200.0, 90.0, 200.0, 0.05, 8.0)
@@ -25,22 +24,7 @@ def _predicting(u_px: float, time_left_s: float) -> TrapPredictor:
 
 
 def _cues(seq: int, ball: tuple[float, float] | None) -> VisionCues:
-    blobs = []
-    if ball is not None:
-        blob = Blob(label="ball", center_px=ball, area_px=50.0, bbox_px=(0, 0, 8, 8))
-        blobs.append(blob.model_copy(update={"flow_px": (0.0, 2.0)}))
-    zero = np.zeros((24, 2))
-    return VisionCues(
-        robot="hoap1",
-        frame_index=seq,
-        command_seq=seq,
-        last_of_command=True,
-        blobs=blobs,
-        flow_centers_px=zero,
-        flow_px=zero,
-        compensated_flow_px=zero,
-        latency_s=0.0,
-    )
+    return frame(seq, [blob("ball", ball, flow_px=(0.0, 2.0))] if ball else [])
 
 
 def _done(selector: TrapSelector, command: Out, ball: tuple[float, float] | None) -> list[Out]:
