@@ -139,3 +139,100 @@ processes:
     depends_on:
       sim-approach:
         condition: process_healthy
+  # --- the face-to-face pass (the pass paper §2): both humanoids on world "rally", one brain each ------
+  sim-pass:
+    description: pybullet sim of the pass layout (hoap1 and hoap2 face to face, the ball between)
+    command: python -m sim --world rally --layout pass --seed "${VM_SIM_SEED:-0}"
+    availability:
+      restart: on_failure
+      backoff_seconds: 1
+      max_restarts: 20
+    depends_on:
+      router:
+        condition: process_healthy
+    readiness_probe:
+      exec:
+        command: python -m orchestrator.probe alive sim all --world rally
+      period_seconds: 1
+      timeout_seconds: 5
+      failure_threshold: 120
+  vision-hoap1:
+    description: colour blobs and flow of hoap1 in the pass
+    command: python -m services.vision --world rally --robot hoap1 --store-dir "${VM_PASS_STORE_DIR:-runs/pass/models}"
+    availability:
+      restart: on_failure
+      backoff_seconds: 1
+      max_restarts: 20
+    depends_on:
+      sim-pass:
+        condition: process_healthy
+  learner-hoap1:
+    description: announces its stored maps, kick net, trap predictor and flows of hoap1 in the pass
+    command: python -m services.learner --world rally --robot hoap1 --store-dir "${VM_PASS_STORE_DIR:-runs/pass/models}"
+    availability:
+      restart: on_failure
+      backoff_seconds: 1
+      max_restarts: 20
+    depends_on:
+      sim-pass:
+        condition: process_healthy
+  selector-hoap1:
+    description: approach, kick and trap modules of hoap1 in the pass
+    command: python -m services.selector --world rally --robot hoap1 --store-dir "${VM_PASS_STORE_DIR:-runs/pass/models}"
+    availability:
+      restart: on_failure
+      backoff_seconds: 1
+      max_restarts: 20
+    depends_on:
+      sim-pass:
+        condition: process_healthy
+  behavior-hoap1:
+    description: the module state machine of hoap1 in the pass
+    command: python -m services.behavior --world rally --robot hoap1
+    availability:
+      restart: on_failure
+      backoff_seconds: 1
+      max_restarts: 20
+    depends_on:
+      sim-pass:
+        condition: process_healthy
+  vision-hoap2:
+    description: colour blobs and flow of hoap2 in the pass
+    command: python -m services.vision --world rally --robot hoap2 --store-dir "${VM_PASS_STORE_DIR:-runs/pass/models}"
+    availability:
+      restart: on_failure
+      backoff_seconds: 1
+      max_restarts: 20
+    depends_on:
+      sim-pass:
+        condition: process_healthy
+  learner-hoap2:
+    description: announces its stored maps, kick net, trap predictor and flows of hoap2 in the pass
+    command: python -m services.learner --world rally --robot hoap2 --store-dir "${VM_PASS_STORE_DIR:-runs/pass/models}"
+    availability:
+      restart: on_failure
+      backoff_seconds: 1
+      max_restarts: 20
+    depends_on:
+      sim-pass:
+        condition: process_healthy
+  selector-hoap2:
+    description: approach, kick and trap modules of hoap2 in the pass
+    command: python -m services.selector --world rally --robot hoap2 --store-dir "${VM_PASS_STORE_DIR:-runs/pass/models}"
+    availability:
+      restart: on_failure
+      backoff_seconds: 1
+      max_restarts: 20
+    depends_on:
+      sim-pass:
+        condition: process_healthy
+  behavior-hoap2:
+    description: the module state machine of hoap2 in the pass
+    command: python -m services.behavior --world rally --robot hoap2
+    availability:
+      restart: on_failure
+      backoff_seconds: 1
+      max_restarts: 20
+    depends_on:
+      sim-pass:
+        condition: process_healthy

@@ -27,6 +27,7 @@ Task = Literal[
     "trap_calibrate",
     "trap_watch",
     "trap_train",
+    "pass",
 ]
 
 

@@ -21,13 +21,13 @@ from schemas.commands import (
 )
 from schemas.cues import VisionCues
 from schemas.health import ServiceHealth
-from schemas.learning import ModelAnnouncement, ModuleRequest, SelectorDecision
+from schemas.learning import BehaviorState, ModelAnnouncement, ModuleRequest, SelectorDecision
 from schemas.referee import RefereeEvent, RefereeState
 from schemas.sensors import CameraImage, Proprioception
 from schemas.tasks import TaskReport, TaskRequest
 
 #: Services that form a robot's brain; contract 1 limits what they may read.
-BRAIN_SERVICES = frozenset({"vision", "learner", "selector", "qlearner"})
+BRAIN_SERVICES = frozenset({"vision", "learner", "selector", "qlearner", "behavior"})
 
 
 @dataclass(frozen=True)
@@ -68,7 +68,7 @@ TOPICS: tuple[Topic, ...] = (
         keys.description,
         RobotDescription,
         {"sim"},
-        {"vision", "learner", "selector", "qlearner", "orchestrator"},
+        {"vision", "learner", "selector", "qlearner", "behavior", "orchestrator"},
         queryable=True,
     ),
     _t(
@@ -76,7 +76,7 @@ TOPICS: tuple[Topic, ...] = (
         keys.cues,
         VisionCues,
         {"vision"},
-        {"learner", "selector", "qlearner", "orchestrator"},
+        {"learner", "selector", "qlearner", "behavior", "orchestrator"},
     ),
     _t(
         "models",
@@ -85,9 +85,22 @@ TOPICS: tuple[Topic, ...] = (
         {"learner", "qlearner"},
         {"vision", "selector", "qlearner", "orchestrator"},
     ),
-    _t("module_request", keys.module_request, ModuleRequest, {"orchestrator"}, {"selector"}),
-    _t("decision", keys.decision, SelectorDecision, {"selector"}, {"learner", "orchestrator"}),
-    _t("task", keys.task, TaskRequest, {"orchestrator"}, {"learner", "qlearner"}),
+    _t(
+        "module_request",
+        keys.module_request,
+        ModuleRequest,
+        {"orchestrator", "behavior"},
+        {"selector", "orchestrator"},
+    ),
+    _t(
+        "decision",
+        keys.decision,
+        SelectorDecision,
+        {"selector"},
+        {"learner", "behavior", "orchestrator"},
+    ),
+    _t("behavior_state", keys.behavior_state, BehaviorState, {"behavior"}, {"orchestrator"}),
+    _t("task", keys.task, TaskRequest, {"orchestrator"}, {"learner", "qlearner", "behavior"}),
     _t("task_report", keys.task_report, TaskReport, {"learner", "qlearner"}, {"orchestrator"}),
     _t("clock", keys.clock, SimClock, {"sim"}, {"orchestrator"}),
     _t("fixture", keys.fixture, SimFixture, {"orchestrator"}, {"sim"}),

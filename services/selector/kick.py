@@ -2,7 +2,8 @@
 
 Pure core, no I/O. On the cues of a short look, the foot on the ball's side of the image's
 middle kicks, with the kick net's parameters for the ball's and the pole's image positions
-(``kick``; ``kick_learn`` adds the net's exploration noise, seeded by the trial). Then the
+(``kick``; ``kick_learn`` adds the net's exploration noise, seeded by the trial;
+``kick_partner`` aims at the partner's knees instead of the pole, as in the pass). Then the
 robot stands and watches while the ball rolls, so the learner sees the whole trace. Two
 baselines share the look and the watch: ``kick_zero`` (the swing straight ahead, the middle of
 every other parameter) and ``kick_geometric`` (the swing along the image direction from the
@@ -21,11 +22,13 @@ from schemas.cues import VisionCues
 from schemas.learning import ModuleRequest, SelectorDecision
 from services.models.approach_maps import scaled
 from services.models.kick_net import KickNet, KickRanges
-from services.perception.cues import ball_px
+from services.perception.cues import ball_px, receiver_px
 from services.runtime.action_driver import ActionDriver
 from services.selector.module import LOOK_PRIMITIVE, ModuleRunner, Out
 
-KICK_MODULES = ("kick", "kick_learn", "kick_zero", "kick_geometric")
+KICK_MODULES = ("kick", "kick_learn", "kick_zero", "kick_geometric", "kick_partner")
+PARTNER_LABELS = ("knee",)
+"""What the partner is to ``kick_partner``: its knees (the robot's own left out)."""
 DIRECTION_PARAM = "hip_yaw"
 """The kick's parameter that sets the swing direction (the geometric baseline aims it)."""
 
@@ -73,6 +76,8 @@ class KickSelector(ModuleRunner):
         self.phase = ""
         self.rng = np.random.default_rng(self.config.seed)
         self.kick: SelectorDecision | None = None
+        self.own_px = np.zeros((0, 2))
+        """Where the robot sees its own knees (its approach maps'), not the partner's."""
 
     def set_net(self, net: KickNet) -> None:
         self.net = net
@@ -99,12 +104,19 @@ class KickSelector(ModuleRunner):
         self.module = None
         return [kick.model_copy(update={"reason": "kicked"})]
 
+    def _target(self, cues: VisionCues) -> np.ndarray | None:
+        """What the kick aims at: the partner's knees for ``kick_partner``, else the pole."""
+        if self.module == "kick_partner":
+            return receiver_px(cues, PARTNER_LABELS, self.height_px, self.own_px)
+        return pole_base_px(cues)
+
     def _kick(self, cues: VisionCues) -> list[Out]:
-        ball, pole = ball_px(cues), pole_base_px(cues)
+        ball, pole = ball_px(cues), self._target(cues)
         if ball is None:
             return [self._stop("search: ball not seen")]
         if pole is None:
-            return [self._stop("search: pole not seen")]
+            target = "partner" if self.module == "kick_partner" else "pole"
+            return [self._stop(f"search: {target} not seen")]
         foot = "left" if ball[0] < self.width_px / 2.0 else "right"
         spec = self.specs.get(f"kick_{foot}")
         if spec is None:
@@ -126,7 +138,7 @@ class KickSelector(ModuleRunner):
     def _params(self, spec: PrimitiveSpec, ball: np.ndarray, pole: np.ndarray) -> dict[str, float]:
         """The kick's parameters for the running module."""
         names = [p.name for p in spec.params]
-        if self.module in ("kick", "kick_learn"):
+        if self.module in ("kick", "kick_learn", "kick_partner"):
             size = (self.width_px, self.height_px)
             net = self.net if self.net is not None else KickNet(size, self.ranges.names)
             a = net.params_for(ball, pole)

@@ -92,6 +92,7 @@ class SelectorService:
         model = self.store.read(announcement, MODELS[name])
         if isinstance(model, ApproachMaps):
             self.core.set_maps(model)
+            self.kick.own_px = model.own_px
         elif isinstance(model, KickNet):
             self.kick.set_net(model)
         else:

@@ -48,13 +48,19 @@ def linear_samples(
 
 
 def frame(
-    seq: int, blobs: list[Blob], stamp_s: float = 0.0, last: bool = True, windows: int = 24
+    seq: int,
+    blobs: list[Blob],
+    stamp_s: float = 0.0,
+    last: bool = True,
+    windows: int = 24,
+    robot: str = "hoap1",
 ) -> VisionCues:
-    """A frame of command ``seq`` with these blobs and still flow at ``windows`` windows."""
+    """A frame of ``robot``'s command ``seq`` with these blobs and still flow at ``windows``
+    windows."""
     zero = np.zeros((windows, 2))
     return VisionCues(
         stamp_s=stamp_s,
-        robot="hoap1",
+        robot=robot,
         frame_index=seq,
         command_seq=seq,
         last_of_command=last,
