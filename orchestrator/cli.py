@@ -15,6 +15,7 @@ from rich.table import Table
 from orchestrator.approach import commands as approach_commands
 from orchestrator.kick import commands as kick_commands
 from orchestrator.paths import DEFAULT_COMPOSE
+from orchestrator.rally import commands as rally_commands
 from orchestrator.sketch import commands as sketch_commands
 from orchestrator.trap import commands as trap_commands
 
@@ -31,6 +32,7 @@ app.add_typer(sketch_commands.run_app, name="run")
 approach_commands.register(sketch_commands.eval_app)
 kick_commands.register(sketch_commands.eval_app)
 trap_commands.register(sketch_commands.eval_app)
+rally_commands.register(sketch_commands.run_app)
 app.add_typer(sketch_commands.eval_app, name="eval")
 console = Console()
 

@@ -48,9 +48,10 @@ def zenoh_graph(
     processes: dict[str, str],
     env: dict[str, str],
 ) -> Iterator[Node]:
-    """The compose file's ``processes`` (service → process) with ``env`` on a private router;
-    yields the experimenter's node once each service is alive for ``robot`` (the sim for all
-    robots). The services' output goes to ``run_dir/services.log``."""
+    """The compose file's ``processes`` (service, or ``service/robot`` for another robot's,
+    → process) with ``env`` on a private router; yields the experimenter's node once each
+    service is alive for ``robot`` (the sim for all robots). The services' output goes to
+    ``run_dir/services.log``."""
     run_dir.mkdir(parents=True, exist_ok=True)
     os.environ.update(VM_ZENOH_ENDPOINT=f"tcp/127.0.0.1:{free_port()}", **env)
     log = (run_dir / "services.log").open("w")
@@ -87,13 +88,15 @@ def attached(
     running: Callable[[], bool] = lambda: True,
 ) -> Iterator[Node]:
     """The experimenter's node on a running graph (``config``, else ``$VM_ZENOH_CONFIG``, else
-    the loopback router), once each of ``services`` is alive for ``robot`` (the sim for all)."""
+    the loopback router), once each of ``services`` is alive for ``robot`` (the sim for all;
+    ``service/other`` for another robot's)."""
     bus = client_bus(config)
     node = Node(bus, "orchestrator", robot, world)
     try:
         end = time.monotonic() + ready_s
-        for service in services:
-            served = "all" if service == "sim" else robot
+        for name in services:
+            service, _, other = name.partition("/")
+            served = "all" if service == "sim" else other or robot
             while not node.bus.alive(keys.alive(world, service, served), timeout_s=1.0):
                 if time.monotonic() > end or not running():
                     raise TimeoutError(f"{service} for {served} in world {world} is not up")

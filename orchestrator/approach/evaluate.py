@@ -101,11 +101,17 @@ def trajectory_figure(
 
 @contextlib.contextmanager
 def rig_on_graph(
-    robot: str, seed: int, run_dir: Path, local: bool, layout: str = "approach"
+    robot: str,
+    seed: int,
+    run_dir: Path,
+    local: bool,
+    layout: str = "approach",
+    store_dir: Path | None = None,
 ) -> Iterator[tuple[Rig, RobotDescription]]:
     """The experimenter's rig on the zenoh graph (or the in-process one) of one humanoid on
-    ``layout``, and the humanoid's description."""
-    store_dir = run_dir / "models"
+    ``layout``, and the humanoid's description; the models go to ``store_dir`` (default
+    ``run_dir/models``)."""
+    store_dir = store_dir or run_dir / "models"
     if local:
         with in_process(robot, seed, store_dir, layout) as graph:
             description = graph.core.description(robot)

@@ -120,12 +120,12 @@ def trapped(track: np.ndarray, t_arrival_s: float, sole_m: tuple[float, float]) 
     if not len(later):
         return False, "the world stopped before the verdict"
     _, x, y, speed, *soles = track[int(later[0])]
-    near = min(_to_sole((x, y), soles[i : i + 3], sole_m) for i in (0, 3))
+    near = min(to_sole_m((x, y), soles[i : i + 3], sole_m) for i in (0, 3))
     ok = bool(speed < STOPPED_M_S and near <= NEAR_FOOT_M)
     return ok, f"{near:.2f} m from a foot at {speed:.2f} m/s"
 
 
-def _to_sole(ball: Point, sole: list[float], size_m: tuple[float, float]) -> float:
+def to_sole_m(ball: Point, sole: list[float], size_m: tuple[float, float]) -> float:
     """Distance from a point to a sole's rectangle (centre x, y and yaw; length, width)."""
     x, y, yaw = sole
     dx, dy = ball[0] - x, ball[1] - y

@@ -50,6 +50,10 @@ def attach(node: Node, settings: VisionSettings, description: RobotDescription) 
                 core.set_static_flow(primitive, flow)
 
     node.subscribe(keys.models(node.world, node.robot), ModelAnnouncement, on_model)
+    for name in STATIC_FLOW_MODELS:  # what the store has already, announced or not
+        stored = store.latest_announcement(node.robot, name, static_flow_from_bytes)
+        if stored is not None:
+            on_model(stored)
     return core
 
 

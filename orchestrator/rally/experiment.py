@@ -1,0 +1,114 @@
+"""The face-to-face pass (pass paper §2, Fig. 15): two humanoids, each with its own brain (vision,
+learner, selector, behavior), in one sim; the experimenter only says "play" and referees.
+
+The graph is the compose file's pass processes on world ``rally`` over a private zenoh router.
+Each brain loads its robot's stored models; the experimenter sends each behavior a ``pass``
+task and then only watches: the referee (:mod:`orchestrator.rally.referee`) counts passes and
+round trips from ground truth, and each robot's behavior states give the modules' timeline.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from orchestrator.paths import DEFAULT_COMPOSE
+from orchestrator.rally.referee import Rally
+from orchestrator.trap.experiment import sole_size_m
+from orchestrator.zenoh_graph import zenoh_graph
+from schemas import keys
+from schemas.learning import BehaviorState, SelectorDecision
+from schemas.referee import RefereeEvent, RefereeState
+from schemas.tasks import TaskRequest
+from services.runtime import Node
+from sim.world import load_world
+
+WORLD = "rally"
+ROBOTS = ("hoap1", "hoap2")
+BRAINS = ("vision", "learner", "selector", "behavior")
+PROCESSES = {"sim": "sim-pass"} | {f"{s}/{r}": f"{s}-{r}" for r in ROBOTS for s in BRAINS}
+"""Liveliness name → compose process of the pass graph."""
+
+
+@dataclass
+class Play:
+    """What the experimenter saw of one rally."""
+
+    rally: Rally
+    timeline: list[BehaviorState] = field(default_factory=list)
+    sim_s: float = 0.0
+    wall_s: float = 0.0
+
+
+def variables(seed: int, store_dir: Path) -> dict[str, str]:
+    """The compose variables of a rally: the sim's seed and the two robots' model store."""
+    return {"VM_SIM_SEED": str(seed), "VM_PASS_STORE_DIR": str(store_dir)}
+
+
+def play(
+    node: Node,
+    round_trips: int,
+    max_sim_s: float,
+    tick: Callable[[Play], object] = lambda _: None,
+) -> Play:
+    """Start both behaviors and referee until the rally ends, ``round_trips`` are made, or
+    ``max_sim_s`` of sim time pass; ``tick`` sees the play after every spin (progress)."""
+    layout = load_world("pass")
+    sole = {r: sole_size_m(r) for r in ROBOTS}
+    result = Play(Rally(ROBOTS, layout.field.size_m, sole))
+    rally = result.rally
+
+    def on_state(state: RefereeState) -> None:
+        result.sim_s = state.stamp_s
+        poses = {b.name: b for b in state.bodies}
+        speed = float(sum(v * v for v in state.ball_velocity_m_s) ** 0.5)
+        rally.on_state(state.stamp_s, poses, speed)
+
+    def on_event(event: RefereeEvent) -> None:
+        if event.kind == "fall":
+            rally.on_fall(event.robot)
+        elif event.kind == "ball_touch":
+            rally.on_touch(event.stamp_s)
+
+    def on_decision(decision: SelectorDecision) -> None:
+        if decision.reason == "kick" and decision.chosen.startswith("kick_"):
+            rally.on_kick(decision.robot, decision.stamp_s)
+
+    node.subscribe(keys.referee_state(WORLD), RefereeState, on_state)
+    node.subscribe(keys.referee_event(WORLD), RefereeEvent, on_event)
+    tasks = {}
+    for robot in ROBOTS:
+        node.subscribe(keys.decision(WORLD, robot), SelectorDecision, on_decision)
+        node.subscribe(keys.behavior_state(WORLD, robot), BehaviorState, result.timeline.append)
+        tasks[robot] = node.publisher(keys.task(WORLD, robot), TaskRequest)
+    started = time.monotonic()
+    for robot, publisher in tasks.items():
+        publisher.put(TaskRequest(robot=robot, task="pass", episode=0))
+    while not rally.ended_by and rally.round_trips < round_trips and result.sim_s < max_sim_s:
+        node.spin_once(0.05)
+        result.wall_s = time.monotonic() - started
+        tick(result)
+    if not rally.ended_by:
+        rally.ended_by = (
+            f"{round_trips} round trips" if rally.round_trips >= round_trips else "sim time up"
+        )
+    for robot, publisher in tasks.items():
+        publisher.put(TaskRequest(robot=robot, task="idle", episode=1))
+    node.spin_once(0.5)
+    return result
+
+
+def rally_on_graph(
+    seed: int,
+    store_dir: Path,
+    run_dir: Path,
+    round_trips: int,
+    max_sim_s: float,
+    tick: Callable[[Play], object] = lambda _: None,
+) -> Play:
+    """The pass graph with ``store_dir``'s models, and one rally on it."""
+    env = variables(seed, store_dir)
+    with zenoh_graph(DEFAULT_COMPOSE, run_dir, WORLD, ROBOTS[0], PROCESSES, env) as node:
+        return play(node, round_trips, max_sim_s, tick)
