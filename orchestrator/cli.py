@@ -181,13 +181,18 @@ def _rate_table(rows: list[KeyRate]) -> Table:
 @app.command()
 def demo(
     seed: Annotated[int, typer.Option(help="One seed gives one run.")] = 0,
-    episodes: Annotated[int, typer.Option(help="Evaluation episodes per behaviour.")] = 10,
+    max_sim_s: Annotated[
+        float, typer.Option(min=1.0, help="Sim seconds of rally (the demo's time budget).")
+    ] = 300.0,
 ) -> None:
-    """The main job there is so far: the motion sketch end to end, with its report.
+    """The main job: the face-to-face pass. Both humanoids learn everything from scratch at
+    once, then rally; the report and its figures are written (`visuomotor run pass`)."""
+    from orchestrator.rally.run import run_pass
 
-    The face-to-face pass takes this place once it exists.
-    """
-    sketch_commands.run_sketch(seed=seed, episodes=episodes)
+    budget = {"babble": 500, "kicks": 30, "rolls": 40}
+    path, result = run_pass(seed, None, 20, max_sim_s, budget)
+    typer.echo(f"report: {path}")
+    typer.echo(json.dumps(result["rally"]))
 
 
 @app.command()
