@@ -38,6 +38,8 @@ class Play:
 
     rally: Rally
     timeline: list[BehaviorState] = field(default_factory=list)
+    decisions: list[SelectorDecision] = field(default_factory=list)
+    """Every decision both selectors logged, in arrival order."""
     sim_s: float = 0.0
     wall_s: float = 0.0
 
@@ -73,6 +75,7 @@ def play(
             rally.on_touch(event.stamp_s)
 
     def on_decision(decision: SelectorDecision) -> None:
+        result.decisions.append(decision)
         if decision.reason == "kick" and decision.chosen.startswith("kick_"):
             rally.on_kick(decision.robot, decision.stamp_s)
 

@@ -82,6 +82,11 @@ def write(run_dir: Path, play: Play, learned: list[dict[str, object]], seed: int
     ]
     report = {"seed": seed, "rally": summary, "passes": passes, "learned": learned}
     (run_dir / "report.json").write_text(json.dumps(report, indent=1))
+    with (run_dir / "decisions.jsonl").open("w") as handle:
+        for d in play.decisions:
+            row = {"robot": d.robot, "t_s": round(d.stamp_s, 2), "module": d.module}
+            row |= {"chosen": d.chosen, "params": d.params, "reason": d.reason}
+            handle.write(json.dumps(row) + "\n")
     rows = "\n".join(
         f"| {i + 1} | {p['kicker']} → {p['receiver']} | {p['kicked_s']} | "
         f"{'trapped' if p['success'] else 'not trapped'} | {p['rest_from_receiver_m']} |"

@@ -41,7 +41,9 @@ PREDICTION_AT_S = 0.6
 """The time before arrival at which prediction errors are reported."""
 POLE_AWAY_M = (-1.0, 2.0)
 """The kick layout's pole, out of the way and out of view behind the robot."""
-DECEL_M_S2 = (load_world("kick").ball or load_world("approach").ball).roll_decel_m_s2  # type: ignore[union-attr]
+_BALL = load_world("kick").ball
+assert _BALL is not None, "the kick layout has a ball"
+DECEL_M_S2 = _BALL.roll_decel_m_s2
 """The experimenter's ball rolls out at this deceleration (it knows its own ball)."""
 
 
