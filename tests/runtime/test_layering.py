@@ -9,8 +9,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+from schemas.topics import BRAIN_SERVICES
+
 SERVICES = Path(__file__).resolve().parents[2] / "services"
-BRAINS = ("vision", "learner", "selector", "qlearner")
+BRAINS = tuple(sorted(BRAIN_SERVICES))
 SHARED = ("models", "perception")
 
 
