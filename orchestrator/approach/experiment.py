@@ -57,7 +57,7 @@ same 480 primitives thinner where approaches end: hoap1 0.60 (seed 0, 20 trials)
 0.70 with the sim's old 0.5 render scale; this range gives 0.90 with the 0.4 render scale."""
 WALKING = frozenset(
     f"{kind}_{side}"
-    for kind in ("forward_walk", "curve_walk", "side_step")
+    for kind in ("forward_walk", "back_step", "curve_walk", "side_step")
     for side in ("left", "right")
 )
 
