@@ -23,10 +23,18 @@ from sim.core import CONTROL_DT_S, CONTROL_HZ, PHYSICS_DT_S, PHYSICS_HZ, SOLVER_
 from sim.firmware.base import Firmware
 from sim.world import BallSpec, FieldSpec, World, WorldSpec
 
-EFFECT_OF_PARAM = {"stride": "forward_m", "drift": "left_m", "side": "left_m", "turn": "turn_rad"}
+EFFECT_OF_PARAM = {
+    "stride": "forward_m",
+    "back": "back_m",
+    "drift": "left_m",
+    "side": "left_m",
+    "turn": "turn_rad",
+}
 """What each walking parameter moves; lateral and turning effects point to the named side."""
-MIN_EFFECT = {"forward_m": 0.004, "left_m": 0.002, "turn_rad": 0.03}
+MIN_EFFECT = {"forward_m": 0.004, "back_m": 0.004, "left_m": 0.002, "turn_rad": 0.03}
 """Smallest change across a parameter's range that counts as 'grows with it'."""
+APPROACH_PRIMITIVES = 8
+"""Forward, back, curve and side steps, each led by either foot."""
 
 
 @dataclass(frozen=True)
@@ -111,6 +119,8 @@ def _side(primitive: PrimitiveSpec) -> float:
 
 
 def _signed(outcome: Outcome, effect: str, side: float) -> float:
+    if effect == "back_m":
+        return -outcome.forward_m
     value = getattr(outcome, effect)
     return value if effect == "forward_m" else side * value
 
@@ -121,8 +131,10 @@ def check_spec(spec: spec_mod.RobotSpec, levels: tuple[float, ...] = (0.2, 0.6, 
     bench = Bench(spec)
     try:
         approach = [p for p in bench.firmware.primitives() if p.module == "approach"]
-        if len(approach) != 6:
-            problems.append(f"{spec.name}: {len(approach)} approach primitives, expected 6")
+        if len(approach) != APPROACH_PRIMITIVES:
+            problems.append(
+                f"{spec.name}: {len(approach)} approach primitives, expected {APPROACH_PRIMITIVES}"
+            )
         for primitive in bench.firmware.primitives():
             problems += _check_refusals(spec.name, primitive)
         for primitive in approach:

@@ -49,7 +49,7 @@ MODULES = {
 
 def som_figure(maps: ApproachMaps, path: Path) -> None:
     """Fig. 6: which primitives can generate each node's flow, one panel per primitive."""
-    fig, axes = plt.subplots(2, 3, figsize=(9, 6))
+    fig, axes = plt.subplots(2, (len(maps.primitives) + 1) // 2, figsize=(12, 6), squeeze=False)
     for k, (ax, name) in enumerate(zip(axes.ravel(), maps.primitives, strict=False)):
         ax.imshow(maps.m[:, :, k], cmap="Greens", vmin=0, vmax=1)
         ax.set_title(f"{name} ({int(maps.m[:, :, k].sum())} nodes)", fontsize=9)

@@ -159,7 +159,7 @@ def test_a_fall_is_detected_and_the_body_stands_again(spec: spec_mod.RobotSpec) 
 def test_a_back_step_moves_the_body_back_and_aside(spec: spec_mod.RobotSpec) -> None:
     bench = Bench(spec)
     try:
-        outcome = bench.run("back_step_left", {"stride": 1.0, "drift": 0.5})
+        outcome = bench.run("back_step_left", {"back": 1.0, "drift": 0.5})
         assert not outcome.fell and outcome.forward_m < -0.02 and outcome.left_m > 0.005
     finally:
         bench.close()

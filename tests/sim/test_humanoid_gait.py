@@ -207,7 +207,7 @@ def test_trap_moves_the_foot_out_by_its_reach_and_back() -> None:
 def test_every_primitive_documents_its_parameters() -> None:
     table = primitives(GAIT)
     approach = [p for p in table.values() if p.spec.module == "approach"]
-    assert len(approach) == 6
+    assert len(approach) == 8
     for primitive in approach:
         assert len(primitive.spec.params) == 2
         assert all(p.meaning and p.unit for p in primitive.spec.params)

@@ -388,9 +388,9 @@ def _sided(gait: Gait, name: str, sign: float, lead: int) -> dict[str, Primitive
         f"one step back, drifting {name}; {name} foot first (for a ball at the feet)",
         gait,
         lead,
-        _fraction("stride", f"backward distance, × {0.5 * stride:.3f} m"),
+        _fraction("back", f"backward distance, × {0.5 * stride:.3f} m"),
         _fraction("drift", f"sideways distance to the {name}, × {0.3 * stride:.3f} m"),
-        lambda p: (-0.5 * stride * p["stride"], sign * 0.3 * stride * p["drift"], 0.0),
+        lambda p: (-0.5 * stride * p["back"], sign * 0.3 * stride * p["drift"], 0.0),
     )
     table[f"curve_walk_{name}"] = _walk(
         f"curve_walk_{name}",
