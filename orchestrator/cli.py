@@ -32,7 +32,7 @@ app.add_typer(sketch_commands.run_app, name="run")
 approach_commands.register(sketch_commands.eval_app)
 kick_commands.register(sketch_commands.eval_app)
 trap_commands.register(sketch_commands.eval_app)
-rally_commands.register(sketch_commands.run_app)
+rally_commands.register(sketch_commands.run_app, sketch_commands.eval_app)
 app.add_typer(sketch_commands.eval_app, name="eval")
 console = Console()
 

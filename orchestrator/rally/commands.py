@@ -12,8 +12,36 @@ from orchestrator.options import AsJson, Seed
 from services.runtime.errors import UserError
 
 
-def register(run_app: typer.Typer) -> None:
-    """Add ``pass`` to the ``run`` sub-app."""
+def register(run_app: typer.Typer, eval_app: typer.Typer) -> None:
+    """Add ``pass`` to the ``run`` and the ``eval`` sub-apps."""
+
+    @eval_app.command("pass")
+    def eval_pass(
+        seeds: Annotated[str, typer.Option(help="Comma-separated seeds, e.g. 0,1,2,3,4.")] = "0",
+        round_trips: Annotated[int, typer.Option(min=1, help="End a rally after these.")] = 30,
+        max_sim_s: Annotated[
+            float, typer.Option(min=1.0, help="End a rally after this much sim time.")
+        ] = 600.0,
+        swap: Annotated[
+            bool, typer.Option(help="Also rally with the two robots' maps swapped.")
+        ] = True,
+        out_dir: Annotated[Path, typer.Option(help="Where each seed's run goes.")] = Path(
+            "runs/eval-pass"
+        ),
+    ) -> None:
+        """Both humanoids learn from scratch and rally, on every seed; one JSON object last."""
+        try:
+            chosen = [int(s) for s in seeds.split(",") if s.strip()]
+        except ValueError:
+            raise UserError(
+                f"--seeds {seeds!r}: give comma-separated integers, e.g. 0,1,2"
+            ) from None
+        if not chosen:
+            raise UserError("--seeds: give at least one seed, e.g. 0,1,2")
+        from orchestrator.rally.evaluate import run
+
+        budget = {"babble": 500, "kicks": 30, "rolls": 40}
+        typer.echo(json.dumps(run(chosen, round_trips, max_sim_s, budget, out_dir, swap)))
 
     @run_app.command("pass")
     def run_pass_command(

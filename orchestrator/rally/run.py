@@ -9,6 +9,7 @@ import sys
 import time
 from datetime import datetime
 from pathlib import Path
+from typing import Any
 
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
@@ -57,7 +58,7 @@ def run_pass(
     max_sim_s: float,
     budget: dict[str, int],
     run_dir: Path | None = None,
-) -> tuple[Path, dict[str, object]]:
+) -> tuple[Path, dict[str, Any]]:
     """Learn (unless ``models``), play, report; the report's path and its JSON."""
     folder = run_dir or Path("runs") / f"pass-{datetime.now():%Y%m%d-%H%M%S}-s{seed}"
     folder.mkdir(parents=True, exist_ok=True)

@@ -61,3 +61,14 @@ def test_the_rally_ends_off_the_field_on_a_fall_or_with_no_touch() -> None:
     idle = _rally()
     idle.on_state(IDLE_S + 1.0, _poses((0.0, 0.0)), 0.0)
     assert "no touch" in idle.ended_by
+
+
+def test_the_swapped_store_gives_each_robot_the_others_models(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    from orchestrator.rally.evaluate import swapped_store
+
+    for robot in ("hoap1", "hoap2"):
+        (tmp_path / "store" / robot / "kick_net").mkdir(parents=True)
+        (tmp_path / "store" / robot / "kick_net" / "v0001.pt").write_text(robot)
+    out = swapped_store(tmp_path / "store", tmp_path / "swapped")
+    assert (out / "hoap1" / "kick_net" / "v0001.pt").read_text() == "hoap2"
+    assert (out / "hoap2" / "kick_net" / "v0001.pt").read_text() == "hoap1"
