@@ -17,7 +17,6 @@ iterations of a 15×15 map in 0.25 s); only its codebook is kept, so serving it 
 
 from __future__ import annotations
 
-import io
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -26,7 +25,7 @@ from minisom import MiniSom
 from torch import nn
 
 from schemas.commands import PrimitiveSpec
-from services.models.nets import fit, mlp, run
+from services.models.nets import fit, mlp, run, state_bytes, state_from_bytes
 
 SOM_SIDE = 15
 #: Quantile of the experienced ball flow lengths taken as Δr_max: the plain maximum would be one
@@ -199,15 +198,13 @@ class ApproachMaps:
             "ball_dr_px": torch.as_tensor(self.ball_dr_px),
             "metrics": dict(self.metrics),
         }
-        buffer = io.BytesIO()
-        torch.save(state, buffer)
-        return buffer.getvalue()
+        return state_bytes(state)
 
     @classmethod
     def from_bytes(cls, payload: bytes) -> ApproachMaps:
         """The maps :meth:`to_bytes` wrote; ValueError when a net, the SOM, m_ij or a point
         list does not have the shape the primitives and the nets' layers call for."""
-        state = torch.load(io.BytesIO(payload), weights_only=True)
+        state = state_from_bytes(payload)
         primitives = [str(p) for p in state["primitives"]]
 
         def nets(kind: str) -> dict[str, nn.Module]:

@@ -12,7 +12,6 @@ per kick is all a selector needs.
 
 from __future__ import annotations
 
-import io
 from dataclasses import dataclass, field
 from pickle import UnpicklingError
 
@@ -21,7 +20,7 @@ import torch
 from torch import nn
 
 from schemas.commands import PrimitiveSpec
-from services.models.nets import fit, mlp, run
+from services.models.nets import fit, mlp, run, state_bytes, state_from_bytes
 
 #: Backprop steps per update, on every kick so far, continuing from the net as it was.
 STEPS = 200
@@ -130,15 +129,13 @@ class KickNet:
             "net": None if self.net is None else self.net.state_dict(),
             "metrics": dict(self.metrics),
         }
-        buffer = io.BytesIO()
-        torch.save(state, buffer)
-        return buffer.getvalue()
+        return state_bytes(state)
 
     @classmethod
     def from_bytes(cls, payload: bytes) -> KickNet:
         """The net :meth:`to_bytes` wrote; ValueError when its parts do not fit together."""
         try:
-            state = torch.load(io.BytesIO(payload), weights_only=True)
+            state = state_from_bytes(payload)
             names = [str(n) for n in state["param_names"]]
             width, height = (int(v) for v in state["image_size_px"])
             ball, reached = state["ball_px"].numpy(), state["reached_px"].numpy()

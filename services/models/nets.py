@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import io
+from typing import Any
+
 import numpy as np
 import torch
 from torch import nn
@@ -44,3 +47,17 @@ def run(net: nn.Module, x: np.ndarray) -> np.ndarray:
     """The net's outputs for rows ``x``, as float64, without gradients."""
     with torch.no_grad():
         return net(torch.as_tensor(x, dtype=torch.float32)).numpy().astype(np.float64)
+
+
+def state_bytes(state: dict[str, Any]) -> bytes:
+    """A model's state (tensors, lists and numbers only) as ``torch.save`` bytes, so loading
+    needs no pickled code."""
+    buffer = io.BytesIO()
+    torch.save(state, buffer)
+    return buffer.getvalue()
+
+
+def state_from_bytes(payload: bytes) -> Any:
+    """What :func:`state_bytes` wrote, loaded with ``weights_only`` (no code runs); torch's
+    unpickling and EOF errors propagate for the model to word."""
+    return torch.load(io.BytesIO(payload), weights_only=True)

@@ -11,7 +11,6 @@ calibration, or to None when the ball passes beyond what the body reaches.
 
 from __future__ import annotations
 
-import io
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -19,7 +18,7 @@ import torch
 from torch import nn
 
 from schemas.cues import VisionCues
-from services.models.nets import fit, mlp, run
+from services.models.nets import fit, mlp, run, state_bytes, state_from_bytes
 from services.perception.rolling import frame_at, image_velocity, row_crossing
 
 #: Time between the two sightings the net sees: the paper's prediction period.
@@ -172,16 +171,14 @@ class TrapPredictor:
             "metrics": dict(self.metrics),
             "reach": None if self.reach is None else self.reach.to_list(),
         }
-        buffer = io.BytesIO()
-        torch.save(state, buffer)
-        return buffer.getvalue()
+        return state_bytes(state)
 
     @classmethod
     def from_bytes(cls, payload: bytes) -> TrapPredictor:
         """The predictor :meth:`to_bytes` wrote; ValueError for bytes that are not one, a net of
         other shapes, or a non-positive image size, time scale or lag."""
         try:
-            state = torch.load(io.BytesIO(payload), weights_only=True)
+            state = state_from_bytes(payload)
         except Exception as exc:  # torch raises unpickling, EOF and runtime errors alike
             raise ValueError(f"trap predictor: unreadable payload ({type(exc).__name__})") from exc
         if not isinstance(state, dict):
