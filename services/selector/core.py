@@ -56,7 +56,6 @@ from schemas.cues import VisionCues
 from schemas.learning import ModuleRequest, SelectorDecision
 from services.models.approach_maps import ApproachMaps, scaled
 from services.perception.cues import ball_px, receiver_px
-from services.runtime.action_driver import ActionDriver
 from services.selector.module import LOOK_PRIMITIVE, ModuleRunner, Out
 
 APPROACH_MODULES = ("approach", "approach_random", "approach_proportional")
@@ -200,14 +199,10 @@ class ApproachSelector(ModuleRunner):
     family = "approach"
 
     def __init__(self, description: RobotDescription, config: SelectorConfig | None = None):
+        super().__init__(description)
         self.config = config or SelectorConfig()
-        self.robot = description.robot
         self.specs = {p.name: p for p in description.primitives if p.module == "approach"}
-        self.width_px = float(description.camera.width_px)
-        self.height_px = float(description.camera.height_px)
-        self.driver = ActionDriver(description.robot)
         self.maps: ApproachMaps | None = None
-        self.module: str | None = None
         self.target_px: np.ndarray | None = None
         self.rng = np.random.default_rng(self.config.seed)
 

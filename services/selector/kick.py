@@ -63,16 +63,11 @@ class KickSelector(ModuleRunner):
         config: KickConfig | None = None,
         driver: ActionDriver | None = None,
     ) -> None:
-        """``driver``: the one the robot's other modules use, so command numbers never repeat."""
+        super().__init__(description, driver)
         self.config = config or KickConfig()
-        self.robot = description.robot
         self.specs = {p.name: p for p in description.primitives if p.module == "kick"}
         self.ranges = KickRanges.of(list(self.specs.values()))
-        self.width_px = description.camera.width_px
-        self.height_px = description.camera.height_px
-        self.driver = driver or ActionDriver(description.robot)
         self.net: KickNet | None = None
-        self.module: str | None = None
         self.phase = ""
         self.rng = np.random.default_rng(self.config.seed)
         self.kick: SelectorDecision | None = None

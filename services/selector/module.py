@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from schemas.commands import PrimitiveCommand, PrimitiveStatus
+from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription
 from schemas.cues import VisionCues
 from schemas.learning import SelectorDecision
 from services.runtime.action_driver import ActionDriver, Finished
@@ -15,11 +15,16 @@ class ModuleRunner:
     """Runs a module's primitives: each finished one's last cues go to :meth:`next`; a primitive
     that did not end ``done`` stops the module with a logged decision."""
 
-    robot: str
-    driver: ActionDriver
-    module: str | None
     family = "module"
     """The module name a stop is logged under when none runs."""
+
+    def __init__(self, description: RobotDescription, driver: ActionDriver | None = None) -> None:
+        """``driver``: the one the robot's other modules use, so command numbers never repeat."""
+        self.robot = description.robot
+        self.width_px = description.camera.width_px
+        self.height_px = description.camera.height_px
+        self.driver = driver or ActionDriver(description.robot)
+        self.module: str | None = None
 
     def on_status(self, status: PrimitiveStatus) -> list[Out]:
         return self._step(self.driver.on_status(status))

@@ -61,15 +61,10 @@ class TrapSelector(ModuleRunner):
         config: TrapConfig | None = None,
         driver: ActionDriver | None = None,
     ) -> None:
-        """``driver``: the one the robot's other modules use, so command numbers never repeat."""
+        super().__init__(description, driver)
         self.config = config or TrapConfig()
-        self.robot = description.robot
         self.frame_s = description.camera.period_s
-        self.width_px = description.camera.width_px
-        self.height_px = description.camera.height_px
-        self.driver = driver or ActionDriver(description.robot)
         self.predictor: TrapPredictor | None = None
-        self.module: str | None = None
         self.phase = ""
         self.waited_s = 0.0
         self.unreachable = 0
