@@ -62,6 +62,10 @@ WALKING = frozenset(
 )
 
 
+TRACK_COLUMNS = 10
+"""A ``Rig.ball_track`` row: time, the ball's x, y and speed, each sole's x, y and yaw."""
+
+
 @dataclass(frozen=True)
 class Placement:
     """Ball and partner for one trial, in the frame of the robot at HOME facing +x."""
@@ -190,6 +194,14 @@ class Rig:
             soles = [v for f in feet for v in ((f.x_m, f.y_m, f.yaw_rad) if f else (math.nan,) * 3)]
             self.ball_track.append((state.stamp_s, ball.x_m, ball.y_m, speed, *soles))
 
+    def track_since(self, index: int) -> np.ndarray:
+        """``ball_track`` from row ``index`` on, as a T×10 array with every position in the
+        frame of HOME (the robot's start, facing +x)."""
+        rows = np.array(self.ball_track[index:], dtype=np.float64).reshape(-1, TRACK_COLUMNS)
+        rows[:, [1, 4, 7]] -= HOME[0]
+        rows[:, [2, 5, 8]] -= HOME[1]
+        return rows
+
     def _on_event(self, event: RefereeEvent) -> None:
         if event.kind == "fall" and event.robot == self.robot:
             self.falls += 1
@@ -259,34 +271,30 @@ class Rig:
             tries[0] += 1
             if placement is not None:
                 self.place(placement)
-            request = TaskRequest(
-                robot=self.robot,
-                task=task,
-                episode=episode,
-                max_actions=max_actions,
-                seed=seed,
-                attempt=tries[0],
-            )
-            ask = lambda: self.tasks.put(  # noqa: E731
-                request.model_copy(update={"seq": self.tasks.next_seq()})
-            )
-            ask()
-            found = lambda: next(  # noqa: E731
-                (r for r in self.reports if r.episode == episode and r.attempt == tries[0]), None
-            )
-            reported = lambda: found() is not None  # noqa: E731
-            what = f"the learner's {task}"
-            self.gate.run(self.pump, reported, reported, self.timeout_s, what, ask)
-            report = found()
-            assert report is not None
-            return report
+            return self.ask(task, episode, seed, attempt=tries[0], max_actions=max_actions)
 
         return self.restarts.run(f"the learner's {task} {episode}", attempt)
 
-    def ask(self, task: Task, episode: int, seed: int = 0, reason: str = "") -> TaskReport:
+    def ask(
+        self,
+        task: Task,
+        episode: int,
+        seed: int = 0,
+        reason: str = "",
+        attempt: int = 0,
+        max_actions: int = 0,
+    ) -> TaskReport:
         """Ask the learner for a task on the world as it is, within a step (no placement, no
-        retry of its own), and wait for its first report of the episode (with ``reason``)."""
-        request = TaskRequest(robot=self.robot, task=task, episode=episode, seed=seed)
+        retry of its own), and wait for its first report of the episode and attempt (with
+        ``reason``, when given)."""
+        request = TaskRequest(
+            robot=self.robot,
+            task=task,
+            episode=episode,
+            max_actions=max_actions,
+            seed=seed,
+            attempt=attempt,
+        )
         seen = len(self.reports)
 
         def found() -> TaskReport | None:
@@ -294,7 +302,7 @@ class Rig:
                 (
                     r
                     for r in self.reports[seen:]
-                    if r.episode == episode and reason in ("", r.reason)
+                    if r.episode == episode and r.attempt == attempt and reason in ("", r.reason)
                 ),
                 None,
             )

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from orchestrator.approach.experiment import FOOT_Y_M, HOME, KICK_SPOT_X_M, Point, Rig
+from orchestrator.approach.experiment import FOOT_Y_M, KICK_SPOT_X_M, Point, Rig
 from schemas.learning import SelectorDecision
 from schemas.tasks import TaskReport
 from services.learner.kicking import KICK_TASK, WATCHING
@@ -188,8 +188,6 @@ def _kick(rig: Rig, module: str, placement: KickPlacement, index: int, learn: bo
     if learned is not None and "error_px" in learned.metrics:
         trial.error_px = learned.metrics["error_px"]
     if trial.decision.reason == "kicked":
-        world = np.array(rig.ball_track[track:]).reshape(-1, 10)[:, 1:4]
-        world[:, :2] -= np.asarray(HOME)
-        trial.verdict = judge_kick(world, placement.pole_xy_m)
+        trial.verdict = judge_kick(rig.track_since(track)[:, 1:4], placement.pole_xy_m)
     rig.request("stop")
     return trial

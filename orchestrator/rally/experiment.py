@@ -9,6 +9,7 @@ round trips from ground truth, and each robot's behavior states give the modules
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -65,7 +66,7 @@ def play(
     def on_state(state: RefereeState) -> None:
         result.sim_s = state.stamp_s
         poses = {b.name: b for b in state.bodies}
-        speed = float(sum(v * v for v in state.ball_velocity_m_s) ** 0.5)
+        speed = math.hypot(*state.ball_velocity_m_s)
         rally.on_state(state.stamp_s, poses, speed)
 
     def on_event(event: RefereeEvent) -> None:

@@ -37,10 +37,9 @@ def learn_both(
     with Progress(
         TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn(), console=console
     ) as progress:
-        task = progress.add_task("both robots learning (approach, kick, trap)", total=None)
+        progress.add_task("both robots learning (approach, kick, trap)", total=None)
         while any(p.poll() is None for p, _ in procs.values()):
             time.sleep(1.0)
-            progress.update(task, advance=0)
     results = []
     for robot, (proc, log) in procs.items():
         log.close()

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from orchestrator.approach.experiment import FOOT_Y_M, HOME, KICK_SPOT_X_M, Point, Rig, in_world
+from orchestrator.approach.experiment import FOOT_Y_M, KICK_SPOT_X_M, Point, Rig, in_world
 from orchestrator.kick.experiment import POLE
 from schemas.learning import SelectorDecision
 from schemas.tasks import TaskReport
@@ -206,9 +206,7 @@ def _trap(
     trial.ended = ended.reason
     trial.decisions = rig.decisions[decisions:]
     trial.fell = rig.falls > falls
-    rows = np.array(rig.ball_track[track:]).reshape(-1, 10)
-    rows[:, [1, 4, 7]] -= HOME[0]
-    rows[:, [2, 5, 8]] -= HOME[1]
+    rows = rig.track_since(track)
     crossing = arrival(rows)
     if crossing is not None:
         trial.arrival_s, trial.arrival_y_m = crossing

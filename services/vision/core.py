@@ -135,12 +135,16 @@ class VisionCore:
             )
         self._static_flow[primitive] = flow.reshape(-1, *self.centers_px.shape).copy()
 
-    def _static_of(self, image: CameraImage) -> np.ndarray | None:
-        """The static flow for this frame of its command (frame 0 the command's first)."""
+    def _static_of(self, image: CameraImage, frame: int) -> np.ndarray | None:
+        """The static flow for ``frame`` of the image's command (0: the command's first)."""
         frames = self._static_flow.get(self._primitive_by_seq.get(image.command_seq, ""))
+        return None if frames is None else frames[min(frame, len(frames) - 1)]
+
+    def _count_frame(self, image: CameraImage) -> int:
+        """Which frame of its command this image is, counted as frames arrive."""
         frame = self._frames_of_command.get(image.command_seq, 0)
         self._frames_of_command = {image.command_seq: frame + 1}
-        return None if frames is None else frames[min(frame, len(frames) - 1)]
+        return frame
 
     def _refuse(self, reason: str, detail: str) -> FrameError:
         self.refused[reason] += 1
@@ -185,7 +189,7 @@ class VisionCore:
                 subpixel=self.config.subpixel,
                 min_contrast_per_px=self.config.min_contrast_per_px,
             )
-        static = self._static_of(image)
+        static = self._static_of(image, self._count_frame(image))
         compensated = flow if static is None else flow - static
         blobs = [self._with_motion(b, static) for b in detect_blobs(hsv, self.config.colours)]
         targets = [self._track(label, gray, blobs) for label in self._trackers]

@@ -44,10 +44,17 @@ def attach(node: Node, settings: VisionSettings, description: RobotDescription) 
     node.subscribe(keys.primitive_status(node.world, node.robot), PrimitiveStatus, core.on_status)
     store = ModelStore(settings.store_dir)
 
+    loaded: dict[str, int] = {}
+    """The version of each static-flow model in use: one the learner announces again (as it
+    does at its start) is not read twice."""
+
     def on_model(announcement: ModelAnnouncement) -> None:
-        if announcement.model_name in STATIC_FLOW_MODELS:
-            for primitive, flow in store.read(announcement, static_flow_from_bytes).items():
-                core.set_static_flow(primitive, flow)
+        name = announcement.model_name
+        if name not in STATIC_FLOW_MODELS or announcement.version <= loaded.get(name, 0):
+            return
+        for primitive, flow in store.read(announcement, static_flow_from_bytes).items():
+            core.set_static_flow(primitive, flow)
+        loaded[name] = announcement.version
 
     node.subscribe(keys.models(node.world, node.robot), ModelAnnouncement, on_model)
     for name in STATIC_FLOW_MODELS:  # what the store has already, announced or not
