@@ -48,6 +48,25 @@ class TaskRequest(Message):
         "run again; a repeated episode starts from the robot's state before its first try.",
     )
 
+    def report(
+        self,
+        reason: str,
+        actions: int = 0,
+        finished: bool = True,
+        metrics: dict[str, float] | None = None,
+    ) -> TaskReport:
+        """The answer to this request: its robot, task, episode and attempt, with an outcome."""
+        return TaskReport(
+            robot=self.robot,
+            task=self.task,
+            episode=self.episode,
+            actions=actions,
+            finished=finished,
+            reason=reason,
+            metrics=metrics or {},
+            attempt=self.attempt,
+        )
+
 
 class TaskReport(Message):
     """An episode's end (or a learner's progress) as the robot saw it."""

@@ -263,15 +263,7 @@ class ApproachBabbler:
         return self._report(request, f"kick target at {ball.round(1).tolist()} px")
 
     def _report(self, request: TaskRequest, reason: str, finished: bool = True) -> TaskReport:
-        return TaskReport(
-            robot=self.robot,
-            task=request.task,
-            episode=request.episode,
-            actions=self.done,
-            finished=finished,
-            reason=reason,
-            attempt=request.attempt,
-        )
+        return request.report(reason, self.done, finished)
 
     # --- training -----------------------------------------------------------------------
     def train(self, seed: int = 0) -> Trained:

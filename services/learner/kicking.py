@@ -115,13 +115,6 @@ class KickLearner:
     def _report(
         self, request: TaskRequest, reason: str, metrics: dict[str, float], finished: bool = True
     ) -> TaskReport:
-        return TaskReport(
-            robot=self.robot,
-            task=KICK_TASK,
-            episode=request.episode,
-            actions=1,
-            finished=finished,
-            reason=reason,
-            metrics=metrics | {"trace_points": float(len(self.trace.points))},
-            attempt=request.attempt,
+        return request.report(
+            reason, 1, finished, metrics | {"trace_points": float(len(self.trace.points))}
         )

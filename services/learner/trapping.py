@@ -157,13 +157,4 @@ class TrapLearner:
     def _report(
         self, request: TaskRequest, reason: str, metrics: dict[str, float], finished: bool = True
     ) -> TaskReport:
-        return TaskReport(
-            robot=self.robot,
-            task=request.task,
-            episode=request.episode,
-            actions=0,
-            finished=finished,
-            reason=reason,
-            metrics=metrics,
-            attempt=request.attempt,
-        )
+        return request.report(reason, 0, finished, metrics)
