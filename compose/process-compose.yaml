@@ -142,7 +142,7 @@ processes:
   # --- the face-to-face pass (the pass paper §2): both humanoids on world "rally", one brain each ------
   sim-pass:
     description: pybullet sim of the pass layout (hoap1 and hoap2 face to face, the ball between)
-    command: python -m sim --world rally --layout pass --seed "${VM_SIM_SEED:-0}"
+    command: python -m sim --world rally --layout pass --seed "${VM_SIM_SEED:-0}" --overview-hz "${VM_PASS_OVERVIEW_HZ:-5}"
     availability:
       restart: on_failure
       backoff_seconds: 1
@@ -188,7 +188,7 @@ processes:
         condition: process_healthy
   behavior-hoap1:
     description: the module state machine of hoap1 in the pass
-    command: python -m services.behavior --world rally --robot hoap1
+    command: python -m services.behavior --world rally --robot hoap1 --modules "${VM_PASS_MODULES:-learned}"
     availability:
       restart: on_failure
       backoff_seconds: 1
@@ -228,7 +228,7 @@ processes:
         condition: process_healthy
   behavior-hoap2:
     description: the module state machine of hoap2 in the pass
-    command: python -m services.behavior --world rally --robot hoap2
+    command: python -m services.behavior --world rally --robot hoap2 --modules "${VM_PASS_MODULES:-learned}"
     availability:
       restart: on_failure
       backoff_seconds: 1

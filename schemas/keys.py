@@ -110,6 +110,11 @@ def referee_event(world: str) -> str:
     return _join(world, "referee", "event")
 
 
+def overview(world: str) -> str:
+    """The sim's overview camera of the whole field (sim → orchestrator, for videos)."""
+    return _join(world, "referee", "overview")
+
+
 def referee_all(world: str) -> str:
     """Everything under the referee, for recorders."""
     return _join(world, "referee", "**")
@@ -138,6 +143,12 @@ def bench_image(world: str, leg: str) -> str:
 def everything(world: str = "*") -> str:
     """All keys of one world (or every world)."""
     return _join(world, "**")
+
+
+def robot_of(key: str) -> str | None:
+    """The robot a concrete robot key belongs to (``vm/<world>/robot/<robot>/...``), else None."""
+    chunks = key.split("/")
+    return chunks[3] if len(chunks) > 4 and chunks[0] == ROOT and chunks[2] == "robot" else None
 
 
 def intersects(pattern: str, key: str) -> bool:

@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+from typing import Annotated
+
+import numpy as np
 from pydantic import Field
 
 from schemas.base import Message, Part
+from schemas.ndarray import Array
 
 
 class BodyPose(Part):
@@ -23,6 +27,16 @@ class RefereeState(Message):
 
     bodies: list[BodyPose] = Field(default_factory=list)
     ball_velocity_m_s: tuple[float, float] = (0.0, 0.0)
+
+
+class OverviewImage(Message):
+    """A frame of the sim's overview camera (a view of the whole field, for videos); no robot
+    sees it."""
+
+    frame_index: int = Field(ge=0, description="Overview frames published so far.")
+    image: Annotated[np.ndarray, Array(("H", "W", 3), dtypes=("|u1",))] = Field(
+        description="H×W×3 uint8 RGB image."
+    )
 
 
 class RefereeEvent(Message):

@@ -22,7 +22,7 @@ from schemas.commands import (
 from schemas.cues import VisionCues
 from schemas.health import ServiceHealth
 from schemas.learning import BehaviorState, ModelAnnouncement, ModuleRequest, SelectorDecision
-from schemas.referee import RefereeEvent, RefereeState
+from schemas.referee import OverviewImage, RefereeEvent, RefereeState
 from schemas.sensors import CameraImage, Proprioception
 from schemas.tasks import TaskReport, TaskRequest
 
@@ -107,6 +107,7 @@ TOPICS: tuple[Topic, ...] = (
     _t("fixture_ack", keys.fixture_ack, FixtureAck, {"sim"}, {"orchestrator"}),
     _t("referee_state", keys.referee_state, RefereeState, {"sim"}, {"orchestrator"}),
     _t("referee_event", keys.referee_event, RefereeEvent, {"sim"}, {"orchestrator"}),
+    _t("overview", keys.overview, OverviewImage, {"sim"}, {"orchestrator"}),
     _t("health", keys.health, ServiceHealth, {"*"}, {"orchestrator"}, queryable=True),
     _t("bench_small", keys.bench_small, ModuleRequest, {"benchmark"}, {"benchmark"}),
     _t("bench_image", keys.bench_image, CameraImage, {"benchmark"}, {"benchmark"}),

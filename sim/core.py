@@ -29,13 +29,14 @@ from schemas.commands import (
     SimClock,
     SimFixture,
 )
-from schemas.referee import RefereeEvent, RefereeState
+from schemas.referee import OverviewImage, RefereeEvent, RefereeState
 from schemas.sensors import CameraImage, Proprioception
 from sim import firmware as firmware_registry
 from sim import spec as spec_mod
 from sim.body import Body
 from sim.firmware.base import Firmware
 from sim.lockstep import Lockstep, Phase
+from sim.overview import OverviewCamera
 from sim.referee import Referee
 from sim.world import PlacementSpec, World, WorldSpec
 
@@ -47,6 +48,8 @@ CONTROL_DT_S = 1.0 / CONTROL_HZ
 #: primitives per humanoid compared), no falls.
 SOLVER_ITERATIONS = 40
 _EPS_S = 1e-9
+INTERRUPTIBLE = frozenset({"idle"})
+"""Primitives a new command may cut short: standing still."""
 _GATE_ACTIONS = ("gate_robot", "release_robot", "ungate_robot")
 
 Outgoing = list[tuple[str, Message]]
@@ -87,11 +90,19 @@ class SimCore:
         hold_s: float = 0.5,
         referee_period_s: float = 0.05,
         gui: bool = False,
+        overview_period_s: float = 0.0,
+        overview_until_s: float = math.inf,
     ) -> None:
         self.world_spec = world_spec
         self.seed = seed
         self.world_name = world_name
         self.referee_period_s = referee_period_s
+        self.overview_period_s = overview_period_s
+        """Sim seconds between overview frames; 0: no overview camera."""
+        self.overview_until_s = overview_until_s
+        self.overview = OverviewCamera() if overview_period_s > 0 else None
+        self._next_overview_sim_s = 0.0
+        self._overview_frames = 0
         self.client = pb.connect(pb.GUI if gui else pb.DIRECT)
         self.lockstep = Lockstep(
             wall_clock_s, silent_timeout_s, startup_timeout_s, max_primitive_s, hold_s
@@ -244,6 +255,15 @@ class SimCore:
             ball_velocity_m_s=self.referee.ball_velocity_m_s(),
         )
 
+    def _overview_frame(self, camera: OverviewCamera) -> tuple[str, Message]:
+        self._overview_frames += 1
+        return self._msg(
+            keys.overview(self.world_name),
+            OverviewImage,
+            frame_index=self._overview_frames,
+            image=camera.render(self.client),
+        )
+
     # --- commands ---------------------------------------------------------------------
     def command(self, cmd: PrimitiveCommand, robot: str | None = None) -> Outgoing:
         """Start a command, or refuse it with a clear status (the sim keeps running).
@@ -258,13 +278,19 @@ class SimCore:
             wrong = f"command names robot {cmd.robot!r} but came on {target!r}'s key"
             return [self._status(target, cmd.seq, cmd.primitive, "refused", wrong)]
         r = self.robots[target]
-        reason = self.lockstep.busy_reason(target) or r.description.refuse(cmd)
+        refused = r.description.refuse(cmd)
+        slot = self.lockstep.slots[target]
+        # Standing still may be cut short by the next command (a brain that changed its mind
+        # while it looked); any other running primitive keeps the robot busy.
+        out: Outgoing = []
+        if not refused and slot.phase is Phase.RUNNING and slot.primitive in INTERRUPTIBLE:
+            out = self._interrupt(r, f"superseded by command {cmd.seq}")
+        reason = refused or self.lockstep.busy_reason(target)
         if reason:
             return [self._status(target, cmd.seq, cmd.primitive, "refused", reason)]
         # A newer command replaces a queued one: its brain has moved on (a new task, or a
         # brain restarted after the command it had sent was queued).
-        out = self._cancel_queued(r, f"superseded by command {cmd.seq}")
-        slot = self.lockstep.slots[target]
+        out += self._cancel_queued(r, f"superseded by command {cmd.seq}")
         if slot.gated and not slot.released:
             r.queued = cmd
             return [*out, self._status(target, cmd.seq, cmd.primitive, "queued")]
@@ -426,6 +452,12 @@ class SimCore:
             if self.sim_time_s >= self._next_referee_sim_s - _EPS_S:
                 self._next_referee_sim_s += self.referee_period_s
             out.append(self.referee_state())
+        if (
+            self.overview
+            and self._next_overview_sim_s - _EPS_S <= self.sim_time_s <= self.overview_until_s
+        ):
+            self._next_overview_sim_s += self.overview_period_s
+            out.append(self._overview_frame(self.overview))
         for name, r in self.robots.items():
             slot = self.lockstep.slots[name]
             if name in finished:

@@ -61,6 +61,12 @@ class SimSettings(ServiceSettings):
     hold_s: float = Field(
         default=0.5, gt=0.0, description="Sim seconds of safe stop given to a silent brain."
     )
+    overview_hz: float = Field(
+        default=0.0, ge=0.0, description="Overview camera frames per sim second (0: none)."
+    )
+    overview_s: float = Field(
+        default=120.0, gt=0.0, description="Sim seconds from the start the overview covers."
+    )
 
 
 def build_core(
@@ -79,6 +85,8 @@ def build_core(
         max_primitive_s=settings.max_primitive_s,
         hold_s=settings.hold_s,
         gui=settings.gui,
+        overview_period_s=1.0 / settings.overview_hz if settings.overview_hz else 0.0,
+        overview_until_s=settings.overview_s,
     )
 
 

@@ -25,6 +25,9 @@ def register(run_app: typer.Typer, eval_app: typer.Typer) -> None:
         swap: Annotated[
             bool, typer.Option(help="Also rally with the two robots' maps swapped.")
         ] = True,
+        baseline: Annotated[
+            bool, typer.Option(help="Also rally with the hand-set modules (no learned maps).")
+        ] = True,
         out_dir: Annotated[Path, typer.Option(help="Where each seed's run goes.")] = Path(
             "runs/eval-pass"
         ),
@@ -41,7 +44,8 @@ def register(run_app: typer.Typer, eval_app: typer.Typer) -> None:
         from orchestrator.rally.evaluate import run
 
         budget = {"babble": 500, "kicks": 30, "rolls": 40}
-        typer.echo(json.dumps(run(chosen, round_trips, max_sim_s, budget, out_dir, swap)))
+        comparisons = ("swapped_maps",) * swap + ("hand_set",) * baseline
+        typer.echo(json.dumps(run(chosen, round_trips, max_sim_s, budget, out_dir, comparisons)))
 
     @run_app.command("pass")
     def run_pass_command(

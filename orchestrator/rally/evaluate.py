@@ -1,6 +1,7 @@
-"""`visuomotor eval pass`: on each seed, both robots learn from scratch and rally; then the same
-rally with the two robots' learned maps swapped (hoap1 with hoap2's and the reverse), to see
-how much each body needs its own maps. One JSON object, printed last."""
+"""`visuomotor eval pass`: on each seed, both robots learn from scratch and rally; then two
+comparison rallies on the same seed: the two robots' learned maps swapped (hoap1 with hoap2's
+and the reverse), to see how much each body needs its own maps, and the hand-set baseline (no
+learned maps). One JSON object, printed last."""
 
 from __future__ import annotations
 
@@ -23,30 +24,40 @@ def swapped_store(store: Path, out: Path) -> Path:
     return out
 
 
-def run(
-    seeds: list[int],
-    round_trips: int,
-    max_sim_s: float,
-    budget: dict[str, int],
-    out_dir: Path,
-    swap: bool = True,
-) -> dict[str, object]:
-    """Learn and rally on every seed (and the swapped rally); the per-seed table."""
-    per_seed: list[dict[str, Any]] = []
-    for seed in seeds:
-        folder = out_dir / f"s{seed}"
-        _, report = run_pass(seed, None, round_trips, max_sim_s, budget, folder)
-        rally: dict[str, Any] = dict(report["rally"])
-        rally["seed"] = seed
-        rally["learn_wall_s"] = max(r["learn_wall_s"]["total"] for r in report["learned"])
-        if swap:
-            store = swapped_store(folder / "models", folder / "swapped-models")
-            play = rally_on_graph(seed, store, folder / "swapped", round_trips, max_sim_s)
-            rally["swapped_maps"] = play.rally.summary()
-        per_seed.append(rally)
+def _table(per_seed: list[dict[str, Any]]) -> dict[str, Any]:
     trips = [int(r["round_trips"]) for r in per_seed]
     return {
         "per_seed": per_seed,
         "round_trips_min": min(trips),
         "round_trips_median": statistics.median(trips),
     }
+
+
+def run(
+    seeds: list[int],
+    round_trips: int,
+    max_sim_s: float,
+    budget: dict[str, int],
+    out_dir: Path,
+    comparisons: tuple[str, ...] = ("swapped_maps", "hand_set"),
+) -> dict[str, object]:
+    """Learn and rally on every seed, then each comparison rally; the per-seed tables."""
+    per_seed: list[dict[str, Any]] = []
+    others: dict[str, list[dict[str, Any]]] = {name: [] for name in comparisons}
+    for seed in seeds:
+        folder = out_dir / f"s{seed}"
+        _, report = run_pass(seed, None, round_trips, max_sim_s, budget, folder)
+        rally: dict[str, Any] = {"seed": seed} | dict(report["rally"])
+        rally["learn_wall_s"] = max(r["learn_wall_s"]["total"] for r in report["learned"])
+        per_seed.append(rally)
+        for name in comparisons:
+            swapped = name == "swapped_maps"
+            store = folder / "models"
+            if swapped:
+                store = swapped_store(store, folder / "swapped-models")
+            modules = "learned" if swapped else "hand_set"
+            play = rally_on_graph(
+                seed, store, folder / name, round_trips, max_sim_s, modules=modules
+            )
+            others[name].append({"seed": seed} | play.rally.summary())
+    return _table(per_seed) | {"baselines": {n: _table(r) for n, r in others.items()}}

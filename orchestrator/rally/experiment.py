@@ -17,11 +17,14 @@ from pathlib import Path
 
 from orchestrator.paths import DEFAULT_COMPOSE
 from orchestrator.rally.referee import Rally
+from orchestrator.rally.views import Views
 from orchestrator.trap.experiment import sole_size_m
 from orchestrator.zenoh_graph import zenoh_graph
 from schemas import keys
+from schemas.cues import VisionCues
 from schemas.learning import BehaviorState, SelectorDecision
-from schemas.referee import RefereeEvent, RefereeState
+from schemas.referee import OverviewImage, RefereeEvent, RefereeState
+from schemas.sensors import CameraImage
 from schemas.tasks import TaskRequest
 from services.runtime import Node
 from sim.world import load_world
@@ -31,6 +34,8 @@ ROBOTS = ("hoap1", "hoap2")
 BRAINS = ("vision", "learner", "selector", "behavior")
 PROCESSES = {"sim": "sim-pass"} | {f"{s}/{r}": f"{s}-{r}" for r in ROBOTS for s in BRAINS}
 """Liveliness name → compose process of the pass graph."""
+VIDEO_ROUND_TRIPS = 3
+"""The video shows the rally up to this many round trips (and the overview's sim time)."""
 
 
 @dataclass
@@ -41,13 +46,19 @@ class Play:
     timeline: list[BehaviorState] = field(default_factory=list)
     decisions: list[SelectorDecision] = field(default_factory=list)
     """Every decision both selectors logged, in arrival order."""
+    views: Views = field(default_factory=Views)
     sim_s: float = 0.0
     wall_s: float = 0.0
 
 
-def variables(seed: int, store_dir: Path) -> dict[str, str]:
-    """The compose variables of a rally: the sim's seed and the two robots' model store."""
-    return {"VM_SIM_SEED": str(seed), "VM_PASS_STORE_DIR": str(store_dir)}
+def variables(seed: int, store_dir: Path, modules: str = "learned") -> dict[str, str]:
+    """The compose variables of a rally: the sim's seed, the two robots' model store, and the
+    behaviors' module set (``learned`` or the ``hand_set`` baseline)."""
+    return {
+        "VM_SIM_SEED": str(seed),
+        "VM_PASS_STORE_DIR": str(store_dir),
+        "VM_PASS_MODULES": modules,
+    }
 
 
 def play(
@@ -77,13 +88,17 @@ def play(
 
     def on_decision(decision: SelectorDecision) -> None:
         result.decisions.append(decision)
+        result.views.on_decision(decision)
         if decision.reason == "kick" and decision.chosen.startswith("kick_"):
             rally.on_kick(decision.robot, decision.stamp_s)
 
     node.subscribe(keys.referee_state(WORLD), RefereeState, on_state)
     node.subscribe(keys.referee_event(WORLD), RefereeEvent, on_event)
+    node.subscribe(keys.overview(WORLD), OverviewImage, result.views.on_overview)
     tasks = {}
     for robot in ROBOTS:
+        node.subscribe(keys.camera(WORLD, robot), CameraImage, result.views.on_camera)
+        node.subscribe(keys.cues(WORLD, robot), VisionCues, result.views.on_cues)
         node.subscribe(keys.decision(WORLD, robot), SelectorDecision, on_decision)
         node.subscribe(keys.behavior_state(WORLD, robot), BehaviorState, result.timeline.append)
         tasks[robot] = node.publisher(keys.task(WORLD, robot), TaskRequest)
@@ -93,6 +108,7 @@ def play(
     while not rally.ended_by and rally.round_trips < round_trips and result.sim_s < max_sim_s:
         node.spin_once(0.05)
         result.wall_s = time.monotonic() - started
+        result.views.recording = rally.round_trips < VIDEO_ROUND_TRIPS
         tick(result)
     if not rally.ended_by:
         rally.ended_by = (
@@ -111,8 +127,9 @@ def rally_on_graph(
     round_trips: int,
     max_sim_s: float,
     tick: Callable[[Play], object] = lambda _: None,
+    modules: str = "learned",
 ) -> Play:
-    """The pass graph with ``store_dir``'s models, and one rally on it."""
-    env = variables(seed, store_dir)
+    """The pass graph with ``store_dir``'s models and ``modules``, and one rally on it."""
+    env = variables(seed, store_dir, modules)
     with zenoh_graph(DEFAULT_COMPOSE, run_dir, WORLD, ROBOTS[0], PROCESSES, env) as node:
         return play(node, round_trips, max_sim_s, tick)

@@ -99,10 +99,22 @@ class Rally:
             best = max(best, run)
         return best // 2
 
+    @property
+    def round_trip_s(self) -> list[float]:
+        """Each round trip's sim time, from its first kick until the ball lies trapped back at
+        the kicker's feet (pairs of successful passes in a row)."""
+        times, run = [], 0
+        for i, p in enumerate(self.passes):
+            run = run + 1 if p.success else 0
+            if run and run % 2 == 0:
+                times.append(p.rest_s - self.passes[i - 1].kicked_s)
+        return times
+
     def summary(self) -> dict[str, object]:
         judged = [p for p in self.passes if p.rest_s]
         return {
             "round_trips": self.round_trips,
+            "round_trip_s_median": _median(self.round_trip_s),
             "passes": sum(p.success for p in self.passes),
             "kicks": len(self.passes),
             "falls": self.falls,

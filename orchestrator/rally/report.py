@@ -1,5 +1,6 @@
 """The rally's report: report.json, report.md and its figures (a top view of the ball's path,
-the modules' timeline of both robots)."""
+the modules' timeline of both robots, the kick errors and trap predictions in play, each
+robot's camera at a kick and a trap) and the overview video of the first round trips."""
 
 from __future__ import annotations
 
@@ -12,7 +13,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from orchestrator.rally import media
 from orchestrator.rally.experiment import ROBOTS, Play
+from orchestrator.rally.referee import NEAR_FOOT_M
 from sim.world import load_world
 
 MODULE_ROWS = {"approach": 0, "kick_partner": 1, "trap": 2, "": 3}
@@ -61,10 +64,59 @@ def timeline(play: Play, path: Path) -> None:
     plt.close(fig)
 
 
-def write(run_dir: Path, play: Play, learned: list[dict[str, object]], seed: int) -> Path:
-    """report.json and report.md with the figures; the path of report.md."""
+def in_play(play: Play, path: Path) -> None:
+    """Left: where each kicked ball came to rest from the receiver's sole, pass by pass. Right:
+    each robot's trap predictions (time left until the ball reaches its feet) and its traps."""
+    fig, (kicks, traps) = plt.subplots(1, 2, figsize=(10, 3.6))
+    for robot, colour in zip(ROBOTS, ("tab:blue", "tab:orange"), strict=True):
+        judged = [(i, p) for i, p in enumerate(play.rally.passes) if p.kicker == robot]
+        rested = [
+            (i, p.rest_from_receiver_m) for i, p in judged if np.isfinite(p.rest_from_receiver_m)
+        ]
+        if rested:
+            x, y = zip(*rested, strict=True)
+            kicks.bar(x, y, color=colour, label=f"kicked by {robot}")
+        mine = [d for d in play.decisions if d.robot == robot and d.module == "trap"]
+        predicted = [
+            (d.stamp_s, d.values["time_left_s"]) for d in mine if "time_left_s" in d.values
+        ]
+        if predicted:
+            t, left = zip(*predicted, strict=True)
+            traps.plot(t, left, ".", ms=3, color=colour, label=f"{robot}: predicted time left")
+        for d in mine:
+            if d.reason == "trap":
+                traps.axvline(d.stamp_s, color=colour, lw=0.6, ls="--")
+    kicks.axhline(NEAR_FOOT_M, color="k", lw=0.8, ls=":", label="trapped within")
+    kicks.set_xlabel("kick")
+    kicks.set_ylabel("ball at rest from the receiver's sole [m]")
+    kicks.legend(fontsize=7)
+    traps.set_xlabel("sim time [s] (dashed: a trap)")
+    traps.set_ylabel("predicted time left [s]")
+    traps.set_ylim(-0.5, 3.0)
+    traps.legend(fontsize=7)
+    fig.suptitle("kick errors and trap predictions in play", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def figures(run_dir: Path, play: Play) -> list[str]:
+    """Every figure and the video into the run folder; the names written."""
     top_view(play, run_dir / "rally_top_view.png")
     timeline(play, run_dir / "rally_timeline.png")
+    in_play(play, run_dir / "rally_in_play.png")
+    made = ["rally_top_view.png", "rally_timeline.png", "rally_in_play.png"]
+    written = [
+        media.camera_shots(play.views, ROBOTS, run_dir / "rally_cameras.png"),
+        media.video(play.views.overview, run_dir / "rally.mp4"),
+        media.strip(play.views.overview, run_dir / "rally_strip.png"),
+    ]
+    return made + [p.name for p in written if p is not None]
+
+
+def write(run_dir: Path, play: Play, learned: list[dict[str, object]], seed: int) -> Path:
+    """report.json and report.md with the figures; the path of report.md."""
+    made = figures(run_dir, play)
     summary = play.rally.summary() | {
         "sim_s": round(play.sim_s, 1),
         "wall_s": round(play.wall_s, 1),
@@ -80,7 +132,7 @@ def write(run_dir: Path, play: Play, learned: list[dict[str, object]], seed: int
         }
         for p in play.rally.passes
     ]
-    report = {"seed": seed, "rally": summary, "passes": passes, "learned": learned}
+    report = {"seed": seed, "rally": summary, "passes": passes, "learned": learned, "files": made}
     (run_dir / "report.json").write_text(json.dumps(report, indent=1))
     with (run_dir / "decisions.jsonl").open("w") as handle:
         for d in play.decisions:
@@ -92,6 +144,10 @@ def write(run_dir: Path, play: Play, learned: list[dict[str, object]], seed: int
         f"{'trapped' if p['success'] else 'not trapped'} | {p['rest_from_receiver_m']} |"
         for i, p in enumerate(passes)
     )
+    pictures = "\n\n".join(
+        f"[the video of the first round trips]({name})" if name.endswith(".mp4") else f"![]({name})"
+        for name in made
+    )
     md = f"""# The face-to-face pass, seed {seed}
 
 Round trips in a row: **{summary["round_trips"]}**; passes {summary["passes"]} of
@@ -102,9 +158,7 @@ Round trips in a row: **{summary["round_trips"]}**; passes {summary["passes"]} o
 | --- | --- | --- | --- | --- |
 {rows}
 
-![the ball over the rally](rally_top_view.png)
-
-![modules of both robots](rally_timeline.png)
+{pictures}
 """
     path = run_dir / "report.md"
     path.write_text(md)

@@ -11,37 +11,75 @@ on when the selector logs the module's end (a decision without a chosen primitiv
 - **While the partner has the ball**: receive, which watches in 0.3 s looks and traps once the
   ball comes; a receive that ends without a trap (the ball not coming, out of reach) starts
   again.
-- **A ball that stopped out of reach of both**: a receiver that sees the ball lie still for
-  ``still_s`` in the near part of its view (below ``near_row_share`` of the image height) goes
-  for it.
-- **A lost ball**: the approach module searches by turning; one that ends without the ball
-  is asked again, up to ``retries`` times, then the robot receives.
+- **A ball that stopped out of reach of both**: the nearer robot, as it sees it, goes for
+  it. A receiver that sees the ball lie still for ``still_s`` takes it for its own when it lies
+  nearer to it than to the partner in its view: below the partner's knees by more than
+  ``mine_share`` of the rows from the knees to the image's bottom (rows shrink with distance,
+  so the halfway row is nearer than the halfway point). With the partner out of view, a ball
+  below ``near_row_share`` of the image height is its own.
+- **A lost ball**: a module that ends with the ball out of view asks for the search (a back
+  step, then turns in place); a found ball resumes what was running, one not found turns the
+  robot to receiving. A kick with the partner out of view asks for the partner's search
+  (turns), then approaches again. An approach that ends otherwise is asked again, up to
+  ``retries`` times, then the robot receives.
 - **Timeouts**: a module that logs no end within ``module_timeout_s`` of sim time is asked for
   again (a lost request).
+
+``modules`` picks the learned modules or the hand-set baseline (no learned maps: the
+proportional approach, the kick aimed by the image bearing, the trap at a fixed line).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal, NamedTuple
 
 from pydantic import BaseModel, Field
 
 from schemas.cues import VisionCues
 from schemas.learning import BehaviorState, ModuleRequest, SelectorDecision
-from services.perception.cues import ball_px
+from services.perception.cues import PARTNER_LABELS, ball_px, receiver_blobs_px
 
-APPROACH, KICK, RECEIVE = "approach", "kick_partner", "trap"
 Out = ModuleRequest | BehaviorState
+SEARCH, SEARCH_PARTNER = "search", "search_partner"
+LOST, PARTNER_LOST = "search: ball not seen", "search: partner not seen"
+"""How the modules end with the ball, or the partner, out of view."""
+
+
+class Modules(NamedTuple):
+    """The selector's module for each role of the pass."""
+
+    approach: str
+    kick: str
+    receive: str
+
+
+MODULE_SETS = {
+    "learned": Modules("approach", "kick_partner", "trap"),
+    "hand_set": Modules("approach_proportional", "kick_partner_geometric", "trap_fixed_line"),
+}
 
 
 class BehaviorConfig(BaseModel):
     """The state machine's choices (see the module's docstring)."""
 
     first_kicker: str = Field(default="hoap1", description="The robot that kicks first.")
+    modules: Literal["learned", "hand_set"] = Field(
+        default="learned", description="The learned modules or the hand-set baseline."
+    )
     still_s: float = Field(default=3.0, gt=0.0, description="A ball this still is fetched.")
     still_px: float = Field(default=2.0, gt=0.0, description="Motion below this is still.")
     near_row_share: float = Field(
-        default=0.45, gt=0.0, lt=1.0, description="A still ball below this row is fetched."
+        default=0.45,
+        gt=0.0,
+        lt=1.0,
+        description="With the partner out of view, a still ball below this row is fetched.",
+    )
+    mine_share: float = Field(
+        default=0.5,
+        gt=0.0,
+        lt=1.0,
+        description="A still ball this share of the rows below the partner's knees is fetched.",
     )
     retries: int = Field(default=3, ge=0, description="Approaches again after a lost ball.")
     module_timeout_s: float = Field(
@@ -63,9 +101,12 @@ class PassBehavior:
     def __init__(self, robot: str, height_px: int, config: BehaviorConfig | None = None) -> None:
         self.robot, self.height_px = robot, height_px
         self.config = config or BehaviorConfig()
+        self.roles = MODULE_SETS[self.config.modules]
         self.module = ""
         self.trial = 0
         self.retries = 0
+        self.resume = ""
+        """The module a running search resumes once the ball is found."""
         self.asked_s = 0.0
         self.still = _Still()
 
@@ -73,7 +114,7 @@ class PassBehavior:
         """The first module: the first kicker approaches, the other receives."""
         first = self.robot == self.config.first_kicker
         why = "kicks first" if first else "the partner kicks first"
-        return self._ask(APPROACH if first else RECEIVE, why, now_s)
+        return self._ask(self.roles.approach if first else self.roles.receive, why, now_s)
 
     def stop(self) -> list[Out]:
         """Stop the running module and the machine."""
@@ -95,27 +136,47 @@ class PassBehavior:
         """The end of the running module decides the next one; anything else is ignored."""
         if decision.robot != self.robot or decision.module != self.module:
             return []
-        if self.module == KICK:
+        roles = self.roles
+        if self.module == roles.kick:
             if decision.reason == "kicked":
                 self.retries = 0
-                return self._ask(RECEIVE, "kicked: the partner has the ball", now_s)
+                return self._ask(roles.receive, "kicked: the partner has the ball", now_s)
             if decision.chosen:
                 return []
-            return self._ask(APPROACH, f"kick stopped ({decision.reason})", now_s)
+            lost = {LOST: SEARCH, PARTNER_LOST: SEARCH_PARTNER}.get(decision.reason)
+            if lost:
+                self.resume = roles.approach
+                return self._ask(lost, f"kick stopped ({decision.reason})", now_s)
+            return self._ask(roles.approach, f"kick stopped ({decision.reason})", now_s)
         if decision.chosen or decision.reason.startswith("predict"):
             return []
-        if self.module == APPROACH:
+        if decision.reason == LOST and self.module in (roles.approach, roles.receive):
+            self.resume = self.module
+            return self._ask(SEARCH, f"{self.module}: the ball is out of view", now_s)
+        if self.module in (SEARCH, SEARCH_PARTNER):
+            if decision.reason == "found":
+                return self._ask(self.resume, "found the ball", now_s)
+            return self._ask(roles.receive, f"gave up ({decision.reason})", now_s)
+        if self.module == roles.approach:
             if decision.reason.startswith("arrived"):
                 self.retries = 0
-                return self._ask(KICK, "in position", now_s)
+                return self._ask(roles.kick, "in position", now_s)
             if self.retries < self.config.retries:
                 self.retries += 1
-                return self._ask(APPROACH, f"again ({decision.reason})", now_s)
+                return self._ask(roles.approach, f"again ({decision.reason})", now_s)
             self.retries = 0
-            return self._ask(RECEIVE, f"gave up ({decision.reason})", now_s)
+            return self._ask(roles.receive, f"gave up ({decision.reason})", now_s)
         if decision.reason == "trapped":
-            return self._ask(APPROACH, "trapped: the ball is mine", now_s)
-        return self._ask(RECEIVE, f"again ({decision.reason})", now_s)
+            return self._ask(roles.approach, "trapped: the ball is mine", now_s)
+        return self._ask(roles.receive, f"again ({decision.reason})", now_s)
+
+    def _mine(self, cues: VisionCues, ball_row_px: float) -> bool:
+        """Whether a still ball at this image row lies nearer to this robot than its partner."""
+        knees = receiver_blobs_px(cues, PARTNER_LABELS, self.height_px)  # own knees lie lower
+        if not knees:
+            return ball_row_px >= self.config.near_row_share * self.height_px
+        partner_row = min(y for _, y in knees)
+        return ball_row_px >= partner_row + self.config.mine_share * (self.height_px - partner_row)
 
     def on_cues(self, cues: VisionCues) -> list[Out]:
         """While receiving, a ball lying still near enough is fetched; a silent module is asked
@@ -125,7 +186,7 @@ class PassBehavior:
         now = cues.stamp_s
         if now - self.asked_s > self.config.module_timeout_s:
             return self._ask(self.module, "no end logged: asked again", now)
-        if self.module != RECEIVE:
+        if self.module != self.roles.receive:
             return []
         ball = ball_px(cues)
         if ball is None:
@@ -136,7 +197,6 @@ class PassBehavior:
         if self.still.since_s < 0.0 or moved > self.config.still_px:
             self.still = _Still(now, here)
             return []
-        near = here[1] >= self.config.near_row_share * self.height_px
-        if near and now - self.still.since_s >= self.config.still_s:
-            return self._ask(APPROACH, "the ball lies still within reach of a walk", now)
+        if self._mine(cues, here[1]) and now - self.still.since_s >= self.config.still_s:
+            return self._ask(self.roles.approach, "the ball lies still within reach of a walk", now)
         return []

@@ -17,6 +17,8 @@ OWN_PX = 3.0
 #: view after every one, a partner standing still far ahead only in a few episodes.
 OWN_MIN_SHARE = 0.2
 OWN_STATIC_FRACTION = 0.9
+PARTNER_LABELS = ("knee",)
+"""What the partner is in a humanoid's view in the pass: its knees."""
 
 
 def ball_px(cues: VisionCues) -> np.ndarray | None:

@@ -169,14 +169,23 @@ class Node:
         self.bus.subscribe(key, on_sample)
 
     def decode_or_drop(self, key: str, payload: bytes, model: type[M]) -> M | None:
-        """Decode ``payload``; on failure count it, log it once per key and reason, return None."""
+        """Decode ``payload``; on failure, or when it names another robot than this node's own
+        key does, count it, log it once per key and reason, return None."""
         try:
-            return decode(payload, model)
+            message = decode(payload, model)
         except DecodeError as exc:
-            self.dropped_invalid += 1
-            self.dropped_by_key[key] += 1
-            self._note_error(key, exc.kind, str(exc))
+            self._drop(key, exc.kind, str(exc))
             return None
+        named = getattr(message, "robot", None)
+        if keys.robot_of(key) == self.robot and named is not None and named != self.robot:
+            self._drop(key, "other_robot", f"a {model.__name__} of {named} on {self.robot}'s key")
+            return None
+        return message
+
+    def _drop(self, key: str, kind: str, text: str) -> None:
+        self.dropped_invalid += 1
+        self.dropped_by_key[key] += 1
+        self._note_error(key, kind, text)
 
     def _note_error(self, key: str, kind: str, text: str) -> None:
         self.last_error = f"{key}: {text}"[:500]

@@ -4,10 +4,10 @@ Pure core, no I/O. On the cues of a short look, the foot on the ball's side of t
 middle kicks, with the kick net's parameters for the ball's and the pole's image positions
 (``kick``; ``kick_learn`` adds the net's exploration noise, seeded by the trial;
 ``kick_partner`` aims at the partner's knees instead of the pole, as in the pass). Then the
-robot stands and watches while the ball rolls, so the learner sees the whole trace. Two
-baselines share the look and the watch: ``kick_zero`` (the swing straight ahead, the middle of
-every other parameter) and ``kick_geometric`` (the swing along the image direction from the
-ball to the pole's base, no learning).
+robot stands and watches while the ball rolls, so the learner sees the whole trace. Baselines
+share the look and the watch: ``kick_zero`` (the swing straight ahead, the middle of every
+other parameter) and ``kick_geometric`` (the swing along the image direction from the ball to
+the pole's base, no learning; ``kick_partner_geometric`` to the partner's knees).
 """
 
 from __future__ import annotations
@@ -22,13 +22,20 @@ from schemas.cues import VisionCues
 from schemas.learning import ModuleRequest, SelectorDecision
 from services.models.approach_maps import scaled
 from services.models.kick_net import KickNet, KickRanges
-from services.perception.cues import ball_px, receiver_px
+from services.perception.cues import PARTNER_LABELS, ball_px, receiver_px
 from services.runtime.action_driver import ActionDriver
 from services.selector.module import LOOK_PRIMITIVE, ModuleRunner, Out
 
-KICK_MODULES = ("kick", "kick_learn", "kick_zero", "kick_geometric", "kick_partner")
-PARTNER_LABELS = ("knee",)
-"""What the partner is to ``kick_partner``: its knees (the robot's own left out)."""
+KICK_MODULES = (
+    "kick",
+    "kick_learn",
+    "kick_zero",
+    "kick_geometric",
+    "kick_partner",
+    "kick_partner_geometric",
+)
+PARTNER_MODULES = ("kick_partner", "kick_partner_geometric")
+"""The modules that aim at the partner instead of the pole (the pass)."""
 DIRECTION_PARAM = "hip_yaw"
 """The kick's parameter that sets the swing direction (the geometric baseline aims it)."""
 
@@ -101,7 +108,7 @@ class KickSelector(ModuleRunner):
 
     def _target(self, cues: VisionCues) -> np.ndarray | None:
         """What the kick aims at: the partner's knees for ``kick_partner``, else the pole."""
-        if self.module == "kick_partner":
+        if self.module in PARTNER_MODULES:
             return receiver_px(cues, PARTNER_LABELS, self.height_px, self.own_px)
         return pole_base_px(cues)
 
@@ -110,7 +117,7 @@ class KickSelector(ModuleRunner):
         if ball is None:
             return [self._stop("search: ball not seen")]
         if pole is None:
-            target = "partner" if self.module == "kick_partner" else "pole"
+            target = "partner" if self.module in PARTNER_MODULES else "pole"
             return [self._stop(f"search: {target} not seen")]
         foot = "left" if ball[0] < self.width_px / 2.0 else "right"
         spec = self.specs.get(f"kick_{foot}")
@@ -143,7 +150,7 @@ class KickSelector(ModuleRunner):
         if DIRECTION_PARAM in names:
             i = names.index(DIRECTION_PARAM)
             yaw = 0.0  # kick_zero: straight ahead
-            if self.module == "kick_geometric":  # the image direction to the pole, + to the left
+            if self.module in ("kick_geometric", "kick_partner_geometric"):  # + to the left
                 yaw = -math.atan2(pole[0] - ball[0], ball[1] - pole[1])
             a[i] = (yaw - spec.params[i].min) / (spec.params[i].max - spec.params[i].min)
         return scaled(spec, a)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription
 from schemas.cues import VisionCues
-from schemas.learning import SelectorDecision
+from schemas.learning import ModuleRequest, SelectorDecision
 from services.runtime.action_driver import ActionDriver, Finished
 
 LOOK_PRIMITIVE = "idle"
@@ -25,6 +25,10 @@ class ModuleRunner:
         self.height_px = description.camera.height_px
         self.driver = driver or ActionDriver(description.robot)
         self.module: str | None = None
+
+    def on_request(self, request: ModuleRequest) -> list[Out]:
+        """Start the requested module when it is this runner's; any other request stops it."""
+        raise NotImplementedError
 
     def on_status(self, status: PrimitiveStatus) -> list[Out]:
         return self._step(self.driver.on_status(status))

@@ -30,7 +30,8 @@ from services.runtime.model_store import ModelStore
 from services.runtime.outbox import Outbox
 from services.selector.core import ApproachSelector, SelectorConfig
 from services.selector.kick import KICK_MODULES, KickConfig, KickSelector
-from services.selector.module import Out
+from services.selector.module import ModuleRunner, Out
+from services.selector.search import SEARCH_MODULES, SearchSelector
 from services.selector.trap import TRAP_MODULES, TrapConfig, TrapSelector
 
 log = logging.getLogger("visuomotor.selector")
@@ -60,9 +61,12 @@ class SelectorService:
         )
         self.kick = KickSelector(description, KickConfig(seed=settings.seed), self.core.driver)
         self.trap = TrapSelector(description, TrapConfig(), self.core.driver)
-        self.others: dict[str, KickSelector | TrapSelector] = dict.fromkeys(
-            KICK_MODULES, self.kick
-        ) | dict.fromkeys(TRAP_MODULES, self.trap)
+        self.search = SearchSelector(description, driver=self.core.driver)
+        self.others: dict[str, ModuleRunner] = (
+            dict.fromkeys(KICK_MODULES, self.kick)
+            | dict.fromkeys(TRAP_MODULES, self.trap)
+            | dict.fromkeys(SEARCH_MODULES, self.search)
+        )
         """The modules beside the approach, each with the core that runs it."""
         self.store = ModelStore(settings.store_dir)
         self.latest_cues: VisionCues | None = None
@@ -92,7 +96,7 @@ class SelectorService:
         model = self.store.read(announcement, MODELS[name])
         if isinstance(model, ApproachMaps):
             self.core.set_maps(model)
-            self.kick.own_px = model.own_px
+            self.kick.own_px = self.search.own_px = model.own_px
         elif isinstance(model, KickNet):
             self.kick.set_net(model)
         else:
@@ -103,7 +107,7 @@ class SelectorService:
     def _on_request(self, request: ModuleRequest) -> list[Out]:
         """One module at a time: the request goes to the core that runs it; the others stop."""
         target = self.others.get(request.module)
-        for other in (self.kick, self.trap):
+        for other in (self.kick, self.trap, self.search):
             if other is not target:
                 other.on_request(request)
         if target is None:
@@ -111,9 +115,10 @@ class SelectorService:
         self.core.on_request(request)
         return list(target.on_request(request))
 
-    def _running(self) -> ApproachSelector | KickSelector | TrapSelector:
+    def _running(self) -> ApproachSelector | ModuleRunner:
         """The core whose module runs: statuses and cues go to it alone (they share a driver)."""
-        return next((c for c in (self.kick, self.trap) if c.module is not None), self.core)
+        runners = (self.kick, self.trap, self.search)
+        return next((c for c in runners if c.module is not None), self.core)
 
     def _on_status(self, status: PrimitiveStatus) -> list[Out]:
         return list(self._running().on_status(status))
@@ -121,6 +126,7 @@ class SelectorService:
     def _on_cues(self, cues: VisionCues) -> list[Out]:
         if cues.last_of_command:
             self.latest_cues = cues
+        self.search.seen(cues)
         return list(self._running().on_cues(cues))
 
 

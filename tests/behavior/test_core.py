@@ -4,8 +4,10 @@ ball out of reach of both, a missed trap, a silent module, another robot's messa
 from __future__ import annotations
 
 from schemas.learning import BehaviorState, ModuleRequest, SelectorDecision
-from services.behavior.core import APPROACH, KICK, RECEIVE, Out, PassBehavior
+from services.behavior.core import MODULE_SETS, BehaviorConfig, Out, PassBehavior
 from tests.learner.approach_fakes import blob, frame
+
+APPROACH, KICK, RECEIVE = MODULE_SETS["learned"]
 
 
 def _modules(out: list[Out]) -> list[str]:
@@ -31,18 +33,51 @@ def test_a_full_pass_kicker_and_receiver() -> None:
     assert _modules(receiver.on_decision(_end("hoap2", RECEIVE, "trapped"))) == [APPROACH]
 
 
-def test_a_lost_ball_is_searched_for_then_given_up() -> None:
+def test_the_hand_set_baseline_asks_for_the_baseline_modules() -> None:
+    roles = MODULE_SETS["hand_set"]
+    kicker = PassBehavior("hoap1", 120, BehaviorConfig(modules="hand_set"))
+    assert _modules(kicker.start()) == [roles.approach]
+    arrived = _end("hoap1", roles.approach, "arrived: left")
+    assert _modules(kicker.on_decision(arrived)) == [roles.kick]
+    kicked = _end("hoap1", roles.kick, "kicked", chosen="kick_left")
+    assert _modules(kicker.on_decision(kicked)) == [roles.receive]
+
+
+def test_a_lost_ball_is_searched_for_then_resumed_or_given_up() -> None:
     robot = PassBehavior("hoap1", 120)
     robot.start()
     lost = _end("hoap1", APPROACH, "search: ball not seen")
-    assert [_modules(robot.on_decision(lost)) for _ in range(3)] == [[APPROACH]] * 3
-    assert _modules(robot.on_decision(lost)) == [RECEIVE]
+    assert _modules(robot.on_decision(lost)) == ["search"]
+    assert _modules(robot.on_decision(_end("hoap1", "search", "found"))) == [APPROACH]
+    robot.on_decision(lost)
+    gave_up = robot.on_decision(_end("hoap1", "search", "search: not found"))
+    assert _modules(gave_up) == [RECEIVE]
+    lost_receiving = _end("hoap1", RECEIVE, "search: ball not seen")
+    assert _modules(robot.on_decision(lost_receiving)) == ["search"]
+    assert _modules(robot.on_decision(_end("hoap1", "search", "found"))) == [RECEIVE]
+
+
+def test_a_kick_with_the_partner_out_of_view_searches_for_it_then_approaches() -> None:
+    robot = PassBehavior("hoap1", 120)
+    robot.start()
+    robot.on_decision(_end("hoap1", APPROACH, "arrived: left"))
+    unseen = robot.on_decision(_end("hoap1", KICK, "search: partner not seen"))
+    assert _modules(unseen) == ["search_partner"]
+    assert _modules(robot.on_decision(_end("hoap1", "search_partner", "found"))) == [APPROACH]
+
+
+def test_an_approach_that_fails_is_retried_then_given_up() -> None:
+    robot = PassBehavior("hoap1", 120)
+    robot.start()
+    failed = _end("hoap1", APPROACH, "search: no primitive in the maps for this flow")
+    assert [_modules(robot.on_decision(failed)) for _ in range(3)] == [[APPROACH]] * 3
+    assert _modules(robot.on_decision(failed)) == [RECEIVE]
 
 
 def test_a_missed_or_unreachable_ball_is_waited_for_again() -> None:
     robot = PassBehavior("hoap2", 120)
     robot.start()
-    for reason in ("unreachable", "search: ball not seen"):
+    for reason in ("unreachable", "search: the ball never came"):
         assert _modules(robot.on_decision(_end("hoap2", RECEIVE, reason))) == [RECEIVE]
 
 
@@ -55,6 +90,20 @@ def test_a_ball_lying_still_near_a_receiver_is_fetched() -> None:
     outs = [robot.on_cues(c) for c in near]
     fetched = [i for i, out in enumerate(outs) if _modules(out) == [APPROACH]]
     assert fetched and fetched[0] >= 30, "after 3 s lying still"
+
+
+def test_a_still_ball_is_fetched_when_nearer_than_the_partner_as_it_sees_it() -> None:
+    """Partner's knees at row 40 of 120: halfway to the bottom is row 80."""
+    knee = blob("knee", (60.0, 40.0))
+    for ball_row, fetched in ((70.0, False), (90.0, True)):
+        robot = PassBehavior("hoap2", 120)
+        robot.start()
+        seen = [
+            frame(1, [blob("ball", (80.0, ball_row)), knee], t / 10, robot="hoap2")
+            for t in range(40)
+        ]
+        outs = [_modules(robot.on_cues(c)) for c in seen]
+        assert ([APPROACH] in outs) is fetched, ball_row
 
 
 def test_a_silent_module_is_asked_for_again_as_a_new_trial() -> None:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from orchestrator.rally.referee import IDLE_S, Rally
 from schemas.referee import BodyPose
 
@@ -38,6 +40,7 @@ def test_two_trapped_passes_are_a_round_trip() -> None:
     assert [p.success for p in rally.passes] == [True, True]
     assert rally.passes[0].receiver == "hoap2" and rally.passes[1].receiver == "hoap1"
     assert rally.round_trips == 1 and rally.summary()["passes"] == 2
+    assert rally.round_trip_s == [pytest.approx(6.1)], "first kick to the ball back at rest"
     assert not rally.ended_by
 
 
@@ -47,7 +50,7 @@ def test_a_ball_stopping_short_breaks_the_run_of_passes() -> None:
     t = _roll(rally, "hoap2", t, 0.40, 0.0)  # stops halfway: not trapped
     t = _roll(rally, "hoap1", t, -0.35, 0.40)
     assert [p.success for p in rally.passes] == [True, False, True]
-    assert rally.round_trips == 0
+    assert rally.round_trips == 0 and rally.round_trip_s == []
     assert rally.passes[1].rest_from_receiver_m > 0.3
 
 

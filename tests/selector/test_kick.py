@@ -86,6 +86,18 @@ def test_the_baselines_aim_straight_and_at_the_pole() -> None:
     assert aimed.params["hip_yaw"] > 0.1
 
 
+def test_the_partner_baseline_aims_at_the_partners_knees() -> None:
+    """kick_partner_geometric swings towards the knees, not the pole: left of the ball here."""
+    selector = KickSelector(_humanoid())
+    request = ModuleRequest(robot="hoap1", module="kick_partner_geometric", trial=1)
+    [look] = selector.on_request(request)
+    assert isinstance(look, PrimitiveCommand)
+    seen = frame(look.seq, [blob("ball", (70.0, 100.0)), blob("knee", (20.0, 40.0))])
+    decision, kick = _done(selector, look, seen)
+    assert isinstance(decision, SelectorDecision) and isinstance(kick, PrimitiveCommand)
+    assert decision.values["pole_x_px"] == 20.0 and kick.params["hip_yaw"] > 0.1
+
+
 def test_a_watched_kick_teaches_the_kick_net() -> None:
     """The trace's crossing of the pole's row is the sample; the net is stored, its error told."""
     learner = KickLearner(_humanoid())
