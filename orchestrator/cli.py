@@ -187,11 +187,11 @@ def demo(
 ) -> None:
     """The main job: the face-to-face pass. Both humanoids learn everything from scratch at
     once, then rally; the report and its figures are written (`visuomotor run pass`)."""
-    from orchestrator.rally.run import run_pass
+    from orchestrator.rally.run import run_pass, where
 
     budget = {"babble": 500, "kicks": 30, "rolls": 40}
     path, result = run_pass(seed, None, 20, max_sim_s, budget)
-    typer.echo(f"report: {path}")
+    typer.echo(where(path))
     typer.echo(json.dumps(result["rally"]))
 
 

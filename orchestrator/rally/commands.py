@@ -67,10 +67,10 @@ def register(run_app: typer.Typer, eval_app: typer.Typer) -> None:
         """Both humanoids learn from scratch at once, then pass the ball to each other."""
         if models is not None and not models.is_dir():
             raise UserError(f"--models {models}: no such model store (a folder)")
-        from orchestrator.rally.run import run_pass
+        from orchestrator.rally.run import run_pass, where
 
         budget = {"babble": babble, "kicks": kicks, "rolls": rolls}
         path, result = run_pass(seed, models, round_trips, max_sim_s, budget, run_dir)
         if not as_json:
-            typer.echo(f"report: {path}")
+            typer.echo(where(path))
         typer.echo(json.dumps(result["rally"]))

@@ -85,3 +85,12 @@ def run_pass(
         play = rally_on_graph(seed, store, folder, round_trips, max_sim_s, tick)
     path = report.write(folder, play, learned, seed)
     return path, json.loads((folder / "report.json").read_text())
+
+
+def where(report_path: Path) -> str:
+    """The lines that tell a user where the report and the video of a run are."""
+    lines = [f"report: {report_path}"]
+    video = report_path.parent / "rally.mp4"
+    if video.exists():
+        lines.append(f"video: {video}")
+    return "\n".join(lines)

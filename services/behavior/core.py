@@ -14,14 +14,16 @@ on when the selector logs the module's end (a decision without a chosen primitiv
 - **A ball that stopped out of reach of both**: the nearer robot, as it sees it, goes for
   it. A receiver that sees the ball lie still for ``still_s`` takes it for its own when it lies
   nearer to it than to the partner in its view: below the partner's knees by more than
-  ``mine_share`` of the rows from the knees to the image's bottom (rows shrink with distance,
-  so the halfway row is nearer than the halfway point). With the partner out of view, a ball
-  below ``near_row_share`` of the image height is its own.
+  ``mine_share`` of the rows from the knees to the image's bottom (rows shrink with distance:
+  the halfway point lies about a quarter of the way down). With the partner out of view, a
+  ball below ``near_row_share`` of the image height is its own.
 - **A lost ball**: a module that ends with the ball out of view asks for the search (a back
   step, then turns in place); a found ball resumes what was running, one not found turns the
   robot to receiving. A kick with the partner out of view asks for the partner's search
-  (turns), then approaches again. An approach that ends otherwise is asked again, up to
-  ``retries`` times, then the robot receives.
+  (turns), then approaches again. An approach that has not arrived in ``approach_max_steps``
+  steps (a ball it pushes on at its feet) backs off (two back steps) and starts again. An
+  approach that ends otherwise is asked again, up to ``retries`` times, then the robot
+  receives.
 - **Timeouts**: a module that logs no end within ``module_timeout_s`` of sim time is asked for
   again (a lost request).
 
@@ -41,7 +43,7 @@ from schemas.learning import BehaviorState, ModuleRequest, SelectorDecision
 from services.perception.cues import PARTNER_LABELS, ball_px, receiver_blobs_px
 
 Out = ModuleRequest | BehaviorState
-SEARCH, SEARCH_PARTNER = "search", "search_partner"
+SEARCH, SEARCH_PARTNER, BACK_OFF = "search", "search_partner", "back_off"
 LOST, PARTNER_LOST = "search: ball not seen", "search: partner not seen"
 """How the modules end with the ball, or the partner, out of view."""
 
@@ -76,12 +78,17 @@ class BehaviorConfig(BaseModel):
         description="With the partner out of view, a still ball below this row is fetched.",
     )
     mine_share: float = Field(
-        default=0.5,
+        default=0.28,
         gt=0.0,
         lt=1.0,
-        description="A still ball this share of the rows below the partner's knees is fetched.",
+        description="A still ball this share of the rows below the partner's knees is fetched "
+        "(the midpoint to a partner 1 m away lies at 0.25 and 0.30 of them in hoap1's and "
+        "hoap2's view: benchmarks/pass_fetch_rows.py).",
     )
     retries: int = Field(default=3, ge=0, description="Approaches again after a lost ball.")
+    approach_max_steps: int = Field(
+        default=20, ge=1, description="Steps of one approach before it backs off and retries."
+    )
     module_timeout_s: float = Field(
         default=60.0, gt=0.0, description="Sim seconds before a silent module is asked again."
     )
@@ -105,6 +112,8 @@ class PassBehavior:
         self.module = ""
         self.trial = 0
         self.retries = 0
+        self.steps = 0
+        """Primitives the running module has chosen."""
         self.resume = ""
         """The module a running search resumes once the ball is found."""
         self.asked_s = 0.0
@@ -125,7 +134,7 @@ class PassBehavior:
         return [state, ModuleRequest(robot=self.robot, module="stop", trial=self.trial + 1)]
 
     def _ask(self, module: str, reason: str, now_s: float) -> list[Out]:
-        self.module, self.asked_s = module, now_s
+        self.module, self.asked_s, self.steps = module, now_s, 0
         self.trial += 1
         self.still = _Still()
         state = BehaviorState(robot=self.robot, module=module, state=module, reason=reason)
@@ -148,11 +157,19 @@ class PassBehavior:
                 self.resume = roles.approach
                 return self._ask(lost, f"kick stopped ({decision.reason})", now_s)
             return self._ask(roles.approach, f"kick stopped ({decision.reason})", now_s)
+        if decision.chosen and self.module == roles.approach:
+            self.steps += 1
+            if self.steps > self.config.approach_max_steps:
+                self.resume = roles.approach
+                why = f"no arrival in {self.config.approach_max_steps} steps"
+                return self._ask(BACK_OFF, why, now_s)
         if decision.chosen or decision.reason.startswith("predict"):
             return []
         if decision.reason == LOST and self.module in (roles.approach, roles.receive):
             self.resume = self.module
             return self._ask(SEARCH, f"{self.module}: the ball is out of view", now_s)
+        if self.module == BACK_OFF:
+            return self._ask(self.resume, f"then again ({decision.reason})", now_s)
         if self.module in (SEARCH, SEARCH_PARTNER):
             if decision.reason == "found":
                 return self._ask(self.resume, "found the ball", now_s)

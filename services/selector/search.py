@@ -1,5 +1,6 @@
 """The selector's search modules: find the ball (``search``) or the partner
-(``search_partner``) lost from view.
+(``search_partner``) lost from view, or step back from a ball the approach cannot settle
+(``back_off``: ``back_off_steps`` back steps, then ``backed off``).
 
 Pure core, no I/O. A ball lost at the robot's feet lies below its camera's view, so the ball's
 search first steps back; then either search turns in place (a curve step with no stride)
@@ -20,7 +21,7 @@ from services.perception.cues import PARTNER_LABELS, ball_px, receiver_px
 from services.runtime.action_driver import ActionDriver
 from services.selector.module import LOOK_PRIMITIVE, ModuleRunner, Out
 
-SEARCH_MODULES = ("search", "search_partner")
+SEARCH_MODULES = ("search", "search_partner", "back_off")
 
 
 class SearchConfig(BaseModel):
@@ -28,6 +29,7 @@ class SearchConfig(BaseModel):
 
     max_turns: int = Field(default=12, ge=1, description="Turns in place before giving up.")
     look_s: float = Field(default=0.2, gt=0.0, description="The first look, before moving.")
+    back_off_steps: int = Field(default=2, ge=1, description="Back steps of a back-off.")
 
 
 class SearchSelector(ModuleRunner):
@@ -56,7 +58,7 @@ class SearchSelector(ModuleRunner):
 
     def seen(self, cues: VisionCues) -> None:
         """Any frame of the robot's: where the ball and the partner were last seen."""
-        for module in SEARCH_MODULES:
+        for module in ("search", "search_partner"):
             target = self._target(module, cues)
             if target is not None:
                 self.side[module] = "left" if target[0] < self.width_px / 2.0 else "right"
@@ -73,6 +75,8 @@ class SearchSelector(ModuleRunner):
     def next(self, cues: VisionCues) -> list[Out]:
         """Found, or the next move: for the ball a back step first, then turns."""
         module = self.module or "search"
+        if module == "back_off":
+            return self._back_off()
         if self._target(module, cues) is not None:
             return [self._stop("found")]
         if self.moves >= self.config.max_turns + (module == "search"):
@@ -82,3 +86,11 @@ class SearchSelector(ModuleRunner):
         if module == "search" and self.moves == 1:
             return [self.driver.command(f"back_step_{side}", {"back": 1.0, "drift": 0.0})]
         return [self.driver.command(f"curve_walk_{side}", {"stride": 0.0, "turn": 1.0})]
+
+    def _back_off(self) -> list[Out]:
+        if self.moves >= self.config.back_off_steps:
+            return [self._stop("backed off")]
+        self.moves += 1
+        return [
+            self.driver.command(f"back_step_{self.side['search']}", {"back": 1.0, "drift": 0.0})
+        ]

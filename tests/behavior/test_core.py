@@ -66,6 +66,16 @@ def test_a_kick_with_the_partner_out_of_view_searches_for_it_then_approaches() -
     assert _modules(robot.on_decision(_end("hoap1", "search_partner", "found"))) == [APPROACH]
 
 
+def test_an_approach_that_does_not_arrive_backs_off_and_starts_again() -> None:
+    robot = PassBehavior("hoap1", 120, BehaviorConfig(approach_max_steps=3))
+    robot.start()
+    step = _end("hoap1", APPROACH, "n_step 1.00", chosen="side_step_left")
+    assert [_modules(robot.on_decision(step)) for _ in range(4)] == [[], [], [], ["back_off"]]
+    again = robot.on_decision(_end("hoap1", "back_off", "backed off"))
+    assert _modules(again) == [APPROACH]
+    assert _modules(robot.on_decision(step)) == [], "a fresh approach counts from zero"
+
+
 def test_an_approach_that_fails_is_retried_then_given_up() -> None:
     robot = PassBehavior("hoap1", 120)
     robot.start()
@@ -93,9 +103,9 @@ def test_a_ball_lying_still_near_a_receiver_is_fetched() -> None:
 
 
 def test_a_still_ball_is_fetched_when_nearer_than_the_partner_as_it_sees_it() -> None:
-    """Partner's knees at row 40 of 120: halfway to the bottom is row 80."""
+    """Partner's knees at row 40 of 120: ``mine_share`` of the way to the bottom is row 62."""
     knee = blob("knee", (60.0, 40.0))
-    for ball_row, fetched in ((70.0, False), (90.0, True)):
+    for ball_row, fetched in ((55.0, False), (70.0, True)):
         robot = PassBehavior("hoap2", 120)
         robot.start()
         seen = [

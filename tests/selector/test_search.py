@@ -64,6 +64,17 @@ def test_the_partner_search_turns_at_once_and_ignores_the_robots_own_knees() -> 
     assert isinstance(found, SelectorDecision) and found.reason == "found"
 
 
+def test_a_back_off_takes_its_back_steps_even_with_the_ball_in_view() -> None:
+    search = SearchSelector(description(), SearchConfig(back_off_steps=2))
+    [command] = search.on_request(ModuleRequest(robot="hoap1", module="back_off", trial=1))
+    moves = []
+    while isinstance(command, PrimitiveCommand):
+        [command] = _after(search, command, (80.0, 100.0))
+        moves.append(getattr(command, "primitive", ""))
+    assert moves == ["back_step_left", "back_step_left", ""]
+    assert isinstance(command, SelectorDecision) and command.reason == "backed off"
+
+
 def test_another_module_stops_the_search() -> None:
     search = SearchSelector(description())
     search.on_request(ModuleRequest(robot="hoap1", module="search", trial=1))
