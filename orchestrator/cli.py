@@ -18,6 +18,7 @@ from orchestrator.paths import DEFAULT_COMPOSE
 from orchestrator.rally import commands as rally_commands
 from orchestrator.sketch import commands as sketch_commands
 from orchestrator.trap import commands as trap_commands
+from services.runtime.errors import UserError
 
 if TYPE_CHECKING:
     from orchestrator.inspect import KeyRate
@@ -64,7 +65,6 @@ def up(
 
     from orchestrator import compose
     from orchestrator.launcher import Launcher
-    from services.runtime.errors import UserError
 
     bad = [s for s in swap or [] if "=" not in s or not s.split("=", 1)[1].strip()]
     if bad:
@@ -131,11 +131,18 @@ def snap(
 
 
 @app.command()
-def router() -> None:
-    """Run the loopback zenoh router ($VM_ZENOH_ENDPOINT, default tcp/127.0.0.1:7447)."""
+def router(
+    config: Annotated[
+        Path | None,
+        typer.Option(help="A router's zenoh JSON5 config (else $VM_ZENOH_ROUTER_CONFIG)."),
+    ] = None,
+) -> None:
+    """Run the zenoh router: on loopback ($VM_ZENOH_ENDPOINT, default tcp/127.0.0.1:7447), or
+    as a router's config file says (compose/zenoh/router-lan.json5 listens on the LAN)."""
     from services.runtime import router as zrouter
+    from services.runtime import zenoh_config
 
-    zrouter.serve()
+    zrouter.serve(zenoh_config.load_router(config))
 
 
 @probe_app.command("router")

@@ -183,7 +183,9 @@ off, so nothing leaves the machine. The environment variable `{endpoint_env}` mo
 endpoint (e.g. `tcp/127.0.0.1:7500`), for the router and every service alike.
 
 - `visuomotor up` starts the router with the whole process graph;
-  `visuomotor router` (or `python -m services.runtime.router`) starts the router alone.
+  `visuomotor router` (or `python -m services.runtime.router`) starts the router alone;
+  `visuomotor router --config FILE` (or `VM_ZENOH_ROUTER_CONFIG`) opens a router's JSON5 file
+  instead. A service refuses a router's file and the router a client's.
 - The configuration a client opens (JSON5; replace the endpoint when `{endpoint_env}` is set):
 
 ```json5

@@ -1,4 +1,5 @@
-"""The loopback zenoh router at the head of the compose graph (zenohd is not needed)."""
+"""The zenoh router at the head of the compose graph (zenohd is not needed): on loopback by
+default, or as a router's config file says (``VM_ZENOH_ROUTER_CONFIG``)."""
 
 from __future__ import annotations
 
@@ -15,8 +16,10 @@ def serve(config: zenoh.Config | None = None) -> None:
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
-    with zenoh.open(config or zenoh_config.router_config()):
-        print(f"zenoh router listening on {zenoh_config.endpoint()}", flush=True)
+    chosen = config or zenoh_config.load_router()
+    with zenoh.open(chosen):
+        where = ", ".join(zenoh_config.listen_endpoints(chosen))
+        print(f"zenoh router listening on {where}", flush=True)
         stop.wait()
 
 

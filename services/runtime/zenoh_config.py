@@ -3,7 +3,9 @@
 By default one router process (``visuomotor router``) listens on loopback and every service is
 its client, with multicast scouting off, so nothing leaves the machine and nothing needs
 setting up. ``--zenoh-config FILE`` or ``VM_ZENOH_CONFIG`` selects a zenoh JSON5 file instead
-(``compose/zenoh/`` has ones for splitting the graph across machines, with TLS).
+(``compose/zenoh/`` has ones for splitting the graph across machines, with TLS). A service
+takes only a client's file; the router takes only a router's (``visuomotor router --config
+FILE`` or ``VM_ZENOH_ROUTER_CONFIG``), so neither silently opens the other kind.
 """
 
 from __future__ import annotations
@@ -17,6 +19,11 @@ import zenoh
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 ENDPOINT_ENV = "VM_ZENOH_ENDPOINT"
 CONFIG_ENV = "VM_ZENOH_CONFIG"
+ROUTER_CONFIG_ENV = "VM_ZENOH_ROUTER_CONFIG"
+
+
+class ConfigError(ValueError):
+    """A zenoh config file that is missing or of the wrong kind (a one-line message)."""
 
 
 def endpoint() -> str:
@@ -55,13 +62,40 @@ def peer_config(listen: list[str], connect: list[str]) -> zenoh.Config:
     return zenoh.Config.from_json5(json.dumps(conf))
 
 
+def mode(config: zenoh.Config) -> str:
+    """A config's zenoh mode: ``router``, ``peer`` or ``client``."""
+    return str(json.loads(config.get_json("mode")))
+
+
+def _from_file(file: Path, wanted: set[str], hint: str) -> zenoh.Config:
+    if not file.is_file():
+        raise FileNotFoundError(f"zenoh config {file} does not exist")
+    config = zenoh.Config.from_file(str(file))
+    if mode(config) not in wanted:
+        raise ConfigError(f"zenoh config {file} is a {mode(config)}'s: {hint}")
+    return config
+
+
 def load(path: str | Path | None = None, connect_timeout_ms: int = -1) -> zenoh.Config:
     """The config a service opens: ``path``, else ``$VM_ZENOH_CONFIG``, else the loopback client
     (which waits ``connect_timeout_ms`` for the router; -1: as long as it takes)."""
     chosen = path or os.environ.get(CONFIG_ENV)
     if not chosen:
         return client_config(connect_timeout_ms)
-    file = Path(chosen)
-    if not file.is_file():
-        raise FileNotFoundError(f"zenoh config {file} does not exist")
-    return zenoh.Config.from_file(str(file))
+    hint = "a service takes a client's config (such as compose/zenoh/client-lan.json5)"
+    return _from_file(Path(chosen), {"client", "peer"}, hint)
+
+
+def load_router(path: str | Path | None = None) -> zenoh.Config:
+    """The config the router opens: ``path``, else ``$VM_ZENOH_ROUTER_CONFIG``, else the
+    loopback router."""
+    chosen = path or os.environ.get(ROUTER_CONFIG_ENV)
+    if not chosen:
+        return router_config()
+    hint = "the router takes a router's config (such as compose/zenoh/router-lan.json5)"
+    return _from_file(Path(chosen), {"router"}, hint)
+
+
+def listen_endpoints(config: zenoh.Config) -> list[str]:
+    """Where a config listens."""
+    return list(json.loads(config.get_json("listen/endpoints")))

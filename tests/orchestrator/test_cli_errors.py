@@ -15,6 +15,7 @@ from orchestrator.zenoh_graph import free_port
 BIN = Path(sys.executable).parent
 CLI = [str(BIN / "visuomotor")]
 PY = [sys.executable, "-m"]
+ZENOH = Path(__file__).resolve().parents[2] / "compose" / "zenoh"
 
 
 def _cases(tmp: Path) -> dict[str, tuple[list[str], str]]:
@@ -45,6 +46,14 @@ def _cases(tmp: Path) -> dict[str, tuple[list[str], str]]:
         "missing recording": (
             [*CLI, "replay", f"{missing}.mcap", "--only", "vision-mobile"],
             "does not exist",
+        ),
+        "router given a client's config": (
+            [*CLI, "router", "--config", str(ZENOH / "client-lan.json5")],
+            "the router takes a router's config",
+        ),
+        "service given a router's config": (
+            [*PY, "services.vision", "--zenoh-config", str(ZENOH / "router-lan.json5")],
+            "a service takes a client's config",
         ),
         "attach and in process": (
             [*CLI, "eval", "sketch", "--attach", "--in-process"],

@@ -57,3 +57,14 @@ def test_clients_talk_through_the_loopback_router(free_port: int, monkeypatch) -
         b.close()
     finally:
         router.close()
+
+
+def test_a_service_refuses_a_routers_file_and_the_router_a_clients() -> None:
+    compose = ROOT / "compose" / "zenoh"
+    with pytest.raises(zenoh_config.ConfigError, match="a router's: a service takes a client"):
+        zenoh_config.load(compose / "router-lan.json5")
+    with pytest.raises(zenoh_config.ConfigError, match="a client's: the router takes a router"):
+        zenoh_config.load_router(compose / "client-lan.json5")
+    router = zenoh_config.load_router(compose / "router-lan.json5")
+    assert zenoh_config.listen_endpoints(router) == ["tcp/0.0.0.0:7447"]
+    assert zenoh_config.mode(zenoh_config.load(compose / "client-lan.json5")) == "client"
