@@ -136,13 +136,68 @@ def router(
         Path | None,
         typer.Option(help="A router's zenoh JSON5 config (else $VM_ZENOH_ROUTER_CONFIG)."),
     ] = None,
+    secure: Annotated[
+        Path | None,
+        typer.Option(help="Secure mode: TLS and access control with the certificates here."),
+    ] = None,
+    name: Annotated[str, typer.Option(help="Secure mode: this router's certificate.")] = (
+        "router-local"
+    ),
+    listen: Annotated[
+        list[str] | None, typer.Option(help="Secure mode: where to listen (repeatable).")
+    ] = None,
+    connect: Annotated[
+        list[str] | None, typer.Option(help="Secure mode: other hosts' routers (repeatable).")
+    ] = None,
 ) -> None:
     """Run the zenoh router: on loopback ($VM_ZENOH_ENDPOINT, default tcp/127.0.0.1:7447), or
     as a router's config file says (compose/zenoh/router-lan.json5 listens on the LAN)."""
     from services.runtime import router as zrouter
     from services.runtime import zenoh_config
 
-    zrouter.serve(zenoh_config.load_router(config))
+    if secure is None:
+        zrouter.serve(zenoh_config.load_router(config))
+        return
+    from orchestrator import certs
+    from schemas import acl
+
+    if not (secure / f"{certs.CA}.pem").is_file():
+        raise UserError(f"--secure {secure}: no ca.pem there; make one with `visuomotor certs`")
+    control = acl.access_control(certs.client_identities(secure), certs.router_names(secure))
+    chosen = zenoh_config.secure_router_config(
+        secure.resolve(), name, listen or ["tls/localhost:7447"], connect or [], control
+    )
+    zrouter.serve(chosen, log_denials=True)
+
+
+@app.command("certs")
+def make_certs(
+    folder: Annotated[Path, typer.Argument(help="Where the CA, keys and configs go.")],
+    robots: Annotated[str, typer.Option(help="Comma-separated robots, one brain each.")] = (
+        "hoap1,hoap2,mobile"
+    ),
+    host: Annotated[
+        list[str] | None,
+        typer.Option(help="A host's router as NAME=ADDRESS[,ADDRESS] (repeatable)."),
+    ] = None,
+    router_endpoint: Annotated[
+        str, typer.Option("--router", help="The endpoint the client configs connect to.")
+    ] = "tls/localhost:7447",
+    days: Annotated[int, typer.Option(min=1, help="How long the certificates are valid.")] = 365,
+) -> None:
+    """Make secure mode's certificates (a CA, one per identity and host router) and a client
+    config per identity; print what was written."""
+    from orchestrator import certs
+
+    hosts: dict[str, tuple[str, ...]] = {"local": ()}
+    for entry in host or []:
+        name, _, addresses = entry.partition("=")
+        if not name or not addresses:
+            raise UserError(f"--host {entry!r}: it takes NAME=ADDRESS, e.g. sim=192.168.1.10")
+        hosts[name] = tuple(a for a in addresses.split(",") if a)
+    chosen = tuple(r for r in robots.split(",") if r)
+    for path in certs.make(folder, chosen, hosts, router_endpoint, days):
+        typer.echo(str(path))
 
 
 @probe_app.command("router")

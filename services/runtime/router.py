@@ -10,9 +10,16 @@ import zenoh
 
 from services.runtime import zenoh_config
 
+DENIALS_LOG = "zenoh::net::routing::interceptor::access_control=trace,warn"
+"""Zenoh's log filter that shows every access-control decision (``... is unauthorized to Put
+(ingress) on <key>``, with the client's certificate name), once per key and client."""
 
-def serve(config: zenoh.Config | None = None) -> None:
-    """Run a router session until SIGINT/SIGTERM."""
+
+def serve(config: zenoh.Config | None = None, log_denials: bool = False) -> None:
+    """Run a router session until SIGINT/SIGTERM (``log_denials``: secure mode's refusals go
+    to stderr)."""
+    if log_denials:
+        zenoh.init_log_from_env_or(DENIALS_LOG)
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())

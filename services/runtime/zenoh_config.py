@@ -62,6 +62,58 @@ def peer_config(listen: list[str], connect: list[str]) -> zenoh.Config:
     return zenoh.Config.from_json5(json.dumps(conf))
 
 
+def _tls(certs: Path, name: str, side: str) -> dict[str, object]:
+    """The TLS block of identity ``name`` with its files in ``certs`` (``side``: listen or
+    connect): mutual authentication against the project's CA."""
+    return {
+        "root_ca_certificate": str(certs / "ca.pem"),
+        f"{side}_private_key": str(certs / f"{name}-key.pem"),
+        f"{side}_certificate": str(certs / f"{name}.pem"),
+        "enable_mtls": True,
+    }
+
+
+def secure_router_config(
+    certs: Path,
+    name: str,
+    listen: list[str],
+    connect: list[str],
+    access_control: dict[str, object],
+) -> zenoh.Config:
+    """A router of secure mode: TLS with client certificates on every link, to its clients and
+    the other hosts' routers, and zenoh's access control keyed on their common names."""
+    tls = _tls(certs, name, "listen") | _tls(certs, name, "connect")
+    conf = {
+        "mode": "router",
+        "listen": {"endpoints": listen},
+        "connect": {"endpoints": connect},
+        "scouting": _no_scouting(),
+        "transport": {"link": {"tls": tls}},
+        "access_control": access_control,
+    }
+    return zenoh.Config.from_json5(json.dumps(conf))
+
+
+def secure_client_json(
+    certs: Path, name: str, endpoint: str, connect_timeout_ms: int = -1
+) -> dict[str, object]:
+    """A client of a secure router as identity ``name``, as the JSON a config file holds."""
+    return {
+        "mode": "client",
+        "connect": {"endpoints": [endpoint], "timeout_ms": connect_timeout_ms},
+        "scouting": _no_scouting(),
+        "transport": {"link": {"tls": _tls(certs, name, "connect")}},
+    }
+
+
+def secure_client_config(
+    certs: Path, name: str, endpoint: str, connect_timeout_ms: int = -1
+) -> zenoh.Config:
+    """A client of a secure router, as identity ``name``."""
+    conf = secure_client_json(certs, name, endpoint, connect_timeout_ms)
+    return zenoh.Config.from_json5(json.dumps(conf))
+
+
 def mode(config: zenoh.Config) -> str:
     """A config's zenoh mode: ``router``, ``peer`` or ``client``."""
     return str(json.loads(config.get_json("mode")))

@@ -1,0 +1,131 @@
+"""Secure mode on loopback: `visuomotor certs` makes a CA and one certificate per identity;
+`visuomotor router --secure` speaks only mutual TLS and enforces the access rules. Denied: a
+client without a certificate, one from another CA, an expired one; hoap1's brain commanding
+hoap2 or publishing a camera image; a brain placing the ball. Each refusal is in the router's
+log. Allowed: what each identity's own keys are."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+import zenoh
+
+from orchestrator import certs
+from services.runtime import zenoh_config
+
+pytestmark = pytest.mark.zenoh
+BIN = Path(sys.executable).parent
+
+
+@pytest.fixture(scope="module")
+def folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    here = tmp_path_factory.mktemp("certs")
+    certs.make(here, ("hoap1", "hoap2"), {"local": ()}, "tls/localhost:7447")
+    return here
+
+
+@pytest.fixture
+def router(folder: Path, free_port: int) -> Iterator[tuple[str, subprocess.Popen[str]]]:
+    endpoint = f"tls/localhost:{free_port}"
+    command = [str(BIN / "visuomotor"), "router", "--secure", str(folder), "--listen", endpoint]
+    proc = subprocess.Popen(command, stderr=subprocess.STDOUT, stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout is not None
+        line = "?"
+        while line and "listening on" not in line:  # its log comes first
+            line = proc.stdout.readline()
+        assert line, "the router ended before it listened"
+        yield endpoint, proc
+    finally:
+        proc.terminate()
+        proc.wait(10)
+
+
+def _client(folder: Path, name: str, endpoint: str) -> zenoh.Session:
+    return zenoh.open(zenoh_config.secure_client_config(folder, name, endpoint, 3000))
+
+
+def _refused(config: zenoh.Config) -> bool:
+    try:
+        zenoh.open(config).close()
+    except zenoh.ZError:
+        return True
+    return False
+
+
+def test_certificates_are_signed_by_the_ca_and_checked(folder: Path, tmp_path: Path) -> None:
+    assert certs.verify(folder / "brain-hoap1.pem", folder / "ca.pem") == "brain-hoap1"
+    assert certs.client_identities(folder) == [
+        ("benchmark", ""),
+        ("brain", "hoap1"),
+        ("brain", "hoap2"),
+        ("experimenter", ""),
+        ("sim", ""),
+    ]
+    other = certs.Authority(tmp_path / "other")
+    other.issue("brain-hoap1")
+    with pytest.raises(ValueError, match="not signed by"):
+        certs.verify(tmp_path / "other" / "brain-hoap1.pem", folder / "ca.pem")
+    certs.Authority(tmp_path / "old").issue("sim", days=1, valid_from_days=-3)
+    with pytest.raises(ValueError, match="not valid now"):
+        certs.verify(tmp_path / "old" / "sim.pem", tmp_path / "old" / "ca.pem")
+
+
+def test_clients_without_a_good_certificate_cannot_connect(
+    folder: Path, tmp_path: Path, router: tuple[str, subprocess.Popen[str]]
+) -> None:
+    endpoint, _ = router
+    plain = zenoh_config.client_config(2000)
+    plain.insert_json5("connect/endpoints", f'["{endpoint}"]')
+    assert _refused(plain), "no certificate"
+    other = certs.Authority(tmp_path / "other")
+    other.issue("brain-hoap1")
+    assert _refused(
+        zenoh_config.secure_client_config(tmp_path / "other", "brain-hoap1", endpoint, 2000)
+    )
+    expired = certs.Authority(tmp_path / "expired")
+    expired.issue("brain-hoap1", days=1, valid_from_days=-3)
+    (tmp_path / "expired" / "ca.pem").write_bytes((folder / "ca.pem").read_bytes())
+    assert _refused(
+        zenoh_config.secure_client_config(tmp_path / "expired", "brain-hoap1", endpoint, 2000)
+    )
+    _client(folder, "brain-hoap1", endpoint).close()  # the good one does
+
+
+def test_each_identity_may_publish_only_its_own_keys(
+    folder: Path, router: tuple[str, subprocess.Popen[str]]
+) -> None:
+    endpoint, proc = router
+    experimenter = _client(folder, "experimenter", endpoint)
+    brain = _client(folder, "brain-hoap1", endpoint)
+    sim = _client(folder, "sim", endpoint)
+    listener = _client(folder, "experimenter", endpoint)  # hears only what the router passed
+    got: list[str] = []
+    listener.declare_subscriber("vm/w/**", lambda s: got.append(str(s.key_expr)))
+    time.sleep(0.5)
+    attempts = {
+        (brain, "vm/w/robot/hoap1/cmd"): True,
+        (brain, "vm/w/robot/hoap2/cmd"): False,
+        (brain, "vm/w/robot/hoap1/camera"): False,
+        (brain, "vm/w/sim/fixture"): False,
+        (sim, "vm/w/robot/hoap2/camera"): True,
+        (sim, "vm/w/robot/hoap2/cmd"): False,
+        (experimenter, "vm/w/sim/fixture"): True,
+        (experimenter, "vm/w/referee/event"): False,
+    }
+    for session, key in attempts:
+        session.put(key, b"\x80")
+    time.sleep(1.0)
+    for session in (experimenter, brain, sim, listener):
+        session.close()
+    assert {k for (_, k), allowed in attempts.items() if allowed} == set(got)
+    proc.terminate()
+    log, _ = proc.communicate(timeout=10)
+    for (_, key), allowed in attempts.items():
+        if not allowed:
+            assert f"unauthorized to Put (ingress) on {key}" in log, key
