@@ -6,4 +6,5 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_COMPOSE = REPO / "compose" / "process-compose.yaml"
+DEFAULT_HOSTS = REPO / "compose" / "hosts.toml"
 """The process graph of every scenario."""

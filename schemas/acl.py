@@ -37,7 +37,7 @@ PUBLISHES: dict[str, tuple[str, ...]] = {
         "behavior_state",
         "task_report",
     ),
-    "experimenter": ("module_request", "task", "fixture"),
+    "experimenter": ("module_request", "task", "fixture", "doctor"),
     "benchmark": ("bench_small", "bench_image"),
 }
 """Identity kind → the topic families (names in :data:`schemas.topics.TOPICS`) it may put."""

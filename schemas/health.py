@@ -1,4 +1,4 @@
-"""A service's counters, answered by its health queryable."""
+"""A service's counters, answered by its health queryable; the doctor's delivery probe."""
 
 from __future__ import annotations
 
@@ -20,3 +20,10 @@ class ServiceHealth(Message):
     handler_errors: int = Field(default=0, ge=0)
     last_error: str = ""
     dropped_by_key: dict[str, int] = Field(default_factory=dict)
+
+
+class DeliveryProbe(Message):
+    """A message ``visuomotor doctor`` puts on one host's router to see it arrive on the others."""
+
+    host: str = Field(description="The host whose router it was put on.")
+    nonce: int = Field(ge=0, description="Tells this check's probes from an earlier one's.")

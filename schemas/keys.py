@@ -130,6 +130,11 @@ def health(world: str, service: str, robot: str) -> str:
     return _join(world, "health", service, robot)
 
 
+def doctor(world: str, host: str) -> str:
+    """The doctor's delivery probe put on ``host``'s router (orchestrator → orchestrator)."""
+    return _join(world, "doctor", host)
+
+
 def bench_small(world: str, leg: str) -> str:
     """Benchmark traffic with a small message (``leg``: ping or pong)."""
     return _join(world, "bench", "small", leg)

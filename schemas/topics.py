@@ -20,7 +20,7 @@ from schemas.commands import (
     SimFixture,
 )
 from schemas.cues import VisionCues
-from schemas.health import ServiceHealth
+from schemas.health import DeliveryProbe, ServiceHealth
 from schemas.learning import BehaviorState, ModelAnnouncement, ModuleRequest, SelectorDecision
 from schemas.referee import OverviewImage, RefereeEvent, RefereeState
 from schemas.sensors import CameraImage, Proprioception
@@ -109,6 +109,7 @@ TOPICS: tuple[Topic, ...] = (
     _t("referee_event", keys.referee_event, RefereeEvent, {"sim"}, {"orchestrator"}),
     _t("overview", keys.overview, OverviewImage, {"sim"}, {"orchestrator"}),
     _t("health", keys.health, ServiceHealth, {"*"}, {"orchestrator"}, queryable=True),
+    _t("doctor", keys.doctor, DeliveryProbe, {"orchestrator"}, {"orchestrator"}),
     _t("bench_small", keys.bench_small, ModuleRequest, {"benchmark"}, {"benchmark"}),
     _t("bench_image", keys.bench_image, CameraImage, {"benchmark"}, {"benchmark"}),
 )

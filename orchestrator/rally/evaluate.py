@@ -5,6 +5,7 @@ learned maps). One JSON object, printed last."""
 
 from __future__ import annotations
 
+import json
 import shutil
 import statistics
 from pathlib import Path
@@ -41,7 +42,8 @@ def run(
     out_dir: Path,
     comparisons: tuple[str, ...] = ("swapped_maps", "hand_set"),
 ) -> dict[str, object]:
-    """Learn and rally on every seed, then each comparison rally; the per-seed tables."""
+    """Learn and rally on every seed, then each comparison rally; the per-seed tables (each
+    seed's row also in its folder's ``eval.json`` as soon as it is done)."""
     per_seed: list[dict[str, Any]] = []
     others: dict[str, list[dict[str, Any]]] = {name: [] for name in comparisons}
     for seed in seeds:
@@ -60,4 +62,6 @@ def run(
                 seed, store, folder / name, round_trips, max_sim_s, modules=modules
             )
             others[name].append({"seed": seed} | play.rally.summary())
+        mine = {name: found[-1] for name, found in others.items()}
+        (folder / "eval.json").write_text(json.dumps({"rally": rally, "baselines": mine}))
     return _table(per_seed) | {"baselines": {n: _table(r) for n, r in others.items()}}

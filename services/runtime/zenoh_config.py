@@ -20,6 +20,8 @@ DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 ENDPOINT_ENV = "VM_ZENOH_ENDPOINT"
 CONFIG_ENV = "VM_ZENOH_CONFIG"
 ROUTER_CONFIG_ENV = "VM_ZENOH_ROUTER_CONFIG"
+ROUTER_CONNECT_ENV = "VM_ZENOH_ROUTER_CONNECT"
+"""Comma-separated routers of the other hosts the loopback router connects to."""
 
 
 class ConfigError(ValueError):
@@ -35,19 +37,27 @@ def _no_scouting() -> dict[str, object]:
     return {"multicast": {"enabled": False}, "gossip": {"enabled": False}}
 
 
-def client_config(connect_timeout_ms: int = -1) -> zenoh.Config:
-    """A client of the loopback router; by default it waits for the router to appear."""
+def client_config(connect_timeout_ms: int = -1, router: str | None = None) -> zenoh.Config:
+    """A client of the loopback router (or of ``router``); by default it waits for the router
+    to appear."""
     conf = {
         "mode": "client",
-        "connect": {"endpoints": [endpoint()], "timeout_ms": connect_timeout_ms},
+        "connect": {"endpoints": [router or endpoint()], "timeout_ms": connect_timeout_ms},
         "scouting": _no_scouting(),
     }
     return zenoh.Config.from_json5(json.dumps(conf))
 
 
 def router_config() -> zenoh.Config:
-    """The loopback router at the head of the compose graph."""
-    conf = {"mode": "router", "listen": {"endpoints": [endpoint()]}, "scouting": _no_scouting()}
+    """The router at the head of the compose graph: on ``endpoint()``, connected to the other
+    hosts' routers of ``VM_ZENOH_ROUTER_CONNECT`` (none by default)."""
+    others = [e for e in os.environ.get(ROUTER_CONNECT_ENV, "").split(",") if e]
+    conf = {
+        "mode": "router",
+        "listen": {"endpoints": [endpoint()]},
+        "connect": {"endpoints": others},
+        "scouting": _no_scouting(),
+    }
     return zenoh.Config.from_json5(json.dumps(conf))
 
 

@@ -1,0 +1,92 @@
+"""Hosts: which compose processes run on which machine, and where each machine's router listens.
+
+One TOML file names every host with its router's endpoint and its processes
+(``compose/hosts.toml`` splits the pass graph over ``sim``, ``hoap1`` and ``hoap2``). On each
+host, ``visuomotor up --hosts FILE --host NAME`` runs a router on the host's endpoint,
+connected to the other hosts' routers, and the host's processes as its clients.
+"""
+
+from __future__ import annotations
+
+import re
+import tomllib
+from pathlib import Path
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from orchestrator.compose import Project
+from services.runtime import zenoh_config
+
+SERVICE = re.compile(r"python -m (sim|services\.(\w+))\b")
+OPTION = re.compile(r"--(world|robot) \"?([\w.-]+)")
+"""A service's command line: its module, its world and robot (the token it declares)."""
+
+
+class Host(BaseModel):
+    """One machine of the graph."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    router: str = Field(
+        description="Where this host's router listens; its clients and the "
+        "other hosts' routers connect there, e.g. tcp/192.168.1.10:7447."
+    )
+    processes: list[str] = Field(description="The compose processes that run here.")
+
+
+class Hosts(BaseModel):
+    """Every host of a split graph."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    hosts: dict[str, Host]
+
+    def host(self, name: str) -> Host:
+        if name not in self.hosts:
+            raise ValueError(f"no host {name!r}; the hosts: {', '.join(self.hosts)}")
+        return self.hosts[name]
+
+    def env(self, name: str) -> dict[str, str]:
+        """The environment of a host's router and processes: its endpoint, the others'."""
+        others = [h.router for n, h in self.hosts.items() if n != name]
+        return {
+            zenoh_config.ENDPOINT_ENV: self.host(name).router,
+            zenoh_config.ROUTER_CONNECT_ENV: ",".join(others),
+        }
+
+    def elsewhere(self, name: str) -> list[str]:
+        """The processes the other hosts run (left out here)."""
+        return [p for n, h in self.hosts.items() if n != name for p in h.processes]
+
+    def check(self, project: Project) -> None:
+        """Every named process exists and runs on one host only."""
+        named = [p for h in self.hosts.values() for p in h.processes]
+        unknown = sorted(set(named) - set(project.processes))
+        if unknown:
+            raise ValueError(f"hosts name no such process: {', '.join(unknown)}")
+        twice = sorted({p for p in named if named.count(p) > 1})
+        if twice:
+            raise ValueError(f"hosts run a process twice: {', '.join(twice)}")
+
+    def expected_tokens(self, project: Project) -> dict[str, list[tuple[str, str, str]]]:
+        """Host → the (service, robot, world) liveliness tokens its services declare, read
+        from their command lines (the sim's robot is ``all``)."""
+        found: dict[str, list[tuple[str, str, str]]] = {}
+        for name, host in self.hosts.items():
+            found[name] = []
+            for process in host.processes:
+                command = project.processes[process].command
+                service = SERVICE.search(command)
+                if service is None:
+                    continue
+                options = dict(OPTION.findall(command))
+                robot = "all" if service[1] == "sim" else options.get("robot", "")
+                found[name].append((service[2] or "sim", robot, options.get("world", "default")))
+        return found
+
+
+def load(path: Path) -> Hosts:
+    """A hosts file; a clear error when it is missing or wrong."""
+    if not path.is_file():
+        raise FileNotFoundError(f"hosts file {path} does not exist")
+    return Hosts.model_validate(tomllib.loads(path.read_text()))
