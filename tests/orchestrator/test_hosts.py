@@ -1,0 +1,126 @@
+"""One humanoid's approach split over three hosts: `visuomotor up --hosts F --host H` on each
+(three routers, connected to each other), the sim on one, the vision on another, the learner
+and selector on the third. On loopback the hosts are three ports; where the test may make
+Linux network namespaces, each host is a namespace with its own address and network stack.
+The episode is the same as on one host, and each host's router is healthy only once the
+doctor's delivery check passed."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from collections.abc import Callable, Iterator
+from contextlib import AbstractContextManager, ExitStack, contextmanager
+from pathlib import Path
+
+import pytest
+
+from orchestrator import hosts
+from orchestrator.approach.experiment import Placement, Rig, approach_trial
+from orchestrator.approach.graph import PROCESSES, WORLD, variables
+from orchestrator.zenoh_graph import attached, free_port
+from tests import netns
+from tests.processes import stop_group
+
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(900)]
+VISUOMOTOR = str(Path(sys.executable).with_name("visuomotor"))
+ROBOT = "hoap1"
+SPLIT = {
+    "sim": [PROCESSES["sim"]],
+    "eyes": [PROCESSES["vision"]],
+    "brain": [PROCESSES["learner"], PROCESSES["selector"]],
+}
+Split = dict[str, tuple[list[str], str]]
+"""Host → (the command prefix that runs a process there, its router's endpoint)."""
+PLACEMENT = Placement(ball_xy_m=(0.45, 0.1), partner_xy_m=(1.2, 0.0))
+
+
+def _hosts_file(tmp: Path, routers: dict[str, str]) -> Path:
+    lines = []
+    for name, processes in SPLIT.items():
+        quoted = ", ".join(f'"{p}"' for p in processes)
+        lines += [f"[hosts.{name}]", f'router = "{routers[name]}"', f"processes = [{quoted}]"]
+    path = tmp / "hosts.toml"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+@contextmanager
+def _up(
+    args: list[str], env: dict[str, str], log: Path, within: list[str] | None = None
+) -> Iterator[subprocess.Popen[bytes]]:
+    """``visuomotor up ARGS`` (``within``: a prefix such as ``ip netns exec NS``)."""
+    with log.open("w") as out:
+        proc = subprocess.Popen(
+            [*(within or []), VISUOMOTOR, "up", *args],
+            env=env,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
+        try:
+            yield proc
+        finally:
+            stop_group(proc)
+
+
+def _episode(endpoint: str, monkeypatch: pytest.MonkeyPatch) -> list[dict[str, object]]:
+    """One proportional approach from the fixed placement, its decisions and verdicts."""
+    monkeypatch.setenv("VM_ZENOH_ENDPOINT", endpoint)
+    with attached(WORLD, ROBOT, list(PROCESSES)) as node:
+        height = node.robot_description().camera.height_px
+        rig = Rig(node, WORLD, ROBOT, lambda: node.spin_once(0.02), height)
+        trial = approach_trial(rig, "approach_proportional", PLACEMENT, max_primitives=6)
+    return trial.trace
+
+
+@pytest.fixture(scope="module")
+def one_host(tmp_path_factory: pytest.TempPathFactory) -> list[dict[str, object]]:
+    """The episode with every process on one host (one router)."""
+    tmp = tmp_path_factory.mktemp("one")
+    env = dict(os.environ, **variables(ROBOT, 0, tmp / "models"))
+    single = f"tcp/127.0.0.1:{free_port()}"
+    only = [f"--only={p}" for p in PROCESSES.values()]
+    with (
+        pytest.MonkeyPatch.context() as patch,
+        _up(only, dict(env, VM_ZENOH_ENDPOINT=single), tmp / "one.log"),
+    ):
+        return _episode(single, patch)
+
+
+@contextmanager
+def _loopback() -> Iterator[Split]:
+    yield {name: ([], f"tcp/127.0.0.1:{free_port()}") for name in SPLIT}
+
+
+@contextmanager
+def _namespaces() -> Iterator[Split]:
+    why = netns.unavailable()
+    if why:
+        pytest.skip(why)
+    with netns.namespaces(list(SPLIT)) as made:
+        yield {
+            name: (["ip", "netns", "exec", ns], f"tcp/{address}:7447")
+            for name, (ns, address) in made.items()
+        }
+
+
+@pytest.mark.parametrize("network", [_loopback, _namespaces], ids=["loopback", "namespaces"])
+def test_an_approach_split_over_three_hosts_is_the_one_host_run(
+    network: Callable[[], AbstractContextManager[Split]],
+    one_host: list[dict[str, object]],
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    env = dict(os.environ, **variables(ROBOT, 0, tmp_path / "models"))
+    with network() as split, ExitStack() as stack:
+        path = _hosts_file(tmp_path, {name: router for name, (_, router) in split.items()})
+        for name, (within, _) in split.items():
+            args = ["--hosts", str(path), "--host", name]
+            stack.enter_context(_up(args, env, tmp_path / f"{name}.log", within))
+        three_hosts = _episode(hosts.load(path).host("sim").router, monkeypatch)
+    assert len(one_host) > 1 and three_hosts == one_host
+    for name in SPLIT:
+        log = (tmp_path / f"{name}.log").read_text()
+        assert "router is ready" in log, f"{name}: the delivery gate passed"
