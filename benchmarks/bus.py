@@ -1,7 +1,9 @@
 """Round trip and throughput between two processes on loopback: raw bytes vs typed messages.
 
 The typed path pays for what every service pays: pydantic validation and msgpack on both
-sides. Prints one JSON object as its last line.
+sides. ``--secure`` instead measures the typed round trip through a plain router and through
+a secure one (mutual TLS and access control, certificates made on the spot), interleaved, and
+prints ``secure_over_plain``. Prints one JSON object as its last line.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+import zenoh
 
 from schemas import keys
 from schemas.base import Message
@@ -43,9 +46,9 @@ def _messages() -> dict[str, object]:
     }
 
 
-def serve(endpoint: str) -> None:
+def serve(config: zenoh.Config) -> None:
     """Echo pings as pongs: raw mode returns the bytes, typed mode decodes and re-encodes."""
-    bus = ZenohBus(zenoh_config.peer_config([endpoint], []))
+    bus = ZenohBus(config)
     count = {"n": 0}
 
     for key_fn, model in SIZES.values():
@@ -76,8 +79,8 @@ def serve(endpoint: str) -> None:
 
 
 class _Client:
-    def __init__(self, endpoint: str) -> None:
-        self.bus = ZenohBus(zenoh_config.peer_config([], [endpoint]))
+    def __init__(self, config: zenoh.Config) -> None:
+        self.bus = ZenohBus(config)
         self.reply = threading.Event()
         self.last: bytes = b""
         for key_fn, _ in SIZES.values():
@@ -126,24 +129,28 @@ class _Client:
         return received / elapsed
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--serve", metavar="ENDPOINT", help=argparse.SUPPRESS)
-    parser.add_argument("--round-trips", type=int, default=2000)
-    parser.add_argument("--port", type=int, default=17461)
-    args = parser.parse_args()
-    if args.serve:
-        serve(args.serve)
-        return
-    endpoint = f"tcp/127.0.0.1:{args.port}"
+def _server(*args: str) -> subprocess.Popen[bytes]:
     server = subprocess.Popen(
-        [sys.executable, __file__, "--serve", endpoint],
+        [sys.executable, __file__, *args],
         stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
         cwd=Path(__file__).resolve().parents[1],
     )
     assert server.stdout is not None and server.stdout.readline().strip() == b"ready"
-    client = _Client(endpoint)
+    return server
+
+
+def _stop(server: subprocess.Popen[bytes], client: _Client) -> None:
+    client.bus.close()
+    server.stdin.close()  # type: ignore[union-attr]
+    server.wait(timeout=10)
+
+
+def plain(round_trips: int, port: int) -> dict[str, object]:
+    """Raw against typed, peer to peer."""
+    endpoint = f"tcp/127.0.0.1:{port}"
+    server = _server("--serve", endpoint)
+    client = _Client(zenoh_config.peer_config([], [endpoint]))
     result: dict[str, dict[str, float]] = {
         "raw_rtt_us_p50": {},
         "typed_rtt_us_p50": {},
@@ -155,8 +162,8 @@ def main() -> None:
             # interleave raw and typed rounds so drift on a shared machine hits both alike
             raw, typed = [], []
             for _ in range(4):
-                raw += client.round_trips(size, typed=False, n=args.round_trips // 4)
-                typed += client.round_trips(size, typed=True, n=args.round_trips // 4)
+                raw += client.round_trips(size, typed=False, n=round_trips // 4)
+                typed += client.round_trips(size, typed=True, n=round_trips // 4)
             result["raw_rtt_us_p50"][size] = round(statistics.median(raw), 1)
             result["typed_rtt_us_p50"][size] = round(statistics.median(typed), 1)
             result["typed_over_raw"][size] = round(
@@ -164,11 +171,53 @@ def main() -> None:
             )
         result["typed_msgs_per_s"]["64B"] = round(client.flood(50_000))
     finally:
-        client.bus.close()
-        server.stdin.close()  # type: ignore[union-attr]
-        server.wait(timeout=10)
+        _stop(server, client)
     sizes = {s: len(encode(m)) for s, m in _messages().items()}  # type: ignore[arg-type]
-    print(json.dumps({**result, "payload_bytes": sizes}))
+    return {**result, "payload_bytes": sizes}
+
+
+def secure(round_trips: int, port: int) -> dict[str, object]:
+    """Typed round trips through a plain router and a secure one, side by side."""
+    from orchestrator.secure import side_by_side
+
+    with side_by_side((), port, port + 1) as routers:
+        legs = {}
+        for leg in ("plain", "secure"):
+            text = json.dumps(routers.client(leg, "benchmark"))
+            legs[leg] = (_server("--serve-config", text), _Client(routers.config(leg, "benchmark")))
+        times: dict[str, dict[str, list[float]]] = {leg: {s: [] for s in SIZES} for leg in legs}
+        try:
+            for size in SIZES:
+                for _ in range(4):  # interleaved, so drift hits both alike
+                    for leg, (_, client) in legs.items():
+                        times[leg][size] += client.round_trips(size, True, round_trips // 4)
+        finally:
+            for server, client in legs.values():
+                _stop(server, client)
+    p50 = {leg: {s: statistics.median(v) for s, v in found.items()} for leg, found in times.items()}
+    return {
+        "plain_rtt_us_p50": {s: round(v, 1) for s, v in p50["plain"].items()},
+        "secure_rtt_us_p50": {s: round(v, 1) for s, v in p50["secure"].items()},
+        "secure_over_plain": {s: round(p50["secure"][s] / p50["plain"][s], 3) for s in SIZES},
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--serve", metavar="ENDPOINT", help=argparse.SUPPRESS)
+    parser.add_argument("--serve-config", metavar="JSON", help=argparse.SUPPRESS)
+    parser.add_argument("--round-trips", type=int, default=2000)
+    parser.add_argument("--port", type=int, default=17461)
+    parser.add_argument("--secure", action="store_true", help="secure router against plain")
+    args = parser.parse_args()
+    if args.serve:
+        serve(zenoh_config.peer_config([args.serve], []))
+        return
+    if args.serve_config:
+        serve(zenoh.Config.from_json5(args.serve_config))
+        return
+    measure = secure if args.secure else plain
+    print(json.dumps(measure(args.round_trips, args.port)))
 
 
 if __name__ == "__main__":

@@ -4,10 +4,14 @@
 primitives at once (random parameters in range; a stand-in brain that drifts more than 0.3 m
 from its start walks back, steering by the referee's ground truth, which no real brain reads).
 Zenoh peer sessions on loopback (no router): the sim service in a thread, and stand-in brains
-that answer every ``done`` with the next command. Prints one JSON object last::
+that answer every ``done`` with the next command. ``--secure`` runs the sketch twice, the sim
+and the brain as clients of a plain router and then of a secure one (mutual TLS, access
+control; identities ``sim`` and ``brain-mobile``), and prints ``secure_over_plain`` (the ratio
+of sim seconds per wall second). Prints one JSON object last::
 
     .venv/bin/python benchmarks/sim_speed.py --scenario sketch --actions 300
     .venv/bin/python benchmarks/sim_speed.py --scenario pass --actions 200
+    .venv/bin/python benchmarks/sim_speed.py --secure --actions 300
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ import time
 from collections.abc import Callable
 
 import numpy as np
+import zenoh
 
 from schemas import keys
 from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription
@@ -38,14 +43,22 @@ def _free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def run(scenario: str, actions: int, seed: int) -> dict[str, object]:
-    """Drive ``actions`` random actions through the bus and measure."""
+def run(
+    scenario: str,
+    actions: int,
+    seed: int,
+    configs: tuple[zenoh.Config, zenoh.Config] | None = None,
+) -> dict[str, object]:
+    """Drive ``actions`` random actions through the bus and measure (``configs``: the sim's
+    and the brain's zenoh configs; default two peers)."""
     settings = SimSettings(world="bench", layout=scenario, seed=seed)
     core = build_core(settings)
     robot = next(name for name, r in core.robots.items() if r.spec.kind == "mobile")
-    endpoint = f"tcp/127.0.0.1:{_free_port()}"
-    sim_node = Node(ZenohBus(peer_config([endpoint], [])), "sim", "all", settings.world)
-    brain = Node(ZenohBus(peer_config([], [endpoint])), "qlearner", robot, settings.world)
+    if configs is None:
+        endpoint = f"tcp/127.0.0.1:{_free_port()}"
+        configs = (peer_config([endpoint], []), peer_config([], [endpoint]))
+    sim_node = Node(ZenohBus(configs[0]), "sim", "all", settings.world)
+    brain = Node(ZenohBus(configs[1]), "qlearner", robot, settings.world)
     service = SimService(sim_node, core)
     thread = threading.Thread(target=service.run, daemon=True)
     try:
@@ -239,13 +252,43 @@ def _timed(render: Callable[[], np.ndarray], into: list[float]) -> Callable[[], 
     return timed
 
 
+def _number(value: object) -> float:
+    assert isinstance(value, int | float)
+    return float(value)
+
+
+def secure(actions: int, seed: int) -> dict[str, object]:
+    """The sketch through a plain router, then through a secure one."""
+    from orchestrator.secure import side_by_side
+
+    with side_by_side(("mobile",), _free_port(), _free_port()) as routers:
+        found = {
+            leg: run(
+                "sketch",
+                actions,
+                seed,
+                (routers.config(leg, "sim"), routers.config(leg, "brain-mobile")),
+            )
+            for leg in ("plain", "secure")
+        }
+    speed = {leg: _number(r["sim_s_per_wall_s"]) for leg, r in found.items()}
+    return {
+        "sim_s_per_wall_s": speed,
+        "secure_over_plain": round(speed["secure"] / speed["plain"], 3),
+        "actions": actions,
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--scenario", default="sketch", help="world layout in sim/worlds/")
     parser.add_argument("--actions", type=int, default=300)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--secure", action="store_true", help="secure router against plain")
     args = parser.parse_args()
-    if args.scenario == "pass":
+    if args.secure:
+        print(json.dumps(secure(args.actions, args.seed)))
+    elif args.scenario == "pass":
         print(json.dumps(run_pass(args.actions, args.seed)))
     else:
         print(json.dumps(run(args.scenario, args.actions, args.seed)))

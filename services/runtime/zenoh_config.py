@@ -37,15 +37,19 @@ def _no_scouting() -> dict[str, object]:
     return {"multicast": {"enabled": False}, "gossip": {"enabled": False}}
 
 
-def client_config(connect_timeout_ms: int = -1, router: str | None = None) -> zenoh.Config:
-    """A client of the loopback router (or of ``router``); by default it waits for the router
-    to appear."""
-    conf = {
+def client_json(connect_timeout_ms: int = -1, router: str | None = None) -> dict[str, object]:
+    """A client of the loopback router (or of ``router``), as the JSON a config file holds."""
+    return {
         "mode": "client",
         "connect": {"endpoints": [router or endpoint()], "timeout_ms": connect_timeout_ms},
         "scouting": _no_scouting(),
     }
-    return zenoh.Config.from_json5(json.dumps(conf))
+
+
+def client_config(connect_timeout_ms: int = -1, router: str | None = None) -> zenoh.Config:
+    """A client of the loopback router (or of ``router``); by default it waits for the router
+    to appear."""
+    return zenoh.Config.from_json5(json.dumps(client_json(connect_timeout_ms, router)))
 
 
 def router_config() -> zenoh.Config:
@@ -108,12 +112,8 @@ def secure_client_json(
     certs: Path, name: str, endpoint: str, connect_timeout_ms: int = -1
 ) -> dict[str, object]:
     """A client of a secure router as identity ``name``, as the JSON a config file holds."""
-    return {
-        "mode": "client",
-        "connect": {"endpoints": [endpoint], "timeout_ms": connect_timeout_ms},
-        "scouting": _no_scouting(),
-        "transport": {"link": {"tls": _tls(certs, name, "connect")}},
-    }
+    tls = {"transport": {"link": {"tls": _tls(certs, name, "connect")}}}
+    return client_json(connect_timeout_ms, endpoint) | tls
 
 
 def secure_client_config(
