@@ -12,6 +12,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from orchestrator import machines
 from orchestrator.approach import commands as approach_commands
 from orchestrator.kick import commands as kick_commands
 from orchestrator.paths import DEFAULT_COMPOSE, DEFAULT_HOSTS
@@ -21,7 +22,6 @@ from orchestrator.trap import commands as trap_commands
 from services.runtime.errors import UserError
 
 if TYPE_CHECKING:
-    from orchestrator.compose import Project
     from orchestrator.inspect import KeyRate
     from services.runtime.zenoh_bus import ZenohBus
 
@@ -35,6 +35,7 @@ approach_commands.register(sketch_commands.eval_app)
 kick_commands.register(sketch_commands.eval_app)
 trap_commands.register(sketch_commands.eval_app)
 rally_commands.register(sketch_commands.run_app, sketch_commands.eval_app)
+machines.register(app)
 app.add_typer(sketch_commands.eval_app, name="eval")
 console = Console()
 
@@ -60,12 +61,11 @@ def up(
     swap: Annotated[
         list[str] | None, typer.Option(help="NAME=COMMAND: run another command for NAME.")
     ] = None,
-    hosts_file: Annotated[
-        Path, typer.Option("--hosts", help="Which process runs on which host.")
-    ] = DEFAULT_HOSTS,
+    hosts_file: machines.HostsOpt = DEFAULT_HOSTS,
     host: Annotated[
         str | None, typer.Option(help="Run this host's router and processes (--hosts).")
     ] = None,
+    secure: machines.SecureOpt = None,
 ) -> None:
     """Run the compose graph with the built-in launcher (like `process-compose up`); with
     --host, one host's share of a graph split over machines, once delivery is checked."""
@@ -89,78 +89,11 @@ def up(
             f"{', '.join(project.processes)}"
         )
     if host is not None:
-        project, only, exclude = _on_host(project, hosts_file, host, only, exclude)
+        project, only, exclude = machines.on_host(project, hosts_file, host, only, exclude, secure)
     launcher = Launcher(project, only=only, exclude=exclude, swaps=swaps)
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: launcher.stop())
     raise typer.Exit(launcher.run())
-
-
-def _on_host(
-    project: Project, hosts_file: Path, host: str, only: list[str] | None, exclude: list[str] | None
-) -> tuple[Project, list[str], list[str]]:
-    """One host's share: its router (healthy once delivery to and from the other hosts is
-    checked) and processes, the other hosts' left out; the environment points at its router."""
-    import os
-
-    from orchestrator import hosts
-    from orchestrator.compose import ExecProbe
-
-    layout = hosts.load(hosts_file)
-    layout.check(project)
-    os.environ.update(layout.env(host))
-    router = project.processes["router"]
-    probe = router.readiness_probe
-    gate = f"visuomotor doctor --hosts {hosts_file} --gate {host}"
-    if probe is not None:
-        gated = probe.model_copy(update={"exec": ExecProbe(command=gate), "timeout_seconds": 15})
-        router = router.model_copy(update={"readiness_probe": gated})
-    project = project.model_copy(update={"processes": project.processes | {"router": router}})
-    chosen = [*(only or layout.host(host).processes), "router"]
-    return project, chosen, list(exclude or []) + layout.elsewhere(host)
-
-
-@app.command()
-def doctor(
-    hosts_file: Annotated[
-        Path, typer.Option("--hosts", help="Which process runs on which host.")
-    ] = DEFAULT_HOSTS,
-    file: Annotated[Path, typer.Option("--file", "-f", help="Compose file.")] = DEFAULT_COMPOSE,
-    gate: Annotated[
-        str | None, typer.Option(help="Only the delivery to and from this host (up's gate).")
-    ] = None,
-) -> None:
-    """Check the split graph: routers reachable, probes delivered between every two hosts, the
-    sim's clock advancing, each expected service alive; a table, exit 1 on any failure."""
-    from orchestrator import compose, doctor, hosts
-
-    layout = hosts.load(hosts_file)
-    names = list(layout.hosts)
-    sessions, checks = doctor.connect(layout, names)
-    try:
-        if gate is not None:
-            layout.host(gate)
-            if len(sessions) == len(names):
-                checks += doctor.delivery(sessions, doctor.gate_pairs(layout, gate))
-            if not all(c.ok for c in checks):
-                raise UserError(f"no delivery yet for host {gate}: {doctor.summary(checks)}")
-            return
-        checks += doctor.delivery(sessions, doctor.all_pairs(list(sessions)))
-        tokens = layout.expected_tokens(compose.load(file))
-        for name, expected in tokens.items():
-            if name in sessions:
-                checks += doctor.liveness(sessions[name], name, expected)
-        worlds = sorted({w for found in tokens.values() for s, _, w in found if s == "sim"})
-        for world in worlds:
-            checks.append(doctor.clock(next(iter(sessions.values())), world))
-    finally:
-        doctor.close(sessions)
-    table = Table("check", "ok", "detail")
-    for check in checks:
-        table.add_row(check.what, "yes" if check.ok else "[red]NO[/red]", check.detail)
-    console.print(table)
-    if not all(c.ok for c in checks):
-        raise UserError(f"doctor: {doctor.summary(checks)}")
 
 
 #: Service commands: name → (module with ``main(settings)``, its settings class).
@@ -245,36 +178,6 @@ def router(
         secure.resolve(), name, listen or ["tls/localhost:7447"], connect or [], control
     )
     zrouter.serve(chosen, log_denials=True)
-
-
-@app.command("certs")
-def make_certs(
-    folder: Annotated[Path, typer.Argument(help="Where the CA, keys and configs go.")],
-    robots: Annotated[str, typer.Option(help="Comma-separated robots, one brain each.")] = (
-        "hoap1,hoap2,mobile"
-    ),
-    host: Annotated[
-        list[str] | None,
-        typer.Option(help="A host's router as NAME=ADDRESS[,ADDRESS] (repeatable)."),
-    ] = None,
-    router_endpoint: Annotated[
-        str, typer.Option("--router", help="The endpoint the client configs connect to.")
-    ] = "tls/localhost:7447",
-    days: Annotated[int, typer.Option(min=1, help="How long the certificates are valid.")] = 365,
-) -> None:
-    """Make secure mode's certificates (a CA, one per identity and host router) and a client
-    config per identity; print what was written."""
-    from orchestrator import certs
-
-    hosts: dict[str, tuple[str, ...]] = {"local": ()}
-    for entry in host or []:
-        name, _, addresses = entry.partition("=")
-        if not name or not addresses:
-            raise UserError(f"--host {entry!r}: it takes NAME=ADDRESS, e.g. sim=192.168.1.10")
-        hosts[name] = tuple(a for a in addresses.split(",") if a)
-    chosen = tuple(r for r in robots.split(",") if r)
-    for path in certs.make(folder, chosen, hosts, router_endpoint, days):
-        typer.echo(str(path))
 
 
 @probe_app.command("router")

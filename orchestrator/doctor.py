@@ -13,6 +13,7 @@ from __future__ import annotations
 import itertools
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import zenoh
@@ -38,14 +39,18 @@ class Check:
     detail: str
 
 
-def connect(hosts: Hosts, names: list[str]) -> tuple[dict[str, zenoh.Session], list[Check]]:
-    """A client session on every named host's router that answers; a check per host."""
+def connect(
+    hosts: Hosts, names: list[str], config: Callable[[str], zenoh.Config] | None = None
+) -> tuple[dict[str, zenoh.Session], list[Check]]:
+    """A client session on every named host's router that answers (``config``: a host's
+    client config, default plain); a check per host."""
     sessions, checks = {}, []
     for name in names:
         endpoint = hosts.host(name).router
         started = time.monotonic()
+        chosen = config(name) if config else zenoh_config.client_config(CONNECT_MS, endpoint)
         try:
-            sessions[name] = zenoh.open(zenoh_config.client_config(CONNECT_MS, endpoint))
+            sessions[name] = zenoh.open(chosen)
         except zenoh.ZError:
             why = f"no router answers at {endpoint} within {CONNECT_MS / 1000:.0f} s"
             checks.append(

@@ -69,20 +69,32 @@ class Hosts(BaseModel):
             raise ValueError(f"hosts run a process twice: {', '.join(twice)}")
 
     def expected_tokens(self, project: Project) -> dict[str, list[tuple[str, str, str]]]:
-        """Host → the (service, robot, world) liveliness tokens its services declare, read
-        from their command lines (the sim's robot is ``all``)."""
+        """Host → the (service, robot, world) liveliness tokens its services declare."""
         found: dict[str, list[tuple[str, str, str]]] = {}
         for name, host in self.hosts.items():
-            found[name] = []
-            for process in host.processes:
-                command = project.processes[process].command
-                service = SERVICE.search(command)
-                if service is None:
-                    continue
-                options = dict(OPTION.findall(command))
-                robot = "all" if service[1] == "sim" else options.get("robot", "")
-                found[name].append((service[2] or "sim", robot, options.get("world", "default")))
+            tokens = [token(project, p) for p in host.processes]
+            found[name] = [t for t in tokens if t is not None]
         return found
+
+    def secure_router(self, name: str) -> str:
+        """A host's router endpoint in secure mode: TLS on the same address and port."""
+        return self.host(name).router.replace("tcp/", "tls/", 1)
+
+    def address(self, name: str) -> str:
+        """The address part of a host's router endpoint (its certificate's alternative name)."""
+        return self.host(name).router.split("/", 1)[-1].rsplit(":", 1)[0]
+
+
+def token(project: Project, process: str) -> tuple[str, str, str] | None:
+    """The (service, robot, world) liveliness token a process's service declares, read from
+    its command line (the sim's robot is ``all``); None for no service of ours."""
+    command = project.processes[process].command
+    service = SERVICE.search(command)
+    if service is None:
+        return None
+    options = dict(OPTION.findall(command))
+    robot = "all" if service[1] == "sim" else options.get("robot", "")
+    return service[2] or "sim", robot, options.get("world", "default")
 
 
 def load(path: Path) -> Hosts:

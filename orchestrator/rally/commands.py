@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
@@ -10,6 +11,13 @@ import typer
 
 from orchestrator.options import AsJson, Seed
 from services.runtime.errors import UserError
+
+
+class Modules(StrEnum):
+    """What plays: the robots' learned modules, or hand-set ones with no learned map."""
+
+    learned = "learned"
+    hand_set = "hand_set"
 
 
 def register(run_app: typer.Typer, eval_app: typer.Typer) -> None:
@@ -62,6 +70,9 @@ def register(run_app: typer.Typer, eval_app: typer.Typer) -> None:
         kicks: Annotated[int, typer.Option(min=1, help="Kicks to learn from.")] = 30,
         rolls: Annotated[int, typer.Option(min=1, help="Rolls watched to learn.")] = 40,
         run_dir: Annotated[Path | None, typer.Option(help="Run folder.")] = None,
+        modules: Annotated[
+            Modules, typer.Option(help="The learned modules, or the hand-set baseline.")
+        ] = Modules.learned,
         as_json: AsJson = False,
     ) -> None:
         """Both humanoids learn from scratch at once, then pass the ball to each other."""
@@ -70,7 +81,9 @@ def register(run_app: typer.Typer, eval_app: typer.Typer) -> None:
         from orchestrator.rally.run import run_pass, where
 
         budget = {"babble": babble, "kicks": kicks, "rolls": rolls}
-        path, result = run_pass(seed, models, round_trips, max_sim_s, budget, run_dir)
+        path, result = run_pass(
+            seed, models, round_trips, max_sim_s, budget, run_dir, modules.value
+        )
         if not as_json:
             typer.echo(where(path))
         typer.echo(json.dumps(result["rally"]))

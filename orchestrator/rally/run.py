@@ -57,8 +57,10 @@ def run_pass(
     max_sim_s: float,
     budget: dict[str, int],
     run_dir: Path | None = None,
+    modules: str = "learned",
 ) -> tuple[Path, dict[str, Any]]:
-    """Learn (unless ``models``), play, report; the report's path and its JSON."""
+    """Learn (unless ``models``), play with ``modules`` (the learned ones or the ``hand_set``
+    baseline), report; the report's path and its JSON."""
     folder = run_dir or Path("runs") / f"pass-{datetime.now():%Y%m%d-%H%M%S}-s{seed}"
     folder.mkdir(parents=True, exist_ok=True)
     learned: list[dict[str, object]] = []
@@ -82,7 +84,7 @@ def run_pass(
                 f"{sum(p.success for p in rally.passes)} passes, {play.sim_s:.0f} sim s",
             )
 
-        play = rally_on_graph(seed, store, folder, round_trips, max_sim_s, tick)
+        play = rally_on_graph(seed, store, folder, round_trips, max_sim_s, tick, modules)
     path = report.write(folder, play, learned, seed)
     return path, json.loads((folder / "report.json").read_text())
 

@@ -7,6 +7,7 @@ doctor's delivery check passed."""
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -20,6 +21,7 @@ from orchestrator import hosts
 from orchestrator.approach.experiment import Placement, Rig, approach_trial
 from orchestrator.approach.graph import PROCESSES, WORLD, variables
 from orchestrator.zenoh_graph import attached, free_port
+from services.runtime import zenoh_config
 from tests import netns
 from tests.processes import stop_group
 
@@ -106,21 +108,39 @@ def _namespaces() -> Iterator[Split]:
         }
 
 
-@pytest.mark.parametrize("network", [_loopback, _namespaces], ids=["loopback", "namespaces"])
+@pytest.mark.parametrize(
+    ("network", "secure"),
+    [(_loopback, False), (_namespaces, False), (_loopback, True)],
+    ids=["loopback", "namespaces", "loopback-secure"],
+)
 def test_an_approach_split_over_three_hosts_is_the_one_host_run(
     network: Callable[[], AbstractContextManager[Split]],
+    secure: bool,
     one_host: list[dict[str, object]],
     tmp_path: Path,
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     env = dict(os.environ, **variables(ROBOT, 0, tmp_path / "models"))
+    certs = tmp_path / "certs"
     with network() as split, ExitStack() as stack:
         path = _hosts_file(tmp_path, {name: router for name, (_, router) in split.items()})
+        layout = hosts.load(path)
+        more = []
+        if secure:
+            make_certs = [VISUOMOTOR, "certs", str(certs), "--hosts", str(path), "--robots", ROBOT]
+            subprocess.run(make_certs, check=True, capture_output=True)
+            more = ["--secure", str(certs)]
+            mine = zenoh_config.secure_client_json(
+                certs, "experimenter", layout.secure_router("sim")
+            )
+            (tmp_path / "experimenter.json5").write_text(json.dumps(mine))
+            monkeypatch.setenv("VM_ZENOH_CONFIG", str(tmp_path / "experimenter.json5"))
         for name, (within, _) in split.items():
-            args = ["--hosts", str(path), "--host", name]
+            args = ["--hosts", str(path), "--host", name, *more]
             stack.enter_context(_up(args, env, tmp_path / f"{name}.log", within))
-        three_hosts = _episode(hosts.load(path).host("sim").router, monkeypatch)
+        three_hosts = _episode(layout.host("sim").router, monkeypatch)
     assert len(one_host) > 1 and three_hosts == one_host
     for name in SPLIT:
         log = (tmp_path / f"{name}.log").read_text()
         assert "router is ready" in log, f"{name}: the delivery gate passed"
+        assert ("unauthorized" in log) is secure, "secure mode's router logs its decisions"
