@@ -8,18 +8,15 @@ connected to the other hosts' routers, and the host's processes as its clients.
 
 from __future__ import annotations
 
-import re
+import itertools
+import os
 import tomllib
 from pathlib import Path
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from orchestrator.compose import Project
+from orchestrator.compose import Project, service_command, words
 from services.runtime import zenoh_config
-
-SERVICE = re.compile(r"python -m (sim|services\.(\w+))\b")
-OPTION = re.compile(r"--(world|robot) \"?([\w.-]+)")
-"""A service's command line: its module, its world and robot (the token it declares)."""
 
 
 class Host(BaseModel):
@@ -87,14 +84,15 @@ class Hosts(BaseModel):
 
 def token(project: Project, process: str) -> tuple[str, str, str] | None:
     """The (service, robot, world) liveliness token a process's service declares, read from
-    its command line (the sim's robot is ``all``); None for no service of ours."""
-    command = project.processes[process].command
-    service = SERVICE.search(command)
-    if service is None:
+    its command line as the launcher expands it (the sim's robot is ``all``); None for no
+    service of ours."""
+    found = service_command(words(project, process, os.environ))
+    if found is None:
         return None
-    options = dict(OPTION.findall(command))
-    robot = "all" if service[1] == "sim" else options.get("robot", "")
-    return service[2] or "sim", robot, options.get("world", "default")
+    service, args = found
+    options = {a[2:]: b for a, b in itertools.pairwise(args) if a.startswith("--")}
+    robot = "all" if service == "sim" else options.get("robot", "")
+    return service, robot, options.get("world", "default")
 
 
 def load(path: Path) -> Hosts:

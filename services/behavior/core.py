@@ -145,47 +145,65 @@ class PassBehavior:
         """The end of the running module decides the next one; anything else is ignored."""
         if decision.robot != self.robot or decision.module != self.module:
             return []
-        roles = self.roles
+        roles, reason = self.roles, decision.reason
         if self.module == roles.kick:
-            if decision.reason == "kicked":
-                self.retries = 0
-                return self._ask(roles.receive, "kicked: the partner has the ball", now_s)
-            if decision.chosen:
-                return []
-            lost = {LOST: SEARCH, PARTNER_LOST: SEARCH_PARTNER}.get(decision.reason)
-            if lost:
-                self.resume = roles.approach
-                return self._ask(lost, f"kick stopped ({decision.reason})", now_s)
-            return self._ask(roles.approach, f"kick stopped ({decision.reason})", now_s)
+            return self._after_kick(decision, now_s)
         if decision.chosen and self.module == roles.approach:
-            self.steps += 1
-            if self.steps > self.config.approach_max_steps:
-                self.resume = roles.approach
-                why = f"no arrival in {self.config.approach_max_steps} steps"
-                return self._ask(BACK_OFF, why, now_s)
-        if decision.chosen or decision.reason.startswith("predict"):
+            return self._counted_step(now_s)
+        if decision.chosen or reason.startswith("predict"):
             return []
-        if decision.reason == LOST and self.module in (roles.approach, roles.receive):
-            self.resume = self.module
-            return self._ask(SEARCH, f"{self.module}: the ball is out of view", now_s)
+        if reason == LOST and self.module in (roles.approach, roles.receive):
+            return self._search(
+                SEARCH, self.module, f"{self.module}: the ball is out of view", now_s
+            )
         if self.module == BACK_OFF:
-            return self._ask(self.resume, f"then again ({decision.reason})", now_s)
+            return self._ask(self.resume, f"then again ({reason})", now_s)
         if self.module in (SEARCH, SEARCH_PARTNER):
-            if decision.reason == "found":
+            if reason == "found":
                 return self._ask(self.resume, "found the ball", now_s)
-            return self._ask(roles.receive, f"gave up ({decision.reason})", now_s)
+            return self._ask(roles.receive, f"gave up ({reason})", now_s)
         if self.module == roles.approach:
-            if decision.reason.startswith("arrived"):
-                self.retries = 0
-                return self._ask(roles.kick, "in position", now_s)
-            if self.retries < self.config.retries:
-                self.retries += 1
-                return self._ask(roles.approach, f"again ({decision.reason})", now_s)
-            self.retries = 0
-            return self._ask(roles.receive, f"gave up ({decision.reason})", now_s)
-        if decision.reason == "trapped":
+            return self._after_approach(reason, now_s)
+        if reason == "trapped":
             return self._ask(roles.approach, "trapped: the ball is mine", now_s)
-        return self._ask(roles.receive, f"again ({decision.reason})", now_s)
+        return self._ask(roles.receive, f"again ({reason})", now_s)
+
+    def _search(self, module: str, resume: str, reason: str, now_s: float) -> list[Out]:
+        """Ask a search (or a back-off) that resumes ``resume`` when it ends well."""
+        self.resume = resume
+        return self._ask(module, reason, now_s)
+
+    def _after_kick(self, decision: SelectorDecision, now_s: float) -> list[Out]:
+        roles = self.roles
+        if decision.reason == "kicked":
+            self.retries = 0
+            return self._ask(roles.receive, "kicked: the partner has the ball", now_s)
+        if decision.chosen:
+            return []
+        why = f"kick stopped ({decision.reason})"
+        lost = {LOST: SEARCH, PARTNER_LOST: SEARCH_PARTNER}.get(decision.reason)
+        if lost:
+            return self._search(lost, roles.approach, why, now_s)
+        return self._ask(roles.approach, why, now_s)
+
+    def _counted_step(self, now_s: float) -> list[Out]:
+        """One more step of the approach; too many, and it backs off."""
+        self.steps += 1
+        if self.steps <= self.config.approach_max_steps:
+            return []
+        why = f"no arrival in {self.config.approach_max_steps} steps"
+        return self._search(BACK_OFF, self.roles.approach, why, now_s)
+
+    def _after_approach(self, reason: str, now_s: float) -> list[Out]:
+        roles = self.roles
+        if reason.startswith("arrived"):
+            self.retries = 0
+            return self._ask(roles.kick, "in position", now_s)
+        if self.retries < self.config.retries:
+            self.retries += 1
+            return self._ask(roles.approach, f"again ({reason})", now_s)
+        self.retries = 0
+        return self._ask(roles.receive, f"gave up ({reason})", now_s)
 
     def _mine(self, cues: VisionCues, ball_row_px: float) -> bool:
         """Whether a still ball at this image row lies nearer to this robot than its partner."""
