@@ -129,3 +129,29 @@ def test_each_identity_may_publish_only_its_own_keys(
     for (_, key), allowed in attempts.items():
         if not allowed:
             assert f"unauthorized to Put (ingress) on {key}" in log, key
+
+
+def test_a_liveliness_token_is_only_its_own_identitys(
+    folder: Path, router: tuple[str, subprocess.Popen[str]]
+) -> None:
+    """hoap1's brain cannot pretend to be hoap2's qlearner, nor the experimenter the sim."""
+    endpoint, _ = router
+    brain = _client(folder, "brain-hoap1", endpoint)
+    experimenter = _client(folder, "experimenter", endpoint)
+    listener = _client(folder, "sim", endpoint)
+    tokens = {
+        (brain, "vm/w/alive/qlearner/hoap1"): True,
+        (brain, "vm/w/alive/qlearner/hoap2"): False,
+        (experimenter, "vm/w/alive/sim/all"): False,
+        (experimenter, "vm/w/alive/orchestrator/hoap1"): True,
+    }
+    held = [session.liveliness().declare_token(key) for session, key in tokens]
+    time.sleep(0.5)
+    seen = {
+        str(r.ok.key_expr) for r in listener.liveliness().get("vm/w/alive/**", timeout=1.0) if r.ok
+    }
+    for token in held:
+        token.undeclare()
+    for session in (brain, experimenter, listener):
+        session.close()
+    assert seen == {key for (_, key), allowed in tokens.items() if allowed}
