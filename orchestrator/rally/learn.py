@@ -4,6 +4,7 @@ each on its own one-humanoid graph as the ``eval`` commands run them."""
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from pathlib import Path
@@ -18,6 +19,34 @@ from orchestrator.kick.experiment import learning_placements
 from orchestrator.trap.evaluate import learn_traps, max_reach_m
 
 
+class PhaseFile(Progress):
+    """A progress display that also keeps its newest task in a small JSON file, so that the
+    process that started this one can show each robot's phase (``run pass``)."""
+
+    def __init__(self, path: Path | None) -> None:
+        super().__init__(transient=True, refresh_per_second=2)
+        self.path = path
+
+    def refresh(self) -> None:
+        super().refresh()
+        if self.path is None or not self.tasks:
+            return
+        task = self.tasks[-1]
+        phase = {"phase": task.description, "done": task.completed, "total": task.total}
+        self.path.write_text(json.dumps(phase))
+
+
+def read_phase(path: Path) -> tuple[str, float, float | None] | None:
+    """What a learning process last wrote to its phase file: the phase, how far, of how many
+    (None before it wrote one)."""
+    try:
+        found = json.loads(path.read_text())
+        total = found["total"]
+        return str(found["phase"]), float(found["done"]), None if total is None else float(total)
+    except (FileNotFoundError, json.JSONDecodeError, KeyError, TypeError, ValueError):
+        return None
+
+
 def learn_humanoid(
     robot: str,
     seed: int,
@@ -27,11 +56,12 @@ def learn_humanoid(
     kicks: int = 30,
     rolls: int = 40,
     local: bool = False,
+    phase_file: Path | None = None,
 ) -> dict[str, object]:
     """Approach maps, kick net and trap predictor of ``robot`` into ``store_dir``; what each
-    took. The graphs' logs go to ``run_dir``."""
+    took. The graphs' logs go to ``run_dir``; the running phase to ``phase_file``."""
     started = time.monotonic()
-    with Progress(transient=True) as progress:
+    with PhaseFile(phase_file) as progress:
         task = progress.add_task(f"{robot} babbling", total=None)
         with rig_on_graph(robot, seed, run_dir / "approach", local, "approach", store_dir) as (
             rig,
@@ -75,9 +105,17 @@ def main() -> None:
     parser.add_argument("--babble", type=int, default=500)
     parser.add_argument("--kicks", type=int, default=30)
     parser.add_argument("--rolls", type=int, default=40)
+    parser.add_argument("--phase-file", type=Path, help="Where the running phase is kept.")
     args = parser.parse_args()
     result = learn_humanoid(
-        args.robot, args.seed, args.store_dir, args.run_dir, args.babble, args.kicks, args.rolls
+        args.robot,
+        args.seed,
+        args.store_dir,
+        args.run_dir,
+        args.babble,
+        args.kicks,
+        args.rolls,
+        phase_file=args.phase_file,
     )
     print(json.dumps(result))
 

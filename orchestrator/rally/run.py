@@ -16,6 +16,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from orchestrator.rally import report
 from orchestrator.rally.experiment import ROBOTS, Play, rally_on_graph
+from orchestrator.rally.learn import read_phase
 from services.runtime.errors import UserError
 
 console = Console(stderr=True)
@@ -33,12 +34,18 @@ def learn_both(
         command += ["--seed", str(seed), "--store-dir", str(store_dir)]
         command += ["--run-dir", str(run_dir / f"learn-{robot}")]
         command += [f"--{k}={v}" for k, v in budget.items()]
+        command += ["--phase-file", str(run_dir / f"learn-{robot}.phase")]
         procs[robot] = (subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT), log)
     with Progress(
         TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn(), console=console
     ) as progress:
-        progress.add_task("both robots learning (approach, kick, trap)", total=None)
+        bars = {robot: progress.add_task(f"{robot} starting", total=None) for robot in ROBOTS}
         while any(p.poll() is None for p, _ in procs.values()):
+            for robot, bar in bars.items():
+                phase = read_phase(run_dir / f"learn-{robot}.phase")
+                if phase is not None:
+                    name, done, total = phase
+                    progress.update(bar, description=name, completed=done, total=total)
             time.sleep(1.0)
     results = []
     for robot, (proc, log) in procs.items():
