@@ -19,9 +19,9 @@ from schemas.commands import (
     SimFixture,
 )
 from schemas.cues import Blob, TrackedTarget, VisionCues
-from schemas.health import ServiceHealth
+from schemas.health import DeliveryProbe, ServiceHealth
 from schemas.learning import BehaviorState, ModelAnnouncement, ModuleRequest, SelectorDecision
-from schemas.referee import BodyPose, RefereeEvent, RefereeState
+from schemas.referee import BodyPose, OverviewImage, RefereeEvent, RefereeState
 from schemas.sensors import CameraImage, Proprioception
 from schemas.tasks import TaskReport, TaskRequest
 
@@ -96,6 +96,10 @@ def example(model: type[Message], rng: np.random.Generator) -> Message:
             bodies=[BodyPose(name="ball", x_m=1, y_m=2, z_m=0.04, yaw_rad=0)]
         ),
         RefereeEvent: lambda: RefereeEvent(kind="fall", robot="hoap1"),
+        OverviewImage: lambda: OverviewImage(
+            frame_index=3, image=rng.integers(0, 255, (24, 32, 3), dtype=np.uint8)
+        ),
+        DeliveryProbe: lambda: DeliveryProbe(host="hoap1", nonce=7),
         ServiceHealth: lambda: ServiceHealth(
             service="vision",
             robot="hoap1",
