@@ -1,10 +1,16 @@
-"""Stopping the service processes a test starts in their own process groups."""
+"""The service processes a test starts in their own process groups, and stopping them."""
 
 from __future__ import annotations
 
 import os
 import signal
 import subprocess
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+VISUOMOTOR = str(Path(sys.executable).with_name("visuomotor"))
 
 
 def stop_group(
@@ -18,3 +24,23 @@ def stop_group(
     except subprocess.TimeoutExpired:
         os.killpg(process.pid, signal.SIGKILL)
         process.wait()
+
+
+@contextmanager
+def visuomotor_up(
+    args: list[str], env: dict[str, str], log: Path, within: list[str] | None = None
+) -> Iterator[subprocess.Popen[bytes]]:
+    """``visuomotor up ARGS`` in its own process group, its output in ``log`` (``within``: a
+    prefix such as ``ip netns exec NS``), stopped at the end."""
+    with log.open("w") as out:
+        proc = subprocess.Popen(
+            [*(within or []), VISUOMOTOR, "up", *args],
+            env=env,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
+        try:
+            yield proc
+        finally:
+            stop_group(proc)

@@ -10,7 +10,6 @@ from __future__ import annotations
 import json
 import os
 import subprocess
-import sys
 from collections.abc import Callable, Iterator
 from contextlib import AbstractContextManager, ExitStack, contextmanager
 from pathlib import Path
@@ -23,10 +22,9 @@ from orchestrator.approach.graph import PROCESSES, WORLD, variables
 from orchestrator.zenoh_graph import attached, free_port
 from services.runtime import zenoh_config
 from tests import netns
-from tests.processes import stop_group
+from tests.processes import VISUOMOTOR, visuomotor_up
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(900)]
-VISUOMOTOR = str(Path(sys.executable).with_name("visuomotor"))
 ROBOT = "hoap1"
 SPLIT = {
     "sim": [PROCESSES["sim"]],
@@ -48,25 +46,6 @@ def _hosts_file(tmp: Path, routers: dict[str, str]) -> Path:
     return path
 
 
-@contextmanager
-def _up(
-    args: list[str], env: dict[str, str], log: Path, within: list[str] | None = None
-) -> Iterator[subprocess.Popen[bytes]]:
-    """``visuomotor up ARGS`` (``within``: a prefix such as ``ip netns exec NS``)."""
-    with log.open("w") as out:
-        proc = subprocess.Popen(
-            [*(within or []), VISUOMOTOR, "up", *args],
-            env=env,
-            stdout=out,
-            stderr=subprocess.STDOUT,
-            start_new_session=True,
-        )
-        try:
-            yield proc
-        finally:
-            stop_group(proc)
-
-
 def _episode(endpoint: str, monkeypatch: pytest.MonkeyPatch) -> list[dict[str, object]]:
     """One proportional approach from the fixed placement, its decisions and verdicts."""
     monkeypatch.setenv("VM_ZENOH_ENDPOINT", endpoint)
@@ -86,7 +65,7 @@ def one_host(tmp_path_factory: pytest.TempPathFactory) -> list[dict[str, object]
     only = [f"--only={p}" for p in PROCESSES.values()]
     with (
         pytest.MonkeyPatch.context() as patch,
-        _up(only, dict(env, VM_ZENOH_ENDPOINT=single), tmp / "one.log"),
+        visuomotor_up(only, dict(env, VM_ZENOH_ENDPOINT=single), tmp / "one.log"),
     ):
         return _episode(single, patch)
 
@@ -137,7 +116,7 @@ def test_an_approach_split_over_three_hosts_is_the_one_host_run(
             monkeypatch.setenv("VM_ZENOH_CONFIG", str(tmp_path / "experimenter.json5"))
         for name, (within, _) in split.items():
             args = ["--hosts", str(path), "--host", name, *more]
-            stack.enter_context(_up(args, env, tmp_path / f"{name}.log", within))
+            stack.enter_context(visuomotor_up(args, env, tmp_path / f"{name}.log", within))
         three_hosts = _episode(layout.host("sim").router, monkeypatch)
     assert len(one_host) > 1 and three_hosts == one_host
     for name in SPLIT:
