@@ -44,3 +44,14 @@ def visuomotor_up(
             yield proc
         finally:
             stop_group(proc)
+
+
+def hosts_file(folder: Path, split: dict[str, list[str]], routers: dict[str, str]) -> Path:
+    """A hosts file: each host's processes (``split``) and its router's endpoint."""
+    lines = []
+    for name, processes in split.items():
+        quoted = ", ".join(f'"{p}"' for p in processes)
+        lines += [f"[hosts.{name}]", f'router = "{routers[name]}"', f"processes = [{quoted}]"]
+    path = folder / "hosts.toml"
+    path.write_text("\n".join(lines) + "\n")
+    return path

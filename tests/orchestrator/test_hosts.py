@@ -22,7 +22,7 @@ from orchestrator.approach.graph import PROCESSES, WORLD, variables
 from orchestrator.zenoh_graph import attached, free_port
 from services.runtime import zenoh_config
 from tests import netns
-from tests.processes import VISUOMOTOR, visuomotor_up
+from tests.processes import VISUOMOTOR, hosts_file, visuomotor_up
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(900)]
 ROBOT = "hoap1"
@@ -34,16 +34,6 @@ SPLIT = {
 Split = dict[str, tuple[list[str], str]]
 """Host → (the command prefix that runs a process there, its router's endpoint)."""
 PLACEMENT = Placement(ball_xy_m=(0.45, 0.1), partner_xy_m=(1.2, 0.0))
-
-
-def _hosts_file(tmp: Path, routers: dict[str, str]) -> Path:
-    lines = []
-    for name, processes in SPLIT.items():
-        quoted = ", ".join(f'"{p}"' for p in processes)
-        lines += [f"[hosts.{name}]", f'router = "{routers[name]}"', f"processes = [{quoted}]"]
-    path = tmp / "hosts.toml"
-    path.write_text("\n".join(lines) + "\n")
-    return path
 
 
 def _episode(endpoint: str, monkeypatch: pytest.MonkeyPatch) -> list[dict[str, object]]:
@@ -102,7 +92,7 @@ def test_an_approach_split_over_three_hosts_is_the_one_host_run(
     env = dict(os.environ, **variables(ROBOT, 0, tmp_path / "models"))
     certs = tmp_path / "certs"
     with network() as split, ExitStack() as stack:
-        path = _hosts_file(tmp_path, {name: router for name, (_, router) in split.items()})
+        path = hosts_file(tmp_path, SPLIT, {name: router for name, (_, router) in split.items()})
         layout = hosts.load(path)
         more = []
         if secure:

@@ -16,7 +16,7 @@ from orchestrator.rally.experiment import PROCESSES, ROBOTS, WORLD, Play, play, 
 from orchestrator.rally.experiment import variables as rally_variables
 from orchestrator.rally.learn import learn_humanoid
 from orchestrator.zenoh_graph import attached, free_port
-from tests.processes import visuomotor_up
+from tests.processes import hosts_file, visuomotor_up
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(1800)]
 SPLIT = {
@@ -54,17 +54,12 @@ def test_the_same_hand_over_with_each_brain_on_its_own_host(
     store: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     routers = {name: f"tcp/127.0.0.1:{free_port()}" for name in SPLIT}
-    lines = []
-    for name, processes in SPLIT.items():
-        quoted = ", ".join(f'"{p}"' for p in processes)
-        lines += [f"[hosts.{name}]", f'router = "{routers[name]}"', f"processes = [{quoted}]"]
-    hosts_file = tmp_path / "hosts.toml"
-    hosts_file.write_text("\n".join(lines) + "\n")
+    path = hosts_file(tmp_path, SPLIT, routers)
     env = dict(os.environ, **rally_variables(1, store))
     monkeypatch.setenv("VM_ZENOH_ENDPOINT", routers["sim"])
     with ExitStack() as stack:
         for name in SPLIT:
-            args = ["--hosts", str(hosts_file), "--host", name]
+            args = ["--hosts", str(path), "--host", name]
             stack.enter_context(visuomotor_up(args, env, tmp_path / f"{name}.log"))
         with attached(WORLD, ROBOTS[0], list(PROCESSES)) as node:
             found = play(node, round_trips=1, max_sim_s=40.0)
