@@ -118,12 +118,6 @@ def verify(cert_path: Path, ca_path: Path) -> str:
     return str(cert.subject.get_attributes_for_oid(NameOID.COMMON_NAME)[0].value)
 
 
-def identities(robots: tuple[str, ...]) -> list[str]:
-    """Every identity's common name for a graph with these robots."""
-    kinds = [k for k in acl.PUBLISHES if k != "brain"]
-    return [acl.identity(k) for k in kinds] + [acl.identity("brain", r) for r in robots]
-
-
 def make(
     folder: Path,
     robots: tuple[str, ...],
@@ -138,7 +132,7 @@ def make(
     made = [folder / f"{CA}.pem"]
     for host, names in hosts.items():
         made.append(authority.issue(f"{ROUTER_PREFIX}{host}", names, days))
-    for name in identities(robots):
+    for name in (acl.identity(kind, robot) for kind, robot in acl.identities(robots)):
         made.append(authority.issue(name, (), days))
         config = folder / f"client-{name}.json5"
         tls = zenoh_config.secure_client_json(folder, name, router_endpoint)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import zenoh
 
-from orchestrator.certs import identities, make
+from orchestrator.certs import make
 from schemas import acl
 from services.runtime import zenoh_config
 
@@ -42,14 +42,12 @@ def side_by_side(robots: tuple[str, ...], plain_port: int, secure_port: int) -> 
     with tempfile.TemporaryDirectory() as tmp:
         legs = Legs(f"tcp/127.0.0.1:{plain_port}", f"tls/localhost:{secure_port}", Path(tmp))
         make(legs.certs, robots, {"local": ()}, legs.secure)
-        kinds = [acl.parse_identity(name) for name in identities(robots)]
-        control = acl.access_control(kinds, [])
+        control = acl.access_control(acl.identities(robots), [])
         secure = zenoh_config.secure_router_config(
             legs.certs, "router-local", [legs.secure], [], control
         )
-        plain = zenoh_config.client_json(-1, legs.plain) | {"mode": "router"}
-        plain |= {"listen": {"endpoints": [legs.plain]}, "connect": {"endpoints": []}}
-        routers = [zenoh.open(secure), zenoh.open(zenoh.Config.from_json5(json.dumps(plain)))]
+        plain = zenoh_config.router_config(legs.plain, [])
+        routers = [zenoh.open(secure), zenoh.open(plain)]
         try:
             yield legs
         finally:

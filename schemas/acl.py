@@ -64,6 +64,11 @@ def identity(kind: str, robot: str = "") -> str:
     return f"{kind}-{robot}" if kind == "brain" else kind
 
 
+def identities(robots: tuple[str, ...]) -> list[tuple[str, str]]:
+    """Every ``(kind, robot)`` identity of a graph with these robots (one brain each)."""
+    return [(k, "") for k in PUBLISHES if k != "brain"] + [("brain", r) for r in robots]
+
+
 def parse_identity(common_name: str) -> tuple[str, str]:
     """``(kind, robot)`` of an identity's common name (the reverse of :func:`identity`)."""
     kind, _, robot = common_name.partition("-")

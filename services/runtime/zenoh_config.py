@@ -52,14 +52,16 @@ def client_config(connect_timeout_ms: int = -1, router: str | None = None) -> ze
     return zenoh.Config.from_json5(json.dumps(client_json(connect_timeout_ms, router)))
 
 
-def router_config() -> zenoh.Config:
-    """The router at the head of the compose graph: on ``endpoint()``, connected to the other
-    hosts' routers of ``VM_ZENOH_ROUTER_CONNECT`` (none by default)."""
-    others = [e for e in os.environ.get(ROUTER_CONNECT_ENV, "").split(",") if e]
+def router_config(listen: str | None = None, connect: list[str] | None = None) -> zenoh.Config:
+    """A plain router on ``listen`` connected to ``connect``; by default the one at the head of
+    the compose graph: on ``endpoint()``, connected to the other hosts' routers of
+    ``VM_ZENOH_ROUTER_CONNECT`` (none by default)."""
+    if connect is None:
+        connect = [e for e in os.environ.get(ROUTER_CONNECT_ENV, "").split(",") if e]
     conf = {
         "mode": "router",
-        "listen": {"endpoints": [endpoint()]},
-        "connect": {"endpoints": others},
+        "listen": {"endpoints": [listen or endpoint()]},
+        "connect": {"endpoints": connect},
         "scouting": _no_scouting(),
     }
     return zenoh.Config.from_json5(json.dumps(conf))

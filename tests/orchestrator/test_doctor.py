@@ -4,7 +4,6 @@ port) and a missing service, each with a clear line and a non-zero exit."""
 
 from __future__ import annotations
 
-import json
 import subprocess
 import sys
 from collections.abc import Iterator
@@ -15,20 +14,11 @@ import zenoh
 
 from orchestrator import doctor, hosts
 from orchestrator.zenoh_graph import free_port
+from services.runtime import zenoh_config
 
 pytestmark = pytest.mark.zenoh
 NAMES = ("sim", "hoap1", "hoap2")
 CLI = [str(Path(sys.executable).parent / "visuomotor")]
-
-
-def _router(listen: str, connect: list[str]) -> zenoh.Session:
-    conf = {
-        "mode": "router",
-        "listen": {"endpoints": [listen]},
-        "connect": {"endpoints": connect},
-        "scouting": {"multicast": {"enabled": False}, "gossip": {"enabled": False}},
-    }
-    return zenoh.open(zenoh.Config.from_json5(json.dumps(conf)))
 
 
 @pytest.fixture
@@ -36,9 +26,9 @@ def routers() -> Iterator[dict[str, str]]:
     """sim and hoap1 connected; hoap2's router is up but cut off from them."""
     ends = {n: f"tcp/127.0.0.1:{free_port()}" for n in NAMES}
     sessions = [
-        _router(ends["sim"], []),
-        _router(ends["hoap1"], [ends["sim"]]),
-        _router(ends["hoap2"], []),
+        zenoh.open(zenoh_config.router_config(ends["sim"], [])),
+        zenoh.open(zenoh_config.router_config(ends["hoap1"], [ends["sim"]])),
+        zenoh.open(zenoh_config.router_config(ends["hoap2"], [])),
     ]
     try:
         yield ends
