@@ -6,7 +6,7 @@ from its start walks back, steering by the referee's ground truth, which no real
 Zenoh peer sessions on loopback (no router): the sim service in a thread, and stand-in brains
 that answer every ``done`` with the next command. ``--secure`` runs the sketch twice, the sim
 and the brain as clients of a plain router and then of a secure one (mutual TLS, access
-control; identities ``sim`` and ``brain-mobile``), and prints ``secure_over_plain`` (the ratio
+control; identities ``sim`` and ``qlearner-mobile``), and prints ``secure_over_plain`` (the ratio
 of sim seconds per wall second). Prints one JSON object last::
 
     .venv/bin/python benchmarks/sim_speed.py --scenario sketch --actions 300
@@ -267,7 +267,7 @@ def secure(actions: int, seed: int) -> dict[str, object]:
                 "sketch",
                 actions,
                 seed,
-                (routers.config(leg, "sim"), routers.config(leg, "brain-mobile")),
+                (routers.config(leg, "sim"), routers.config(leg, "qlearner-mobile")),
             )
             for leg in ("plain", "secure")
         }

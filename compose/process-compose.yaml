@@ -4,8 +4,10 @@
 # dies (a brain reloads its newest stored models; the experimenter runs the cut step again).
 # Every service is a client of the loopback router; set VM_ZENOH_CONFIG (see compose/zenoh/)
 # to point a service at a router on another machine. A readiness probe takes about 0.6 s
-# (`python benchmarks/cli_startup.py`), well inside its 5 s timeout; a service that is not ready
-# after 120 probes (2 minutes: the brains load torch and wait for the sim) is stopped as failed.
+# (`python benchmarks/cli_startup.py`), the router's about 1 s (one client's probe message must
+# arrive at another through it, so nothing starts on a router that does not deliver), well
+# inside the 5 s timeout; a service that is not ready after 120 probes (2 minutes: the brains
+# load torch and wait for the sim) is stopped as failed.
 version: "0.5"
 environment:
   - PYTHONUNBUFFERED=1

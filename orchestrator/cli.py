@@ -182,10 +182,12 @@ def router(
 
 @probe_app.command("router")
 def probe_router() -> None:
-    """Exit 0 when the loopback router accepts a client."""
-    from services.runtime import router as zrouter
+    """Exit 0 when a probe put through the loopback router arrives at a second client."""
+    from orchestrator import probe
 
-    raise typer.Exit(0 if zrouter.reachable() else 1)
+    why = probe.router_delivers()
+    if why is not None:
+        raise UserError(f"router: {why}")
 
 
 @probe_app.command("alive")

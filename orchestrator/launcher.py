@@ -173,7 +173,8 @@ class Launcher:
             probe = run.spec.readiness_probe
             if run.state == "running" and probe and probe.exec and now >= run.next_probe_s:
                 run.next_probe_s = now + probe.period_seconds
-                if self._probe(probe.exec.command, probe.timeout_seconds):
+                why = self._probe(probe.exec.command, probe.timeout_seconds)
+                if why is None:
                     run.state, run.probe_failures = "ready", 0
                     self._out(f"[launcher] {run.name} is ready")
                 else:
@@ -181,8 +182,8 @@ class Launcher:
                     if run.probe_failures >= probe.failure_threshold:
                         self._out(
                             f"[launcher] {run.name} is not ready: its probe failed "
-                            f"{run.probe_failures} times in a row ({probe.exec.command}); "
-                            "stopping it"
+                            f"{run.probe_failures} times in a row ({probe.exec.command}: "
+                            f"{why}); stopping it"
                         )
                         self._stop_group(run)
             return None
@@ -210,7 +211,8 @@ class Launcher:
             return code or 1
         return None
 
-    def _probe(self, command: str, timeout_s: int) -> bool:
+    def _probe(self, command: str, timeout_s: int) -> str | None:
+        """None when the probe passes; else its last line of output, or why it gave none."""
         try:
             done = subprocess.run(
                 ["bash", "-c", command],
@@ -220,8 +222,11 @@ class Launcher:
                 check=False,
             )
         except subprocess.TimeoutExpired:
-            return False
-        return done.returncode == 0
+            return f"no answer in {timeout_s} s"
+        if done.returncode == 0:
+            return None
+        said = (done.stderr + done.stdout).decode(errors="replace").strip().splitlines()
+        return said[-1] if said else f"exit {done.returncode}"
 
     def _stop_group(self, run: _Run) -> None:
         """Stop one live process group: its signal, then SIGKILL on timeout."""

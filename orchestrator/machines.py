@@ -3,8 +3,8 @@
 
 In secure mode (``--secure DIR``, the folder `visuomotor certs` made) a host's router speaks
 only mutual TLS with the access rules, on the same address and port as its plain endpoint,
-and each process connects as its own identity: the sim as ``sim``, a robot's brain services as
-``brain-<robot>``, probes and the doctor as ``experimenter``.
+and each process connects as its own identity: the sim as ``sim``, a robot's brain service as
+``<service>-<robot>`` (``vision-hoap1``), probes and the doctor as ``experimenter``.
 """
 
 from __future__ import annotations
@@ -37,11 +37,13 @@ console = Console()
 
 def _identity(project: Project, process: str) -> str | None:
     from orchestrator.hosts import token
+    from schemas import acl
 
     found = token(project, process)
     if found is None:
         return None
-    return "sim" if found[0] == "sim" else f"brain-{found[1]}"
+    service, robot, _ = found
+    return acl.identity(acl.kind_of(service), robot)
 
 
 def _client_file(secure: Path, layout: Hosts, host: str, identity: str) -> Path:

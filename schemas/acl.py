@@ -2,10 +2,12 @@
 each may put, answer or declare a token on. Zenoh's access control enforces it on every router
 (:func:`access_control`), keyed on the common name of each client's certificate.
 
-An identity is one of the kinds below, and a brain's also names its robot: ``brain-hoap1`` may
-publish only hoap1's brain keys and command it; only ``sim`` publishes sensors, the clock and
-the referee; only ``experimenter`` places things and hands out tasks. Reading is open to
-every identity (contract 1 limits what a brain reads; the ACL guards what it may say).
+An identity is one service: ``sim``, ``experimenter`` (probes, the doctor, the experiments),
+``benchmark``, or one brain service of one robot, ``<service>-<robot>`` (``selector-hoap1``).
+A brain service may put only its own robot's keys of its own families (``vision-hoap1`` only
+hoap1's cues), and declare only its own liveliness token; only ``sim`` publishes sensors, the
+clock and the referee; only ``experimenter`` places things and hands out tasks. Reading is open
+to every identity (contract 1 limits what a brain reads; the ACL guards what it may say).
 """
 
 from __future__ import annotations
@@ -28,22 +30,19 @@ PUBLISHES: dict[str, tuple[str, ...]] = {
         "referee_event",
         "overview",
     ),
-    "brain": (
-        "cmd",
-        "cues",
-        "models",
-        "module_request",
-        "decision",
-        "behavior_state",
-        "task_report",
-    ),
+    "vision": ("cues",),
+    "learner": ("cmd", "models", "task_report"),
+    "selector": ("cmd", "decision"),
+    "qlearner": ("cmd", "models", "task_report"),
+    "behavior": ("module_request", "behavior_state"),
     "experimenter": ("module_request", "task", "fixture", "doctor"),
     "benchmark": ("bench_small", "bench_image"),
 }
-"""Identity kind → the topic families (names in :data:`schemas.topics.TOPICS`) it may put."""
+"""Identity kind → the topic families (names in :data:`schemas.topics.TOPICS`) it may put. A
+brain service's kind is its name, and its identity also names its robot."""
 
-KIND_OF_SERVICE = {"sim": "sim", "orchestrator": "experimenter", "benchmark": "benchmark"}
-"""A topic table publisher → its identity kind (every brain service is a ``brain``)."""
+KIND_OF_SERVICE = {"orchestrator": "experimenter"}
+"""A topic table publisher whose identity kind is not its own name."""
 
 READ = ["declare_subscriber", "query", "declare_liveliness_subscriber", "liveliness_query"]
 """What every identity may do anywhere under the root: listen and ask."""
@@ -54,26 +53,30 @@ out."""
 
 def kind_of(service: str) -> str:
     """The identity kind a service of the topic table runs as."""
-    return "brain" if service in BRAIN_SERVICES else KIND_OF_SERVICE[service]
+    return KIND_OF_SERVICE.get(service, service)
 
 
 def identity(kind: str, robot: str = "") -> str:
-    """The certificate common name of an identity: ``sim``, ``brain-<robot>``, ..."""
+    """The certificate common name of an identity: ``sim``, ``selector-<robot>``, ..."""
     if kind not in PUBLISHES:
         raise ValueError(f"no identity kind {kind!r}; the kinds: {', '.join(PUBLISHES)}")
-    return f"{kind}-{robot}" if kind == "brain" else kind
+    return f"{kind}-{robot}" if kind in BRAIN_SERVICES else kind
 
 
 def identities(robots: tuple[str, ...]) -> list[tuple[str, str]]:
-    """Every ``(kind, robot)`` identity of a graph with these robots (one brain each)."""
-    return [(k, "") for k in PUBLISHES if k != "brain"] + [("brain", r) for r in robots]
+    """Every ``(kind, robot)`` identity of a graph with these robots (every brain service of
+    each)."""
+    brains = [(k, r) for r in robots for k in PUBLISHES if k in BRAIN_SERVICES]
+    return [(k, "") for k in PUBLISHES if k not in BRAIN_SERVICES] + brains
 
 
 def parse_identity(common_name: str) -> tuple[str, str]:
     """``(kind, robot)`` of an identity's common name (the reverse of :func:`identity`)."""
     kind, _, robot = common_name.partition("-")
-    if kind not in PUBLISHES or (kind == "brain") != bool(robot):
-        raise ValueError(f"{common_name!r} is no identity: sim, experimenter, brain-<robot>, ...")
+    if kind not in PUBLISHES or (kind in BRAIN_SERVICES) != bool(robot):
+        raise ValueError(
+            f"{common_name!r} is no identity: sim, experimenter, <brain service>-<robot>, ..."
+        )
     return kind, robot
 
 
@@ -84,15 +87,16 @@ def _key(name: str, robot: str) -> str:
 
 
 def put_keys(kind: str, robot: str = "") -> list[str]:
-    """The key expressions an identity may put on (a brain's with its robot filled in)."""
+    """The key expressions an identity may put on (a brain service's with its robot filled
+    in)."""
     return [_key(name, robot) for name in PUBLISHES[kind]]
 
 
 def own_keys(kind: str, robot: str = "") -> list[str]:
     """The liveliness and health keys an identity may declare a token or a queryable on."""
-    services = {"brain": "*", "experimenter": "orchestrator"}.get(kind, kind)
+    service = {"experimenter": "orchestrator"}.get(kind, kind)
     who = robot or "*"
-    return [keys.alive("*", services, who), keys.health("*", services, who)]
+    return [keys.alive("*", service, who), keys.health("*", service, who)]
 
 
 def _rule(

@@ -30,14 +30,5 @@ def serve(config: zenoh.Config | None = None, log_denials: bool = False) -> None
         stop.wait()
 
 
-def reachable(timeout_ms: int = 1000) -> bool:
-    """True when a client session can reach the router (the compose readiness probe)."""
-    try:
-        zenoh.open(zenoh_config.client_config(connect_timeout_ms=timeout_ms)).close()
-    except zenoh.ZError:
-        return False
-    return True
-
-
 if __name__ == "__main__":
     serve()

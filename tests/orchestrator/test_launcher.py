@@ -79,7 +79,8 @@ def test_restart_on_failure_then_give_up_and_report_failure(tmp_path: Path) -> N
 
 
 def test_a_process_whose_probe_keeps_failing_is_stopped_as_failed(tmp_path: Path) -> None:
-    """The probe's failure_threshold: three failed probes in a row stop the process."""
+    """The probe's failure_threshold: three failed probes in a row stop the process, and the
+    launcher says what the probe said last."""
     project = _project(
         tmp_path,
         """
@@ -87,7 +88,7 @@ def test_a_process_whose_probe_keeps_failing_is_stopped_as_failed(tmp_path: Path
           stuck:
             command: sleep 30
             readiness_probe:
-              exec: {command: exit 1}
+              exec: {command: "echo 0 probes arrived >&2; exit 1"}
               period_seconds: 1
               failure_threshold: 3
           after:
@@ -98,6 +99,7 @@ def test_a_process_whose_probe_keeps_failing_is_stopped_as_failed(tmp_path: Path
     code, lines = _run(Launcher(project))
     assert code == 1
     assert any("stuck is not ready: its probe failed 3 times in a row" in line for line in lines)
+    assert any(line.endswith(": 0 probes arrived); stopping it") for line in lines)
     assert not any("never" in line and "after |" in line for line in lines)
 
 

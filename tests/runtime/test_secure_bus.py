@@ -1,8 +1,9 @@
 """Secure mode on loopback: `visuomotor certs` makes a CA and one certificate per identity;
 `visuomotor router --secure` speaks only mutual TLS and enforces the access rules. Denied: a
-client without a certificate, one from another CA, an expired one; hoap1's brain commanding
-hoap2 or publishing a camera image; a brain placing the ball. Each refusal is in the router's
-log. Allowed: what each identity's own keys are."""
+client without a certificate, one from another CA, an expired one; hoap1's selector commanding
+hoap2 or publishing a camera image; a brain service placing the ball, or putting another
+service's keys of its own robot. Each refusal is in the router's log. Allowed: what each
+identity's own keys are."""
 
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ import pytest
 import zenoh
 
 from orchestrator import certs
+from schemas import acl
 from services.runtime import zenoh_config
 
 pytestmark = pytest.mark.zenoh
@@ -59,18 +61,14 @@ def _refused(config: zenoh.Config) -> bool:
 
 
 def test_certificates_are_signed_by_the_ca_and_checked(folder: Path, tmp_path: Path) -> None:
-    assert certs.verify(folder / "brain-hoap1.pem", folder / "ca.pem") == "brain-hoap1"
-    assert certs.client_identities(folder) == [
-        ("benchmark", ""),
-        ("brain", "hoap1"),
-        ("brain", "hoap2"),
-        ("experimenter", ""),
-        ("sim", ""),
-    ]
+    assert certs.verify(folder / "selector-hoap1.pem", folder / "ca.pem") == "selector-hoap1"
+    found = certs.client_identities(folder)
+    assert sorted(found) == sorted(acl.identities(("hoap1", "hoap2")))
+    assert ("vision", "hoap2") in found and ("sim", "") in found
     other = certs.Authority(tmp_path / "other")
-    other.issue("brain-hoap1")
+    other.issue("selector-hoap1")
     with pytest.raises(ValueError, match="not signed by"):
-        certs.verify(tmp_path / "other" / "brain-hoap1.pem", folder / "ca.pem")
+        certs.verify(tmp_path / "other" / "selector-hoap1.pem", folder / "ca.pem")
     certs.Authority(tmp_path / "old").issue("sim", days=1, valid_from_days=-3)
     with pytest.raises(ValueError, match="not valid now"):
         certs.verify(tmp_path / "old" / "sim.pem", tmp_path / "old" / "ca.pem")
@@ -84,17 +82,17 @@ def test_clients_without_a_good_certificate_cannot_connect(
     plain.insert_json5("connect/endpoints", f'["{endpoint}"]')
     assert _refused(plain), "no certificate"
     other = certs.Authority(tmp_path / "other")
-    other.issue("brain-hoap1")
+    other.issue("selector-hoap1")
     assert _refused(
-        zenoh_config.secure_client_config(tmp_path / "other", "brain-hoap1", endpoint, 2000)
+        zenoh_config.secure_client_config(tmp_path / "other", "selector-hoap1", endpoint, 2000)
     )
     expired = certs.Authority(tmp_path / "expired")
-    expired.issue("brain-hoap1", days=1, valid_from_days=-3)
+    expired.issue("selector-hoap1", days=1, valid_from_days=-3)
     (tmp_path / "expired" / "ca.pem").write_bytes((folder / "ca.pem").read_bytes())
     assert _refused(
-        zenoh_config.secure_client_config(tmp_path / "expired", "brain-hoap1", endpoint, 2000)
+        zenoh_config.secure_client_config(tmp_path / "expired", "selector-hoap1", endpoint, 2000)
     )
-    _client(folder, "brain-hoap1", endpoint).close()  # the good one does
+    _client(folder, "selector-hoap1", endpoint).close()  # the good one does
 
 
 def test_each_identity_may_publish_only_its_own_keys(
@@ -102,7 +100,8 @@ def test_each_identity_may_publish_only_its_own_keys(
 ) -> None:
     endpoint, proc = router
     experimenter = _client(folder, "experimenter", endpoint)
-    brain = _client(folder, "brain-hoap1", endpoint)
+    brain = _client(folder, "selector-hoap1", endpoint)
+    vision = _client(folder, "vision-hoap1", endpoint)
     sim = _client(folder, "sim", endpoint)
     listener = _client(folder, "experimenter", endpoint)  # hears only what the router passed
     got: list[str] = []
@@ -113,6 +112,10 @@ def test_each_identity_may_publish_only_its_own_keys(
         (brain, "vm/w/robot/hoap2/cmd"): False,
         (brain, "vm/w/robot/hoap1/camera"): False,
         (brain, "vm/w/sim/fixture"): False,
+        (brain, "vm/w/robot/hoap1/vision/cues"): False,
+        (vision, "vm/w/robot/hoap1/vision/cues"): True,
+        (vision, "vm/w/robot/hoap1/cmd"): False,
+        (vision, "vm/w/robot/hoap1/learner/models"): False,
         (sim, "vm/w/robot/hoap2/camera"): True,
         (sim, "vm/w/robot/hoap2/cmd"): False,
         (experimenter, "vm/w/sim/fixture"): True,
@@ -121,7 +124,7 @@ def test_each_identity_may_publish_only_its_own_keys(
     for session, key in attempts:
         session.put(key, b"\x80")
     time.sleep(1.0)
-    for session in (experimenter, brain, sim, listener):
+    for session in (experimenter, brain, vision, sim, listener):
         session.close()
     assert {k for (_, k), allowed in attempts.items() if allowed} == set(got)
     proc.terminate()
@@ -134,14 +137,16 @@ def test_each_identity_may_publish_only_its_own_keys(
 def test_a_liveliness_token_is_only_its_own_identitys(
     folder: Path, router: tuple[str, subprocess.Popen[str]]
 ) -> None:
-    """hoap1's brain cannot pretend to be hoap2's qlearner, nor the experimenter the sim."""
+    """hoap1's selector cannot pretend to be hoap2's, nor hoap1's learner; nor the
+    experimenter the sim."""
     endpoint, _ = router
-    brain = _client(folder, "brain-hoap1", endpoint)
+    brain = _client(folder, "selector-hoap1", endpoint)
     experimenter = _client(folder, "experimenter", endpoint)
     listener = _client(folder, "sim", endpoint)
     tokens = {
-        (brain, "vm/w/alive/qlearner/hoap1"): True,
-        (brain, "vm/w/alive/qlearner/hoap2"): False,
+        (brain, "vm/w/alive/selector/hoap1"): True,
+        (brain, "vm/w/alive/selector/hoap2"): False,
+        (brain, "vm/w/alive/learner/hoap1"): False,
         (experimenter, "vm/w/alive/sim/all"): False,
         (experimenter, "vm/w/alive/orchestrator/hoap1"): True,
     }

@@ -2,16 +2,17 @@
 
 from __future__ import annotations
 
+import json
 import time
 from pathlib import Path
 
 import pytest
 import zenoh
 
+from orchestrator.probe import router_delivers
 from schemas import keys
 from schemas.learning import ModuleRequest
 from services.runtime import Node, ZenohBus, zenoh_config
-from services.runtime import router as router_mod
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -32,9 +33,10 @@ def test_missing_config_file_is_a_clear_error(tmp_path: Path) -> None:
 def test_clients_talk_through_the_loopback_router(free_port: int, monkeypatch) -> None:
     monkeypatch.setenv(zenoh_config.ENDPOINT_ENV, f"tcp/127.0.0.1:{free_port}")
     monkeypatch.delenv(zenoh_config.CONFIG_ENV, raising=False)
-    assert not router_mod.reachable(300)
+    assert "no router answers" in (router_delivers(300) or "")
     router = zenoh.open(zenoh_config.router_config())
     try:
+        assert router_delivers() is None
         a = Node(ZenohBus(zenoh_config.load()), "a", "r", "w")
         b = Node(ZenohBus(zenoh_config.load()), "b", "r", "w")
         got: list[ModuleRequest] = []
@@ -57,6 +59,20 @@ def test_clients_talk_through_the_loopback_router(free_port: int, monkeypatch) -
         b.close()
     finally:
         router.close()
+
+
+@pytest.mark.zenoh
+def test_the_routers_probe_fails_on_a_router_that_delivers_nothing(
+    free_port: int, monkeypatch
+) -> None:
+    """A router that accepts clients but passes no message (all denied) is not ready."""
+    monkeypatch.setenv(zenoh_config.ENDPOINT_ENV, f"tcp/127.0.0.1:{free_port}")
+    monkeypatch.delenv(zenoh_config.CONFIG_ENV, raising=False)
+    config = zenoh_config.router_config()
+    nothing = {"enabled": True, "default_permission": "deny", "rules": [], "subjects": []}
+    config.insert_json5("access_control", json.dumps(nothing | {"policies": []}))
+    with zenoh.open(config):
+        assert router_delivers(timeout_s=1.0) == "delivery put → get: 0 probes arrived in 1 s"
 
 
 def test_a_service_refuses_a_routers_file_and_the_router_a_clients() -> None:

@@ -1,13 +1,13 @@
 """The access rules are data and agree with the topic table: every key family has exactly the
-publishers the topic table names, each brain's keys are its robot's own, and identities read
-back from their common names."""
+publishers the topic table names, each brain service's keys are its robot's own, and
+identities read back from their common names."""
 
 from __future__ import annotations
 
 import pytest
 
 from schemas import acl
-from schemas.topics import TOPICS
+from schemas.topics import BRAIN_SERVICES, TOPICS
 
 
 def test_every_key_family_has_exactly_the_topic_tables_publishers() -> None:
@@ -21,24 +21,32 @@ def test_every_key_family_has_exactly_the_topic_tables_publishers() -> None:
     assert named <= {t.name for t in TOPICS}, "the rules name only real families"
 
 
-def test_a_brain_may_put_only_its_own_robots_keys() -> None:
-    for key in acl.put_keys("brain", "hoap1"):
-        assert key.split("/")[2:4] == ["robot", "hoap1"], key
+def test_a_brain_service_may_put_only_its_own_robots_keys_of_its_own_families() -> None:
+    for service in BRAIN_SERVICES:
+        for key in acl.put_keys(service, "hoap1"):
+            assert key.split("/")[2:4] == ["robot", "hoap1"], key
+    assert acl.put_keys("vision", "hoap1") == ["vm/*/robot/hoap1/vision/cues"]
+    assert "vm/*/robot/hoap1/cmd" not in acl.put_keys("behavior", "hoap1")
     assert not any("hoap1" in k or "camera" in k for k in acl.put_keys("experimenter"))
     assert "vm/*/robot/*/camera" in acl.put_keys("sim")
+    assert acl.own_keys("learner", "hoap1") == [
+        "vm/*/alive/learner/hoap1",
+        "vm/*/health/learner/hoap1",
+    ]
 
 
 def test_identities_and_their_common_names() -> None:
-    assert acl.identity("brain", "hoap2") == "brain-hoap2"
-    assert acl.parse_identity("brain-hoap2") == ("brain", "hoap2")
+    assert acl.identity("selector", "hoap2") == "selector-hoap2"
+    assert acl.parse_identity("selector-hoap2") == ("selector", "hoap2")
     assert acl.parse_identity("sim") == ("sim", "")
-    for bad in ("brain", "robot-hoap1", "sim-hoap1"):
+    for bad in ("vision", "robot-hoap1", "sim-hoap1", "brain-hoap1"):
         with pytest.raises(ValueError, match="no identity"):
             acl.parse_identity(bad)
-    block = acl.access_control([("sim", ""), ("brain", "hoap1")], ["router-a"])
+    assert len(acl.identities(("hoap1", "hoap2"))) == 3 + 2 * len(BRAIN_SERVICES)
+    block = acl.access_control([("sim", ""), ("vision", "hoap1")], ["router-a"])
     assert block["default_permission"] == "deny"
     assert [s["cert_common_names"] for s in block["subjects"]] == [
         ["router-a"],
         ["sim"],
-        ["brain-hoap1"],
+        ["vision-hoap1"],
     ]
