@@ -75,6 +75,11 @@ def behavior_state(world: str, robot: str) -> str:
     return _robot(world, robot, "behavior", "state")
 
 
+def behavior_seen(world: str, robot: str) -> str:
+    """The state machine has weighed a command's last frame (behavior → selector)."""
+    return _robot(world, robot, "behavior", "seen")
+
+
 def task(world: str, robot: str) -> str:
     """Task requests (orchestrator → learner, qlearner): which behaviour to run or learn."""
     return _robot(world, robot, "task", "request")

@@ -26,6 +26,9 @@ class ModuleRequest(Message):
     trial: int = Field(
         default=0, ge=0, description="The experimenter's trial (it seeds a random baseline)."
     )
+    max_steps: int = Field(
+        default=0, ge=0, description="An approach ends after this many primitives (0: no limit)."
+    )
 
 
 class SelectorDecision(Message):
@@ -51,3 +54,12 @@ class BehaviorState(Message):
     module: str
     state: str
     reason: str = ""
+
+
+class BehaviorSeen(Message):
+    """The state machine has weighed the last frame of a command, and asked for what it wanted
+    on it: the selector decides the robot's next primitive only then (lockstep, contract 4)."""
+
+    robot: Name
+    command_seq: int = Field(ge=0, description="The command whose last frame it weighed.")
+    trial: int = Field(default=0, ge=0, description="Its newest module request's trial.")

@@ -21,7 +21,13 @@ from schemas.commands import (
 )
 from schemas.cues import VisionCues
 from schemas.health import DeliveryProbe, ServiceHealth
-from schemas.learning import BehaviorState, ModelAnnouncement, ModuleRequest, SelectorDecision
+from schemas.learning import (
+    BehaviorSeen,
+    BehaviorState,
+    ModelAnnouncement,
+    ModuleRequest,
+    SelectorDecision,
+)
 from schemas.referee import OverviewImage, RefereeEvent, RefereeState
 from schemas.sensors import CameraImage, Proprioception
 from schemas.tasks import TaskReport, TaskRequest
@@ -100,6 +106,7 @@ TOPICS: tuple[Topic, ...] = (
         {"learner", "behavior", "orchestrator"},
     ),
     _t("behavior_state", keys.behavior_state, BehaviorState, {"behavior"}, {"orchestrator"}),
+    _t("behavior_seen", keys.behavior_seen, BehaviorSeen, {"behavior"}, {"selector"}),
     _t("task", keys.task, TaskRequest, {"orchestrator"}, {"learner", "qlearner", "behavior"}),
     _t("task_report", keys.task_report, TaskReport, {"learner", "qlearner"}, {"orchestrator"}),
     _t("clock", keys.clock, SimClock, {"sim"}, {"orchestrator"}),

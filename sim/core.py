@@ -48,8 +48,6 @@ CONTROL_DT_S = 1.0 / CONTROL_HZ
 #: primitives per humanoid compared), no falls.
 SOLVER_ITERATIONS = 40
 _EPS_S = 1e-9
-INTERRUPTIBLE = frozenset({"idle"})
-"""Primitives a new command may cut short: standing still."""
 _GATE_ACTIONS = ("gate_robot", "release_robot", "ungate_robot")
 
 Outgoing = list[tuple[str, Message]]
@@ -280,17 +278,14 @@ class SimCore:
         r = self.robots[target]
         refused = r.description.refuse(cmd)
         slot = self.lockstep.slots[target]
-        # Standing still may be cut short by the next command (a brain that changed its mind
-        # while it looked); any other running primitive keeps the robot busy.
-        out: Outgoing = []
-        if not refused and slot.phase is Phase.RUNNING and slot.primitive in INTERRUPTIBLE:
-            out = self._interrupt(r, f"superseded by command {cmd.seq}")
+        # A running primitive, a look included, keeps the robot busy: when a command starts
+        # must not depend on when it arrived (contract 4).
         reason = refused or self.lockstep.busy_reason(target)
         if reason:
             return [self._status(target, cmd.seq, cmd.primitive, "refused", reason)]
         # A newer command replaces a queued one: its brain has moved on (a new task, or a
         # brain restarted after the command it had sent was queued).
-        out += self._cancel_queued(r, f"superseded by command {cmd.seq}")
+        out = self._cancel_queued(r, f"superseded by command {cmd.seq}")
         if slot.gated and not slot.released:
             r.queued = cmd
             return [*out, self._status(target, cmd.seq, cmd.primitive, "queued")]

@@ -20,12 +20,17 @@ on when the selector logs the module's end (a decision without a chosen primitiv
 - **A lost ball**: a module that ends with the ball out of view asks for the search (a back
   step, then turns in place); a found ball resumes what was running, one not found turns the
   robot to receiving. A kick with the partner out of view asks for the partner's search
-  (turns), then approaches again. An approach that has not arrived in ``approach_max_steps``
-  steps (a ball it pushes on at its feet) backs off (two back steps) and starts again. An
+  (turns), then approaches again. An approach is asked to end after ``approach_max_steps``
+  steps; one that ends so (a ball it pushes on at its feet) backs off (two back steps) and
+  starts again. An
   approach that ends otherwise is asked again, up to ``retries`` times, then the robot
   receives.
 - **Timeouts**: a module that logs no end within ``module_timeout_s`` of sim time is asked for
   again (a lost request).
+- **Lockstep**: it weighs the last frame of every command of its robot and then says so
+  (``BehaviorSeen``, with its newest request's trial); the selector chooses the next primitive
+  only then, so a request asked on any frame takes effect at the end of the primitive it came
+  in, whatever the bus's timing.
 
 ``modules`` picks the learned modules or the hand-set baseline (no learned maps: the
 proportional approach, the kick aimed by the image bearing, the trap at a fixed line).
@@ -39,13 +44,15 @@ from typing import Literal, NamedTuple
 from pydantic import BaseModel, Field
 
 from schemas.cues import VisionCues
-from schemas.learning import BehaviorState, ModuleRequest, SelectorDecision
+from schemas.learning import BehaviorSeen, BehaviorState, ModuleRequest, SelectorDecision
 from services.perception.cues import PARTNER_LABELS, ball_px, receiver_blobs_px
 
-Out = ModuleRequest | BehaviorState
+Out = ModuleRequest | BehaviorState | BehaviorSeen
 SEARCH, SEARCH_PARTNER, BACK_OFF = "search", "search_partner", "back_off"
 LOST, PARTNER_LOST = "search: ball not seen", "search: partner not seen"
 """How the modules end with the ball, or the partner, out of view."""
+NO_ARRIVAL = "no arrival in"
+"""How an approach ends that ran out of its steps."""
 
 
 class Modules(NamedTuple):
@@ -112,8 +119,6 @@ class PassBehavior:
         self.module = ""
         self.trial = 0
         self.retries = 0
-        self.steps = 0
-        """Primitives the running module has chosen."""
         self.resume = ""
         """The module a running search resumes once the ball is found."""
         self.asked_s = 0.0
@@ -134,11 +139,13 @@ class PassBehavior:
         return [state, ModuleRequest(robot=self.robot, module="stop", trial=self.trial + 1)]
 
     def _ask(self, module: str, reason: str, now_s: float) -> list[Out]:
-        self.module, self.asked_s, self.steps = module, now_s, 0
+        if module != self.module:  # asked again, a still ball keeps its clock
+            self.still = _Still()
+        self.module, self.asked_s = module, now_s
         self.trial += 1
-        self.still = _Still()
         state = BehaviorState(robot=self.robot, module=module, state=module, reason=reason)
-        request = ModuleRequest(robot=self.robot, module=module, trial=self.trial)
+        limit = self.config.approach_max_steps if module == self.roles.approach else 0
+        request = ModuleRequest(robot=self.robot, module=module, trial=self.trial, max_steps=limit)
         return [state, request]
 
     def on_decision(self, decision: SelectorDecision, now_s: float = 0.0) -> list[Out]:
@@ -148,8 +155,6 @@ class PassBehavior:
         roles, reason = self.roles, decision.reason
         if self.module == roles.kick:
             return self._after_kick(decision, now_s)
-        if decision.chosen and self.module == roles.approach:
-            return self._counted_step(now_s)
         if decision.chosen or reason.startswith("predict"):
             return []
         if reason == LOST and self.module in (roles.approach, roles.receive):
@@ -186,19 +191,13 @@ class PassBehavior:
             return self._search(lost, roles.approach, why, now_s)
         return self._ask(roles.approach, why, now_s)
 
-    def _counted_step(self, now_s: float) -> list[Out]:
-        """One more step of the approach; too many, and it backs off."""
-        self.steps += 1
-        if self.steps <= self.config.approach_max_steps:
-            return []
-        why = f"no arrival in {self.config.approach_max_steps} steps"
-        return self._search(BACK_OFF, self.roles.approach, why, now_s)
-
     def _after_approach(self, reason: str, now_s: float) -> list[Out]:
         roles = self.roles
         if reason.startswith("arrived"):
             self.retries = 0
             return self._ask(roles.kick, "in position", now_s)
+        if reason.startswith(NO_ARRIVAL):
+            return self._search(BACK_OFF, roles.approach, reason, now_s)
         if self.retries < self.config.retries:
             self.retries += 1
             return self._ask(roles.approach, f"again ({reason})", now_s)
@@ -215,8 +214,17 @@ class PassBehavior:
 
     def on_cues(self, cues: VisionCues) -> list[Out]:
         """While receiving, a ball lying still near enough is fetched; a silent module is asked
-        for again."""
-        if cues.robot != self.robot or not self.module:
+        for again. A command's last frame, weighed, is acknowledged."""
+        if cues.robot != self.robot:
+            return []
+        out = self._weigh(cues)
+        if cues.last_of_command:
+            seq = cues.command_seq
+            out.append(BehaviorSeen(robot=self.robot, command_seq=seq, trial=self.trial))
+        return out
+
+    def _weigh(self, cues: VisionCues) -> list[Out]:
+        if not self.module:
             return []
         now = cues.stamp_s
         if now - self.asked_s > self.config.module_timeout_s:

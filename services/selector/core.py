@@ -205,6 +205,8 @@ class ApproachSelector(ModuleRunner):
         self.maps: ApproachMaps | None = None
         self.target_px: np.ndarray | None = None
         self.rng = np.random.default_rng(self.config.seed)
+        self.steps = self.max_steps = 0
+        """Primitives the running approach has chosen, and how many it may (0: no limit)."""
 
     def set_maps(self, maps: ApproachMaps) -> None:
         self.maps = maps
@@ -217,6 +219,7 @@ class ApproachSelector(ModuleRunner):
         if request.module not in APPROACH_MODULES:
             return []
         self.module = request.module
+        self.steps, self.max_steps = 0, request.max_steps
         self.rng = np.random.default_rng([self.config.seed, request.trial])
         if self.config.look_first or cues is None:
             return [self.driver.command(LOOK_PRIMITIVE, {"duration": self.config.look_s})]
@@ -246,6 +249,9 @@ class ApproachSelector(ModuleRunner):
         ):
             where = f"s_ball {s_ball.round(1).tolist()} px, s_re {s_re:.1f} px"
             return [self._stop(f"arrived: {where}")]
+        if self.max_steps and self.steps >= self.max_steps:
+            return [self._stop(f"no arrival in {self.max_steps} steps")]
+        self.steps += 1
         if self.module == "approach":
             return self._approach(r_ball, r_re)
         if self.module == "approach_random":

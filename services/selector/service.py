@@ -2,6 +2,10 @@
 
 It reads its robot's module requests, cues, primitive status, description and model
 announcements (contract 1); it publishes primitive commands and one logged decision per choice.
+Where a behavior state machine asks for the modules (``--follow-behavior``), the selector holds
+each command's last frame until the behavior says it has weighed it (``BehaviorSeen``), and a
+request that comes while a primitive runs until then: a request takes effect at the end of the
+primitive it came in, whatever the bus's timing (contract 4).
 The maps come from the model store the learner writes to: the newest stored version at start,
 then every announced one.
 Run: ``python -m services.selector --world W --robot R --store-dir D``.
@@ -20,7 +24,7 @@ from pydantic_settings import SettingsConfigDict
 from schemas import keys
 from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription
 from schemas.cues import VisionCues
-from schemas.learning import ModelAnnouncement, ModuleRequest
+from schemas.learning import BehaviorSeen, ModelAnnouncement, ModuleRequest
 from services.models.approach_maps import ApproachMaps
 from services.models.kick_net import KickNet
 from services.models.names import KICK_MODEL, MAPS_MODEL, TRAP_MODEL
@@ -50,6 +54,11 @@ class SelectorSettings(BrainSettings, SelectorConfig):
     model_config = SettingsConfigDict(env_prefix="VM_SELECTOR_", extra="forbid")
 
     store_dir: Path = Field(default=Path("models"), description="Root of the model store.")
+    follow_behavior: bool = Field(
+        default=False,
+        description="Decide at a command's end only once the behavior has weighed its last "
+        "frame (the pass graph runs one per robot).",
+    )
 
 
 class SelectorService:
@@ -71,12 +80,21 @@ class SelectorService:
         self.store = ModelStore(settings.store_dir)
         self.latest_cues: VisionCues | None = None
         self.versions: dict[str, int] = {}
+        self.follow = settings.follow_behavior
+        self.held_cues: VisionCues | None = None
+        """The last frame of the running command, until the behavior has weighed it."""
+        self.held_requests: list[ModuleRequest] = []
+        self.seen: dict[int, int] = {}
+        """Command → the behavior's newest request's trial when it had weighed its last frame."""
+        self.trial = 0
+        """The newest request's trial."""
         outbox = Outbox(node)
         outbox.on_request(
             keys.module_request, ModuleRequest, lambda r: (r.module, r.trial), self._on_request
         )
         outbox.on(keys.primitive_status, PrimitiveStatus, self._on_status)
         outbox.on(keys.cues, VisionCues, self._on_cues)
+        outbox.on(keys.behavior_seen, BehaviorSeen, self._on_seen)
         node.subscribe(keys.models(node.world, node.robot), ModelAnnouncement, self._on_model)
         resend = outbox.publisher(PrimitiveCommand).put
         node.after_error = self.core.driver.resumer(self._busy, resend)
@@ -105,6 +123,14 @@ class SelectorService:
         log.info("selector: %s v%d", name, announcement.version)
 
     def _on_request(self, request: ModuleRequest) -> list[Out]:
+        """Now, or (following a behavior) at the end of the running primitive."""
+        self.trial = max(self.trial, request.trial)
+        if self.follow and self.core.driver.pending is not None:
+            self.held_requests.append(request)
+            return self._release()
+        return self._start(request)
+
+    def _start(self, request: ModuleRequest) -> list[Out]:
         """One module at a time: the request goes to the core that runs it; the others stop."""
         target = self.others.get(request.module)
         for other in (self.kick, self.trap, self.search):
@@ -127,7 +153,26 @@ class SelectorService:
         if cues.last_of_command:
             self.latest_cues = cues
         self.search.seen(cues)
+        if self.follow and cues.last_of_command:
+            self.held_cues = cues
+            return self._release()
         return list(self._running().on_cues(cues))
+
+    def _on_seen(self, seen: BehaviorSeen) -> list[Out]:
+        self.seen[seen.command_seq] = seen.trial
+        return self._release()
+
+    def _release(self) -> list[Out]:
+        """Once the behavior has weighed the held last frame and its requests up to then have
+        come: those requests start, then the frame goes to the running module."""
+        cues = self.held_cues
+        if cues is None or self.seen.get(cues.command_seq, self.trial + 1) > self.trial:
+            return []
+        self.seen = {seq: t for seq, t in self.seen.items() if seq > cues.command_seq}
+        self.held_cues = None
+        requests, self.held_requests = self.held_requests, []
+        out = [o for request in requests for o in self._start(request)]
+        return out + list(self._running().on_cues(cues))
 
 
 def main(settings: SelectorSettings | None = None) -> None:

@@ -3,7 +3,7 @@ ball out of reach of both, a missed trap, a silent module, another robot's messa
 
 from __future__ import annotations
 
-from schemas.learning import BehaviorState, ModuleRequest, SelectorDecision
+from schemas.learning import BehaviorSeen, BehaviorState, ModuleRequest, SelectorDecision
 from services.behavior.core import MODULE_SETS, BehaviorConfig, Out, PassBehavior
 from tests.learner.approach_fakes import blob, frame
 
@@ -66,14 +66,30 @@ def test_a_kick_with_the_partner_out_of_view_searches_for_it_then_approaches() -
     assert _modules(robot.on_decision(_end("hoap1", "search_partner", "found"))) == [APPROACH]
 
 
-def test_an_approach_that_does_not_arrive_backs_off_and_starts_again() -> None:
+def test_an_approach_is_asked_to_end_after_its_steps_and_then_backs_off() -> None:
     robot = PassBehavior("hoap1", 120, BehaviorConfig(approach_max_steps=3))
-    robot.start()
+    [request] = [o for o in robot.start() if isinstance(o, ModuleRequest)]
+    assert request.max_steps == 3
     step = _end("hoap1", APPROACH, "n_step 1.00", chosen="side_step_left")
-    assert [_modules(robot.on_decision(step)) for _ in range(4)] == [[], [], [], ["back_off"]]
+    assert robot.on_decision(step) == [], "a step is no end"
+    ran_out = robot.on_decision(_end("hoap1", APPROACH, "no arrival in 3 steps"))
+    [back_off] = [o for o in ran_out if isinstance(o, ModuleRequest)]
+    assert back_off.module == "back_off" and back_off.max_steps == 0
     again = robot.on_decision(_end("hoap1", "back_off", "backed off"))
     assert _modules(again) == [APPROACH]
-    assert _modules(robot.on_decision(step)) == [], "a fresh approach counts from zero"
+
+
+def test_each_commands_last_frame_is_acknowledged_with_the_newest_trial() -> None:
+    """The selector decides a command's next primitive only once the behavior has weighed its
+    last frame: every last frame of its own robot is answered, whatever the module."""
+    robot = PassBehavior("hoap1", 120)
+    last = frame(7, [blob("ball", (60, 100))])
+    [seen] = robot.on_cues(last)
+    assert isinstance(seen, BehaviorSeen) and (seen.command_seq, seen.trial) == (7, 0)
+    robot.start()
+    assert robot.on_cues(last)[-1] == seen.model_copy(update={"trial": 1})
+    assert robot.on_cues(frame(7, [blob("ball", (60, 100))], last=False)) == []
+    assert robot.on_cues(frame(7, [], robot="hoap2")) == []
 
 
 def test_an_approach_that_fails_is_retried_then_given_up() -> None:
@@ -94,12 +110,28 @@ def test_a_missed_or_unreachable_ball_is_waited_for_again() -> None:
 def test_a_ball_lying_still_near_a_receiver_is_fetched() -> None:
     robot = PassBehavior("hoap2", 120)
     robot.start()
-    far = [frame(1, [blob("ball", (80.0, 30.0))], t / 10, robot="hoap2") for t in range(50)]
+    far = [
+        frame(1, [blob("ball", (80.0, 30.0))], t / 10, last=False, robot="hoap2") for t in range(50)
+    ]
     assert not any(robot.on_cues(c) for c in far), "a still ball far off is the partner's"
     near = [frame(1, [blob("ball", (80.0, 90.0))], 5 + t / 10, robot="hoap2") for t in range(40)]
     outs = [robot.on_cues(c) for c in near]
     fetched = [i for i, out in enumerate(outs) if _modules(out) == [APPROACH]]
     assert fetched and fetched[0] >= 30, "after 3 s lying still"
+
+
+def test_a_receive_asked_again_keeps_the_still_balls_clock() -> None:
+    """A trap that ends ``unreachable`` every second is asked again; the ball lying still by
+    the receiver all that while is still fetched after 3 s."""
+    robot = PassBehavior("hoap2", 120)
+    robot.start()
+    fetched = []
+    for t in range(40):
+        if t % 9 == 8:
+            robot.on_decision(_end("hoap2", RECEIVE, "unreachable"))
+        cue = frame(1, [blob("ball", (80.0, 90.0))], t / 10, last=False, robot="hoap2")
+        fetched += [t] if _modules(robot.on_cues(cue)) == [APPROACH] else []
+    assert fetched and fetched[0] == 30
 
 
 def test_a_still_ball_is_fetched_when_nearer_than_the_partner_as_it_sees_it() -> None:
@@ -119,8 +151,8 @@ def test_a_still_ball_is_fetched_when_nearer_than_the_partner_as_it_sees_it() ->
 def test_a_silent_module_is_asked_for_again_as_a_new_trial() -> None:
     robot = PassBehavior("hoap1", 120)
     [_, first] = robot.start()
-    assert robot.on_cues(frame(1, [], stamp_s=30.0)) == []
-    [_, again] = robot.on_cues(frame(1, [], stamp_s=61.0))
+    assert robot.on_cues(frame(1, [], stamp_s=30.0, last=False)) == []
+    [_, again] = robot.on_cues(frame(1, [], stamp_s=61.0, last=False))
     assert isinstance(first, ModuleRequest) and isinstance(again, ModuleRequest)
     assert again.module == APPROACH and again.trial > first.trial
 

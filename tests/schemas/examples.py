@@ -20,7 +20,13 @@ from schemas.commands import (
 )
 from schemas.cues import Blob, TrackedTarget, VisionCues
 from schemas.health import DeliveryProbe, ServiceHealth
-from schemas.learning import BehaviorState, ModelAnnouncement, ModuleRequest, SelectorDecision
+from schemas.learning import (
+    BehaviorSeen,
+    BehaviorState,
+    ModelAnnouncement,
+    ModuleRequest,
+    SelectorDecision,
+)
 from schemas.referee import BodyPose, OverviewImage, RefereeEvent, RefereeState
 from schemas.sensors import CameraImage, Proprioception
 from schemas.tasks import TaskReport, TaskRequest
@@ -92,6 +98,7 @@ def example(model: type[Message], rng: np.random.Generator) -> Message:
             robot="hoap1", module="approach", candidates=["a", "b"], values={"a": 1.0}
         ),
         BehaviorState: lambda: BehaviorState(robot="hoap2", module="trap", state="waiting"),
+        BehaviorSeen: lambda: BehaviorSeen(robot="hoap2", command_seq=4, trial=2),
         RefereeState: lambda: RefereeState(
             bodies=[BodyPose(name="ball", x_m=1, y_m=2, z_m=0.04, yaw_rad=0)]
         ),

@@ -156,6 +156,17 @@ def test_arrival_stops_without_a_command() -> None:
     assert len(out) == 1 and out[0].reason.startswith("arrived")
 
 
+def test_an_approach_ends_after_the_steps_its_request_allows() -> None:
+    selector = ApproachSelector(description(), SelectorConfig(steps_beyond=0.0))
+    selector.set_maps(fake_maps(MATRICES))
+    selector.on_request(ModuleRequest(robot="hoap1", module="approach", max_steps=2))
+    steps = [finish(selector, ball=(80.0, 60.0), knee=(80.0, 30.0)) for _ in range(2)]
+    assert all(isinstance(out[-1], PrimitiveCommand) for out in steps)
+    [end] = finish(selector, ball=(80.0, 60.0), knee=(80.0, 30.0))
+    assert isinstance(end, SelectorDecision) and end.reason == "no arrival in 2 steps"
+    assert selector.module is None
+
+
 def test_no_maps_no_action() -> None:
     selector = ApproachSelector(description())
     selector.on_request(ModuleRequest(robot="hoap1", module="approach"))

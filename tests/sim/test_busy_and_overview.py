@@ -1,5 +1,6 @@
-"""A humanoid standing still may be cut short by its next command (a walk stays busy), and the
-overview camera publishes frames of the whole field at its rate, only while asked to."""
+"""A running primitive, a look included, is never cut short by the next command (when a command
+starts must not depend on when it arrived), and the overview camera publishes frames of the
+whole field at its rate, only while asked to."""
 
 from __future__ import annotations
 
@@ -23,23 +24,24 @@ def _steps(core: SimCore, n: int) -> Outgoing:
     return out
 
 
-def test_a_look_is_cut_short_by_the_next_command_but_a_walk_is_not() -> None:
+def test_a_look_is_not_cut_short_by_the_next_command() -> None:
     core = SimCore(load_world("approach"), seed=0, wall_clock_s=FakeClock())
     robot = next(iter(core.robots))
     try:
-        look = PrimitiveCommand(seq=1, robot=robot, primitive="idle", params={"duration": 2.0})
+        look = PrimitiveCommand(seq=1, robot=robot, primitive="idle", params={"duration": 0.5})
         core.command(look)
         _steps(core, 12)
         walk = PrimitiveCommand(
             seq=2, robot=robot, primitive="forward_walk_left", params={"stride": 0.5, "drift": 0}
         )
-        started = _statuses(core.command(walk))
-        assert started[0][:2] == (1, "done") and "superseded by command 2" in started[0][2]
-        assert started[-1][:2] == (2, "running")
-        _steps(core, 12)
-        again = PrimitiveCommand(seq=3, robot=robot, primitive="idle", params={"duration": 1.0})
-        [(seq, state, reason)] = _statuses(core.command(again))
-        assert (seq, state) == (3, "refused") and "busy" in reason
+        [(seq, state, reason)] = _statuses(core.command(walk))
+        assert (seq, state) == (2, "refused") and "busy: idle" in reason
+        ended = _statuses(_steps(core, 400))
+        assert ended == [(1, "done", "")], "the look ran to its end"
+        assert _statuses(core.command(walk.model_copy(update={"seq": 3})))[-1][:2] == (
+            3,
+            "running",
+        )
     finally:
         core.close()
 
