@@ -1,8 +1,11 @@
-"""End to end over zenoh: both robots learn small models, then their two brains play on one
-sim, on one host and split over three (the sim on one, each brain on its own, three routers).
-With models this small a pass is not certain; what must hold is the hand-over: the first
-kicker approaches and kicks at its partner, and the partner, receiving, puts out a trap and
-then goes for the ball."""
+"""End to end over zenoh: both robots learn, then their two brains play on one sim, on one host
+and split over three (the sim on one, each brain on its own, three routers).
+
+With small models a pass is not certain; what must hold is the hand-over: the first kicker
+approaches and kicks at its partner, and the partner, receiving, puts out a trap and then goes
+for the ball. With the models `run pass` learns, one round trip with each host in its own
+Linux network namespace is the one-host round trip, decision for decision (lockstep: the same
+seed gives the same run however the services are deployed)."""
 
 from __future__ import annotations
 
@@ -15,7 +18,9 @@ import pytest
 from orchestrator.rally.experiment import PROCESSES, ROBOTS, WORLD, Play, play, rally_on_graph
 from orchestrator.rally.experiment import variables as rally_variables
 from orchestrator.rally.learn import learn_humanoid
+from orchestrator.rally.run import learn_both
 from orchestrator.zenoh_graph import attached, free_port
+from tests import netns
 from tests.processes import hosts_file, visuomotor_up
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(1800)]
@@ -34,6 +39,14 @@ def store(tmp_path_factory: pytest.TempPathFactory) -> Path:
     tmp = tmp_path_factory.mktemp("learned")
     for robot in ROBOTS:
         learn_humanoid(robot, 1, tmp / "models", tmp / robot, babble=150, kicks=6, rolls=8)
+    return tmp / "models"
+
+
+@pytest.fixture(scope="module")
+def full_store(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Both robots' models at `run pass`'s budgets, learned at once (about 8 minutes)."""
+    tmp = tmp_path_factory.mktemp("full")
+    learn_both(1, tmp / "models", tmp, {"babble": 500, "kicks": 30, "rolls": 40})
     return tmp / "models"
 
 
@@ -64,3 +77,28 @@ def test_the_same_hand_over_with_each_brain_on_its_own_host(
         with attached(WORLD, ROBOTS[0], list(PROCESSES)) as node:
             found = play(node, round_trips=1, max_sim_s=40.0)
     _handed_over(found)
+
+
+def test_a_round_trip_with_each_host_in_its_own_namespace_is_the_one_host_run(
+    full_store: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    why = netns.unavailable()
+    if why:
+        pytest.skip(why)
+    one = rally_on_graph(1, full_store, tmp_path / "one", round_trips=1, max_sim_s=120.0)
+    assert one.rally.round_trips == 1, one.rally.ended_by
+    env = dict(os.environ, **rally_variables(1, full_store))
+    with netns.namespaces(list(SPLIT)) as made, ExitStack() as stack:
+        routers = {name: f"tcp/{address}:7447" for name, (_, address) in made.items()}
+        path = hosts_file(tmp_path, SPLIT, routers)
+        monkeypatch.setenv("VM_ZENOH_ENDPOINT", routers["sim"])
+        for name, (ns, _) in made.items():
+            args = ["--hosts", str(path), "--host", name]
+            log = tmp_path / f"{name}.log"
+            stack.enter_context(visuomotor_up(args, env, log, ["ip", "netns", "exec", ns]))
+        with attached(WORLD, ROBOTS[0], list(PROCESSES)) as node:
+            three = play(node, round_trips=1, max_sim_s=120.0)
+    assert three.rally.round_trips == 1, three.rally.ended_by
+    for robot in ROBOTS:
+        mine = [d for d in three.decisions if d.robot == robot]
+        assert mine == [d for d in one.decisions if d.robot == robot], robot

@@ -5,6 +5,8 @@ come, in whatever order the three arrive."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from schemas import keys
@@ -58,41 +60,42 @@ class Rig:
         self.put(keys.behavior_seen("w", ROBOT), seen)
 
 
+@contextmanager
+def searching(tmp_path: Path, follow: bool) -> Iterator[tuple[Rig, PrimitiveCommand]]:
+    """A rig whose selector runs a search, and the search's first look."""
+    rig = Rig(tmp_path, follow)
+    try:
+        rig.ask("search", 1)
+        [look] = rig.commands
+        yield rig, look
+    finally:
+        rig.node.close()
+        rig.others.close()
+
+
 def test_a_request_during_a_primitive_waits_for_its_end_and_the_behaviors_word(
     tmp_path: Path,
 ) -> None:
-    rig = Rig(tmp_path, follow=True)
-    rig.ask("search", 1)
-    [look] = rig.commands
-    rig.ask("back_off", 2)
-    assert rig.commands == [look], "a running look is not cut short"
-    rig.end(look)
-    assert rig.commands == [look], "the behavior has not weighed the look's last frame yet"
-    rig.seen(look, 2)
-    [_, started] = rig.commands
-    assert (started.seq, started.primitive) == (2, "idle"), "the back-off's look, at the end"
-    rig.node.close()
-    rig.others.close()
+    with searching(tmp_path, follow=True) as (rig, look):
+        rig.ask("back_off", 2)
+        assert rig.commands == [look], "a running look is not cut short"
+        rig.end(look)
+        assert rig.commands == [look], "the behavior has not weighed the look's last frame yet"
+        rig.seen(look, 2)
+        [_, started] = rig.commands
+        assert (started.seq, started.primitive) == (2, "idle"), "the back-off's look, at the end"
 
 
 def test_the_behaviors_word_before_its_request_waits_for_the_request(tmp_path: Path) -> None:
-    rig = Rig(tmp_path, follow=True)
-    rig.ask("search", 1)
-    [look] = rig.commands
-    rig.end(look)
-    rig.seen(look, 2)  # it asked for trial 2 on that frame; the request is still on its way
-    assert rig.commands == [look]
-    rig.ask("back_off", 2)
-    assert [c.primitive for c in rig.commands] == ["idle", "idle"], "the back-off's look"
-    rig.node.close()
-    rig.others.close()
+    with searching(tmp_path, follow=True) as (rig, look):
+        rig.end(look)
+        rig.seen(look, 2)  # it asked for trial 2 on that frame; the request is on its way
+        assert rig.commands == [look]
+        rig.ask("back_off", 2)
+        assert [c.primitive for c in rig.commands] == ["idle", "idle"], "the back-off's look"
 
 
 def test_without_a_behavior_the_next_primitive_follows_the_frame_at_once(tmp_path: Path) -> None:
-    rig = Rig(tmp_path, follow=False)
-    rig.ask("search", 1)
-    [look] = rig.commands
-    rig.end(look)
-    assert rig.commands[-1].primitive == "back_step_left", "the search goes on at once"
-    rig.node.close()
-    rig.others.close()
+    with searching(tmp_path, follow=False) as (rig, look):
+        rig.end(look)
+        assert rig.commands[-1].primitive == "back_step_left", "the search goes on at once"
