@@ -39,6 +39,10 @@ def register(run_app: typer.Typer, eval_app: typer.Typer) -> None:
         out_dir: Annotated[Path, typer.Option(help="Where each seed's run goes.")] = Path(
             "runs/eval-pass"
         ),
+        learned: Annotated[
+            Path | None,
+            typer.Option(help="Rally on an earlier eval's models (DIR/s<seed>/models)."),
+        ] = None,
     ) -> None:
         """Both humanoids learn from scratch and rally, on every seed; one JSON object last."""
         try:
@@ -53,7 +57,8 @@ def register(run_app: typer.Typer, eval_app: typer.Typer) -> None:
 
         budget = {"babble": 500, "kicks": 30, "rolls": 40}
         comparisons = ("swapped_maps",) * swap + ("hand_set",) * baseline
-        typer.echo(json.dumps(run(chosen, round_trips, max_sim_s, budget, out_dir, comparisons)))
+        found = run(chosen, round_trips, max_sim_s, budget, out_dir, comparisons, learned)
+        typer.echo(json.dumps(found))
 
     @run_app.command("pass")
     def run_pass_command(

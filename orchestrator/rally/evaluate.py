@@ -1,7 +1,8 @@
 """`visuomotor eval pass`: on each seed, both robots learn from scratch and rally; then two
 comparison rallies on the same seed: the two robots' learned maps swapped (hoap1 with hoap2's
 and the reverse), to see how much each body needs its own maps, and the hand-set baseline (no
-learned maps). One JSON object, printed last."""
+learned maps). One JSON object, printed last. With ``learned``, the rallies use the models an
+earlier evaluation learned (``<learned>/s<seed>/models``) instead of learning again."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ from typing import Any
 
 from orchestrator.rally.experiment import ROBOTS, rally_on_graph
 from orchestrator.rally.run import run_pass
+from services.runtime.errors import UserError
 
 
 def swapped_store(store: Path, out: Path) -> Path:
@@ -41,20 +43,26 @@ def run(
     budget: dict[str, int],
     out_dir: Path,
     comparisons: tuple[str, ...] = ("swapped_maps", "hand_set"),
+    learned: Path | None = None,
 ) -> dict[str, object]:
-    """Learn and rally on every seed, then each comparison rally; the per-seed tables (each
-    seed's row also in its folder's ``eval.json`` as soon as it is done)."""
+    """Learn (or take ``learned``'s models) and rally on every seed, then each comparison
+    rally; the per-seed tables (each seed's row also in its folder's ``eval.json`` as soon as
+    it is done)."""
     per_seed: list[dict[str, Any]] = []
     others: dict[str, list[dict[str, Any]]] = {name: [] for name in comparisons}
     for seed in seeds:
         folder = out_dir / f"s{seed}"
-        _, report = run_pass(seed, None, round_trips, max_sim_s, budget, folder)
+        models = None if learned is None else learned / f"s{seed}" / "models"
+        if models is not None and not all((models / robot).is_dir() for robot in ROBOTS):
+            raise UserError(f"--learned {learned}: no models of both robots in {models}")
+        _, report = run_pass(seed, models, round_trips, max_sim_s, budget, folder)
         rally: dict[str, Any] = {"seed": seed} | dict(report["rally"])
-        rally["learn_wall_s"] = max(r["learn_wall_s"]["total"] for r in report["learned"])
+        if report["learned"]:
+            rally["learn_wall_s"] = max(r["learn_wall_s"]["total"] for r in report["learned"])
         per_seed.append(rally)
         for name in comparisons:
             swapped = name == "swapped_maps"
-            store = folder / "models"
+            store = models or folder / "models"
             if swapped:
                 store = swapped_store(store, folder / "swapped-models")
             modules = "learned" if swapped else "hand_set"

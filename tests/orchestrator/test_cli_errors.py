@@ -32,6 +32,10 @@ def _cases(tmp: Path) -> dict[str, tuple[list[str], str]]:
         ),
         "unknown robot": ([*CLI, "eval", "approach", "--robot", "nope"], "no robot spec 'nope'"),
         "not a humanoid": ([*CLI, "eval", "approach", "--robot", "mobile"], "for a humanoid"),
+        "no learned models": (
+            [*CLI, "eval", "pass", "--learned", missing, "--out-dir", str(tmp / "eval")],
+            "no models of both robots",
+        ),
         "run dir is a file": (
             [*CLI, "eval", "approach", "--run-dir", str(tmp / "a-file")],
             "is a file",
