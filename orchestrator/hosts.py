@@ -37,6 +37,11 @@ class Hosts(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     hosts: dict[str, Host]
+    secure: Path | None = Field(
+        default=None,
+        description="Secure mode's certificates (made by `visuomotor certs`), relative to "
+        "the hosts file; `up` and `doctor` use them unless `--secure` says otherwise.",
+    )
 
     def host(self, name: str) -> Host:
         if name not in self.hosts:
@@ -96,7 +101,11 @@ def token(project: Project, process: str) -> tuple[str, str, str] | None:
 
 
 def load(path: Path) -> Hosts:
-    """A hosts file; a clear error when it is missing or wrong."""
+    """A hosts file (its ``secure`` folder made relative to it); a clear error when it is
+    missing or wrong."""
     if not path.is_file():
         raise FileNotFoundError(f"hosts file {path} does not exist")
-    return Hosts.model_validate(tomllib.loads(path.read_text()))
+    layout = Hosts.model_validate(tomllib.loads(path.read_text()))
+    if layout.secure is not None:
+        layout.secure = path.parent / layout.secure
+    return layout

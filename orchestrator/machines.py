@@ -1,9 +1,9 @@
 """The graph across machines: one host's share for `visuomotor up --host`, and the `doctor` and
 `certs` commands (importable at no cost; the work loads on run).
 
-In secure mode (``--secure DIR``, the folder `visuomotor certs` made) a host's router speaks
-only mutual TLS with the access rules, on the same address and port as its plain endpoint,
-and each process connects as its own identity: the sim as ``sim``, a robot's brain service as
+In secure mode (``--secure DIR`` or the hosts file's ``secure``, the folder `visuomotor certs`
+made) a host's router speaks only mutual TLS with the access rules, on the same address and
+port as its plain endpoint, and each process connects as its own identity: the sim as ``sim``, a robot's brain service as
 ``<service>-<robot>`` (``vision-hoap1``), probes and the doctor as ``experimenter``.
 """
 
@@ -73,6 +73,7 @@ def on_host(
 
     layout = hosts.load(hosts_file)
     layout.check(project)
+    secure = secure or layout.secure
     os.environ.update(layout.env(host))
     processes = dict(project.processes)
     router = processes["router"]
@@ -132,6 +133,7 @@ def register(app: typer.Typer) -> None:
         from orchestrator import doctor as checks_of
 
         layout = hosts.load(hosts_file)
+        secure = secure or layout.secure
         names = list(layout.hosts)
         sessions, checks = checks_of.connect(layout, names, lambda n: _config(layout, n, secure))
         try:
