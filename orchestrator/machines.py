@@ -3,8 +3,9 @@
 
 In secure mode (``--secure DIR`` or the hosts file's ``secure``, the folder `visuomotor certs`
 made) a host's router speaks only mutual TLS with the access rules, on the same address and
-port as its plain endpoint, and each process connects as its own identity: the sim as ``sim``, a robot's brain service as
-``<service>-<robot>`` (``vision-hoap1``), probes and the doctor as ``experimenter``.
+port as its plain endpoint, and each process connects as its own identity: the sim as
+``sim``, a robot's brain service as ``<service>-<robot>`` (``vision-hoap1``), probes and the
+doctor as ``experimenter``.
 """
 
 from __future__ import annotations
