@@ -33,6 +33,7 @@ from services.runtime import BrainSettings, Node, open_node
 from services.runtime.model_store import ModelStore
 from services.runtime.outbox import Outbox
 from services.selector.core import ApproachSelector, SelectorConfig
+from services.selector.follow import FollowBehavior
 from services.selector.kick import KICK_MODULES, KickConfig, KickSelector
 from services.selector.module import ModuleRunner, Out
 from services.selector.search import SEARCH_MODULES, SearchSelector
@@ -80,14 +81,7 @@ class SelectorService:
         self.store = ModelStore(settings.store_dir)
         self.latest_cues: VisionCues | None = None
         self.versions: dict[str, int] = {}
-        self.follow = settings.follow_behavior
-        self.held_cues: VisionCues | None = None
-        """The last frame of the running command, until the behavior has weighed it."""
-        self.held_requests: list[ModuleRequest] = []
-        self.seen: dict[int, int] = {}
-        """Command → the behavior's newest request's trial when it had weighed its last frame."""
-        self.trial = 0
-        """The newest request's trial."""
+        self.follow = FollowBehavior() if settings.follow_behavior else None
         outbox = Outbox(node)
         outbox.on_request(
             keys.module_request, ModuleRequest, lambda r: (r.module, r.trial), self._on_request
@@ -124,9 +118,8 @@ class SelectorService:
 
     def _on_request(self, request: ModuleRequest) -> list[Out]:
         """Now, or (following a behavior) at the end of the running primitive."""
-        self.trial = max(self.trial, request.trial)
-        if self.follow and self.core.driver.pending is not None:
-            self.held_requests.append(request)
+        running = self.core.driver.pending is not None
+        if self.follow is not None and self.follow.hold(request, running):
             return self._release()
         return self._start(request)
 
@@ -153,24 +146,23 @@ class SelectorService:
         if cues.last_of_command:
             self.latest_cues = cues
         self.search.seen(cues)
-        if self.follow and cues.last_of_command:
-            self.held_cues = cues
+        if self.follow is not None and cues.last_of_command:
+            self.follow.frame = cues
             return self._release()
         return list(self._running().on_cues(cues))
 
     def _on_seen(self, seen: BehaviorSeen) -> list[Out]:
-        self.seen[seen.command_seq] = seen.trial
+        if self.follow is None:
+            return []
+        self.follow.weighed(seen)
         return self._release()
 
     def _release(self) -> list[Out]:
-        """Once the behavior has weighed the held last frame and its requests up to then have
-        come: those requests start, then the frame goes to the running module."""
-        cues = self.held_cues
-        if cues is None or self.seen.get(cues.command_seq, self.trial + 1) > self.trial:
+        """The held requests start, then the held frame goes to the running module."""
+        released = self.follow.release() if self.follow is not None else None
+        if released is None:
             return []
-        self.seen = {seq: t for seq, t in self.seen.items() if seq > cues.command_seq}
-        self.held_cues = None
-        requests, self.held_requests = self.held_requests, []
+        requests, cues = released
         out = [o for request in requests for o in self._start(request)]
         return out + list(self._running().on_cues(cues))
 

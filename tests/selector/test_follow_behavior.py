@@ -15,6 +15,7 @@ from schemas.codec import decode, encode
 from schemas.commands import PrimitiveCommand, PrimitiveStatus
 from schemas.learning import BehaviorSeen, ModuleRequest
 from services.runtime import MemoryBroker, MemoryBus, Node
+from services.selector.follow import FollowBehavior
 from services.selector.service import SelectorService, SelectorSettings
 from tests.learner.approach_fakes import description, frame
 
@@ -99,3 +100,14 @@ def test_without_a_behavior_the_next_primitive_follows_the_frame_at_once(tmp_pat
     with searching(tmp_path, follow=False) as (rig, look):
         rig.end(look)
         assert rig.commands[-1].primitive == "back_step_left", "the search goes on at once"
+
+
+def test_the_word_may_come_before_the_frame_and_old_words_are_dropped() -> None:
+    follow = FollowBehavior()
+    follow.weighed(BehaviorSeen(robot=ROBOT, command_seq=3, trial=0))
+    follow.weighed(BehaviorSeen(robot=ROBOT, command_seq=4, trial=0))
+    last = frame(4, [])
+    follow.frame = last
+    released = follow.release()
+    assert released is not None and released[0] == [] and released[1] is last
+    assert follow.seen == {} and follow.release() is None
