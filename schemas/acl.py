@@ -94,7 +94,7 @@ def put_keys(kind: str, robot: str = "") -> list[str]:
 
 def own_keys(kind: str, robot: str = "") -> list[str]:
     """The liveliness and health keys an identity may declare a token or a queryable on."""
-    service = {"experimenter": "orchestrator"}.get(kind, kind)
+    service = next((s for s, k in KIND_OF_SERVICE.items() if k == kind), kind)
     who = robot or "*"
     return [keys.alive("*", service, who), keys.health("*", service, who)]
 

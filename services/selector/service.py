@@ -88,7 +88,8 @@ class SelectorService:
         )
         outbox.on(keys.primitive_status, PrimitiveStatus, self._on_status)
         outbox.on(keys.cues, VisionCues, self._on_cues)
-        outbox.on(keys.behavior_seen, BehaviorSeen, self._on_seen)
+        if self.follow is not None:
+            outbox.on(keys.behavior_seen, BehaviorSeen, self._on_seen)
         node.subscribe(keys.models(node.world, node.robot), ModelAnnouncement, self._on_model)
         resend = outbox.publisher(PrimitiveCommand).put
         node.after_error = self.core.driver.resumer(self._busy, resend)
@@ -120,7 +121,7 @@ class SelectorService:
         """Now, or (following a behavior) at the end of the running primitive."""
         running = self.core.driver.pending is not None
         if self.follow is not None and self.follow.hold(request, running):
-            return self._release()
+            return self._release(self.follow)
         return self._start(request)
 
     def _start(self, request: ModuleRequest) -> list[Out]:
@@ -148,18 +149,17 @@ class SelectorService:
         self.search.seen(cues)
         if self.follow is not None and cues.last_of_command:
             self.follow.frame = cues
-            return self._release()
+            return self._release(self.follow)
         return list(self._running().on_cues(cues))
 
     def _on_seen(self, seen: BehaviorSeen) -> list[Out]:
-        if self.follow is None:
-            return []
+        assert self.follow is not None  # subscribed only when following
         self.follow.weighed(seen)
-        return self._release()
+        return self._release(self.follow)
 
-    def _release(self) -> list[Out]:
+    def _release(self, follow: FollowBehavior) -> list[Out]:
         """The held requests start, then the held frame goes to the running module."""
-        released = self.follow.release() if self.follow is not None else None
+        released = follow.release()
         if released is None:
             return []
         requests, cues = released

@@ -17,6 +17,7 @@ SPLIT = {"sim": ["sim-pass"], "hoap1": ["vision-hoap1", "selector-hoap1"]}
 ROUTERS = {"sim": "tcp/127.0.0.1:7571", "hoap1": "tcp/127.0.0.1:7572"}
 
 
+@pytest.fixture(autouse=True)
 def _restored(monkeypatch: pytest.MonkeyPatch) -> None:
     """``on_host`` points this process's environment at the host's router: undone after."""
     for name in (
@@ -27,15 +28,7 @@ def _restored(monkeypatch: pytest.MonkeyPatch) -> None:
         monkeypatch.setenv(name, "")
 
 
-def test_the_hosts_files_secure_folder_makes_a_host_secure(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    for name in (
-        zenoh_config.ENDPOINT_ENV,
-        zenoh_config.ROUTER_CONNECT_ENV,
-        zenoh_config.CONFIG_ENV,
-    ):
-        monkeypatch.setenv(name, "")
+def test_the_hosts_files_secure_folder_makes_a_host_secure(tmp_path: Path) -> None:
     path = hosts_file(tmp_path, SPLIT, ROUTERS)
     path.write_text('secure = "certs"\n' + path.read_text())
     assert hosts.load(path).secure == tmp_path / "certs"
@@ -52,13 +45,7 @@ def test_the_hosts_files_secure_folder_makes_a_host_secure(
     assert sorted(chosen) == ["router", "selector-hoap1", "vision-hoap1"]
 
 
-def test_without_it_a_host_is_plain(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    for name in (
-        zenoh_config.ENDPOINT_ENV,
-        zenoh_config.ROUTER_CONNECT_ENV,
-        zenoh_config.CONFIG_ENV,
-    ):
-        monkeypatch.setenv(name, "")
+def test_without_it_a_host_is_plain(tmp_path: Path) -> None:
     path = hosts_file(tmp_path, SPLIT, ROUTERS)
     assert hosts.load(path).secure is None
     project, _, _ = machines.on_host(compose.load(DEFAULT_COMPOSE), path, "hoap1", None, None)
