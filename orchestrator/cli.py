@@ -287,7 +287,8 @@ def echo(
 
     try:
         bus.subscribe(key, show)
-        done.wait()
+        while not done.wait(0.2):  # a timed wait lets Ctrl-C through
+            pass
     except KeyboardInterrupt:
         pass
     finally:

@@ -27,7 +27,8 @@ def serve(config: zenoh.Config | None = None, log_denials: bool = False) -> None
     with zenoh.open(chosen):
         where = ", ".join(zenoh_config.listen_endpoints(chosen))
         print(f"zenoh router listening on {where}", flush=True)
-        stop.wait()
+        while not stop.wait(0.2):  # a timed wait: the signal may land in a zenoh thread
+            pass
 
 
 if __name__ == "__main__":
