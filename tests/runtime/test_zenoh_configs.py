@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+import ctypes
 import json
+import os
+import signal
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -84,3 +89,25 @@ def test_a_service_refuses_a_routers_file_and_the_router_a_clients() -> None:
     router = zenoh_config.load_router(compose / "router-lan.json5")
     assert zenoh_config.listen_endpoints(router) == ["tcp/0.0.0.0:7447"]
     assert zenoh_config.mode(zenoh_config.load(compose / "client-lan.json5")) == "client"
+
+
+@pytest.mark.zenoh
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="tgkill is Linux's")
+def test_the_router_stops_on_sigterm_whichever_thread_it_lands_in(free_port: int) -> None:
+    """A signal the kernel hands to one of zenoh's threads still stops the router."""
+    env = os.environ | {zenoh_config.ENDPOINT_ENV: f"tcp/127.0.0.1:{free_port}"}
+    command = [str(Path(sys.executable).parent / "visuomotor"), "router"]
+    proc = subprocess.Popen(command, env=env, stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout is not None and "listening on" in proc.stdout.readline()
+        others = sorted(int(t) for t in os.listdir(f"/proc/{proc.pid}/task") if int(t) != proc.pid)
+        assert others, "the router runs zenoh's threads beside its main one"
+        tgkill = 234 if os.uname().machine == "x86_64" else 131  # the syscall's number
+        assert (
+            ctypes.CDLL(None, use_errno=True).syscall(tgkill, proc.pid, others[-1], signal.SIGTERM)
+            == 0
+        )
+        assert proc.wait(timeout=10) == 0
+    finally:
+        proc.kill()
+        proc.wait()
