@@ -47,6 +47,22 @@ class SelectorDecision(Message):
     reason: str = ""
 
 
+NO_ARRIVAL = "no arrival in"
+"""How an approach's end reason begins when it ran out of its ``max_steps``."""
+
+
+def out_of_view(what: str) -> str:
+    """A module's end reason (``SelectorDecision.reason``) with ``what`` (ball, partner, pole)
+    out of view: the behavior asks for a search."""
+    return f"search: {what} not seen"
+
+
+def no_arrival(steps: int) -> str:
+    """An approach's end reason after ``steps`` primitives without arriving: the behavior backs
+    off."""
+    return f"{NO_ARRIVAL} {steps} steps"
+
+
 class BehaviorState(Message):
     """The module state machine's current state."""
 

@@ -44,15 +44,20 @@ from typing import Literal, NamedTuple
 from pydantic import BaseModel, Field
 
 from schemas.cues import VisionCues
-from schemas.learning import BehaviorSeen, BehaviorState, ModuleRequest, SelectorDecision
+from schemas.learning import (
+    NO_ARRIVAL,
+    BehaviorSeen,
+    BehaviorState,
+    ModuleRequest,
+    SelectorDecision,
+    out_of_view,
+)
 from services.perception.cues import PARTNER_LABELS, ball_px, receiver_blobs_px
 
 Out = ModuleRequest | BehaviorState | BehaviorSeen
 SEARCH, SEARCH_PARTNER, BACK_OFF = "search", "search_partner", "back_off"
-LOST, PARTNER_LOST = "search: ball not seen", "search: partner not seen"
+LOST, PARTNER_LOST = out_of_view("ball"), out_of_view("partner")
 """How the modules end with the ball, or the partner, out of view."""
-NO_ARRIVAL = "no arrival in"
-"""How an approach ends that ran out of its steps."""
 
 
 class Modules(NamedTuple):

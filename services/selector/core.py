@@ -53,7 +53,7 @@ from pydantic import BaseModel, Field
 
 from schemas.commands import RobotDescription
 from schemas.cues import VisionCues
-from schemas.learning import ModuleRequest, SelectorDecision
+from schemas.learning import ModuleRequest, SelectorDecision, no_arrival, out_of_view
 from services.models.approach_maps import ApproachMaps, scaled
 from services.perception.cues import ball_px, receiver_px
 from services.selector.module import LOOK_PRIMITIVE, ModuleRunner, Out
@@ -236,7 +236,7 @@ class ApproachSelector(ModuleRunner):
             return [self._stop("no maps: learn first")]
         r_re = receiver_px(cues, self.config.receiver_labels, self.height_px, self.maps.own_px)
         if r_ball is None:
-            return [self._stop("search: ball not seen")]
+            return [self._stop(out_of_view("ball"))]
         if self.target_px is None:
             targets = self.maps.kick_targets_px
             self.target_px = targets[np.argmin(np.linalg.norm(targets - r_ball, axis=1))]
@@ -250,7 +250,7 @@ class ApproachSelector(ModuleRunner):
             where = f"s_ball {s_ball.round(1).tolist()} px, s_re {s_re:.1f} px"
             return [self._stop(f"arrived: {where}")]
         if self.max_steps and self.steps >= self.max_steps:
-            return [self._stop(f"no arrival in {self.max_steps} steps")]
+            return [self._stop(no_arrival(self.max_steps))]
         self.steps += 1
         if self.module == "approach":
             return self._approach(r_ball, r_re)

@@ -19,7 +19,7 @@ from pydantic import BaseModel, Field
 
 from schemas.commands import PrimitiveSpec, RobotDescription
 from schemas.cues import VisionCues
-from schemas.learning import ModuleRequest, SelectorDecision
+from schemas.learning import ModuleRequest, SelectorDecision, out_of_view
 from services.models.approach_maps import scaled
 from services.models.kick_net import KickNet, KickRanges
 from services.perception.cues import PARTNER_LABELS, ball_px, receiver_px
@@ -115,10 +115,10 @@ class KickSelector(ModuleRunner):
     def _kick(self, cues: VisionCues) -> list[Out]:
         ball, pole = ball_px(cues), self._target(cues)
         if ball is None:
-            return [self._stop("search: ball not seen")]
+            return [self._stop(out_of_view("ball"))]
         if pole is None:
             target = "partner" if self.module in PARTNER_MODULES else "pole"
-            return [self._stop(f"search: {target} not seen")]
+            return [self._stop(out_of_view(target))]
         foot = "left" if ball[0] < self.width_px / 2.0 else "right"
         spec = self.specs.get(f"kick_{foot}")
         if spec is None:

@@ -16,7 +16,7 @@ from pydantic import BaseModel, Field
 
 from schemas.commands import RobotDescription
 from schemas.cues import VisionCues
-from schemas.learning import ModuleRequest, SelectorDecision
+from schemas.learning import ModuleRequest, SelectorDecision, out_of_view
 from services.models.trap_predictor import (
     LEFT,
     RIGHT,
@@ -98,7 +98,7 @@ class TrapSelector(ModuleRunner):
         before, self.before = self.before, now
         if now is None:
             if self.waited_s >= self.config.wait_s:
-                return [self._stop("search: ball not seen")]
+                return [self._stop(out_of_view("ball"))]
             return [self._look()]
         if self.module == "trap_fixed_line":
             return self._fixed_line(now)
