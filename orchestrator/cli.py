@@ -203,7 +203,7 @@ def probe_alive(
 @schemas_app.command("export")
 def schemas_export(folder: Path) -> None:
     """Write a JSON Schema per message and WIRE.md (the wire format) into FOLDER."""
-    from schemas.export import export
+    from orchestrator.wire import export
 
     for path in export(folder):
         console.print(f"wrote {path}")

@@ -7,8 +7,8 @@ import importlib.util
 from pathlib import Path
 from typing import NamedTuple
 
+from orchestrator.wire import export
 from schemas import keys
-from schemas.export import export
 from schemas.topics import BRAIN_SERVICES, TOPICS, topic_for_key
 
 ROOT = Path(__file__).resolve().parents[2]

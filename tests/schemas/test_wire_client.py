@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from schemas.export import export
+from orchestrator.wire import export
 from tests.processes import stop_group
 from tests.schemas import wire_client
 from tests.schemas.wire_client import Brain, Wire, array
