@@ -65,10 +65,10 @@ def serve(config: zenoh.Config) -> None:
     def flood(key: str, payload: bytes) -> None:
         request = decode(payload, ModuleRequest)
         count["n"] += 1
-        if request.module == "done":
+        if request.module == "stop":  # the end of the flood
             bus.put(
                 keys.bench_small(WORLD, "floodack"),
-                encode(ModuleRequest(robot="x", module="ack", seq=count["n"])),
+                encode(ModuleRequest(robot="x", module="stop", seq=count["n"])),
             )
             count["n"] = 0
 
@@ -121,7 +121,7 @@ class _Client:
         start = time.perf_counter()
         for _ in range(n - 1):
             self.bus.put(key, encode(message))  # type: ignore[arg-type]
-        self.bus.put(key, encode(ModuleRequest(robot="x", module="done")))
+        self.bus.put(key, encode(ModuleRequest(robot="x", module="stop")))
         if not self.reply.wait(30.0):
             raise TimeoutError("flood was not acknowledged")
         elapsed = time.perf_counter() - start

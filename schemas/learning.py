@@ -5,6 +5,7 @@ from __future__ import annotations
 from pydantic import Field
 
 from schemas.base import Message, Name
+from schemas.modules import Module, Outcome
 
 
 class ModelAnnouncement(Message):
@@ -22,7 +23,7 @@ class ModuleRequest(Message):
     """The behaviour layer asks the selector to run a module (approach, kick, trap, search)."""
 
     robot: Name
-    module: Name
+    module: Module
     trial: int = Field(
         default=0, ge=0, description="The experimenter's trial (it seeds a random baseline)."
     )
@@ -35,7 +36,7 @@ class SelectorDecision(Message):
     """One primitive choice, logged with what led to it (eqs. 8–12 of the pass paper)."""
 
     robot: Name
-    module: Name
+    module: Module
     candidates: list[str] = Field(default_factory=list)
     values: dict[str, float] = Field(
         default_factory=dict,
@@ -44,23 +45,11 @@ class SelectorDecision(Message):
     )
     chosen: str = ""
     params: dict[str, float] = Field(default_factory=dict)
-    reason: str = ""
-
-
-NO_ARRIVAL = "no arrival in"
-"""How an approach's end reason begins when it ran out of its ``max_steps``."""
-
-
-def out_of_view(what: str) -> str:
-    """A module's end reason (``SelectorDecision.reason``) with ``what`` (ball, partner, pole)
-    out of view: the behavior asks for a search."""
-    return f"search: {what} not seen"
-
-
-def no_arrival(steps: int) -> str:
-    """An approach's end reason after ``steps`` primitives without arriving: the behavior backs
-    off."""
-    return f"{NO_ARRIVAL} {steps} steps"
+    reason: str = Field(default="", description="Why, in words (for people, not for code).")
+    outcome: Outcome | None = Field(
+        default=None,
+        description="How the module ended; none while it runs (a chosen primitive, a prediction).",
+    )
 
 
 class BehaviorState(Message):

@@ -374,7 +374,7 @@ def _trial(rig: Rig, module: str, placement: Placement, max_primitives: int, ind
     first_decision = decisions
 
     def stopped() -> SelectorDecision | None:
-        return next((d for d in rig.decisions[decisions:] if not d.chosen), None)
+        return next((d for d in rig.decisions[decisions:] if d.outcome is not None), None)
 
     def judged() -> bool:
         """The verdict at the end of a primitive: in position, fallen, stopped or out of time."""

@@ -17,6 +17,7 @@ import numpy as np
 
 from orchestrator.approach.experiment import FOOT_Y_M, KICK_SPOT_X_M, Point, Rig
 from schemas.learning import SelectorDecision
+from schemas.modules import Outcome
 from schemas.tasks import TaskReport
 from services.learner.kicking import KICK_TASK, WATCHING
 from services.perception.kick_trace import KickTrace
@@ -165,16 +166,15 @@ def _kick(rig: Rig, module: str, placement: KickPlacement, index: int, learn: bo
     rig.watch, track = trial.trace, len(rig.ball_track)
 
     def end() -> SelectorDecision | None:
-        return next(
-            (d for d in rig.decisions[decisions:] if d.reason == "kicked" or not d.chosen), None
-        )
+        return next((d for d in rig.decisions[decisions:] if d.outcome is not None), None)
 
     def report() -> TaskReport | None:
         return next((r for r in rig.reports[reports:] if r.reason != WATCHING), None)
 
     def over() -> bool:
         decision = end()
-        return decision is not None and (not learn or decision.reason != "kicked" or bool(report()))
+        kicked = decision is not None and decision.outcome == Outcome.kicked
+        return decision is not None and (not learn or not kicked or bool(report()))
 
     ask = lambda: rig.request(module, index)  # noqa: E731
     ask()
@@ -187,7 +187,7 @@ def _kick(rig: Rig, module: str, placement: KickPlacement, index: int, learn: bo
     learned = report()
     if learned is not None and "error_px" in learned.metrics:
         trial.error_px = learned.metrics["error_px"]
-    if trial.decision.reason == "kicked":
+    if trial.decision.outcome == Outcome.kicked:
         trial.verdict = judge_kick(rig.track_since(track)[:, 1:4], placement.pole_xy_m)
     rig.request("stop")
     return trial

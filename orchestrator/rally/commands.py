@@ -3,21 +3,14 @@
 from __future__ import annotations
 
 import json
-from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from orchestrator.options import AsJson, Seed
+from schemas.modules import ModuleSet
 from services.runtime.errors import UserError
-
-
-class Modules(StrEnum):
-    """What plays: the robots' learned modules, or hand-set ones with no learned map."""
-
-    learned = "learned"
-    hand_set = "hand_set"
 
 
 def register(run_app: typer.Typer, eval_app: typer.Typer) -> None:
@@ -76,8 +69,8 @@ def register(run_app: typer.Typer, eval_app: typer.Typer) -> None:
         rolls: Annotated[int, typer.Option(min=1, help="Rolls watched to learn.")] = 40,
         run_dir: Annotated[Path | None, typer.Option(help="Run folder.")] = None,
         modules: Annotated[
-            Modules, typer.Option(help="The learned modules, or the hand-set baseline.")
-        ] = Modules.learned,
+            ModuleSet, typer.Option(help="The learned modules, or the hand-set baseline.")
+        ] = ModuleSet.learned,
         as_json: AsJson = False,
     ) -> None:
         """Both humanoids learn from scratch at once, then pass the ball to each other."""
@@ -86,9 +79,7 @@ def register(run_app: typer.Typer, eval_app: typer.Typer) -> None:
         from orchestrator.rally.run import run_pass, where
 
         budget = {"babble": babble, "kicks": kicks, "rolls": rolls}
-        path, result = run_pass(
-            seed, models, round_trips, max_sim_s, budget, run_dir, modules.value
-        )
+        path, result = run_pass(seed, models, round_trips, max_sim_s, budget, run_dir, modules)
         if not as_json:
             typer.echo(where(path))
         typer.echo(json.dumps(result["rally"]))

@@ -14,6 +14,7 @@ from typing import Any
 
 from orchestrator.rally.experiment import ROBOTS, rally_on_graph
 from orchestrator.rally.run import run_pass
+from schemas.modules import ModuleSet
 from services.runtime.errors import UserError
 
 
@@ -65,7 +66,7 @@ def run(
             store = models or folder / "models"
             if swapped:
                 store = swapped_store(store, folder / "swapped-models")
-            modules = "learned" if swapped else "hand_set"
+            modules = ModuleSet.learned if swapped else ModuleSet.hand_set
             play = rally_on_graph(
                 seed, store, folder / name, round_trips, max_sim_s, modules=modules
             )

@@ -23,6 +23,7 @@ from orchestrator.zenoh_graph import zenoh_graph
 from schemas import keys
 from schemas.cues import VisionCues
 from schemas.learning import BehaviorState, SelectorDecision
+from schemas.modules import ModuleSet
 from schemas.referee import OverviewImage, RefereeEvent, RefereeState
 from schemas.sensors import CameraImage
 from schemas.tasks import TaskRequest
@@ -51,7 +52,7 @@ class Play:
     wall_s: float = 0.0
 
 
-def variables(seed: int, store_dir: Path, modules: str = "learned") -> dict[str, str]:
+def variables(seed: int, store_dir: Path, modules: ModuleSet = ModuleSet.learned) -> dict[str, str]:
     """The compose variables of a rally: the sim's seed, the two robots' model store, and the
     behaviors' module set (``learned`` or the ``hand_set`` baseline)."""
     return {
@@ -89,7 +90,7 @@ def play(
     def on_decision(decision: SelectorDecision) -> None:
         result.decisions.append(decision)
         result.views.on_decision(decision)
-        if decision.reason == "kick" and decision.chosen.startswith("kick_"):
+        if decision.outcome is None and decision.chosen.startswith("kick_"):  # a kick starts
             rally.on_kick(decision.robot, decision.stamp_s)
 
     node.subscribe(keys.referee_state(WORLD), RefereeState, on_state)
@@ -127,7 +128,7 @@ def rally_on_graph(
     round_trips: int,
     max_sim_s: float,
     tick: Callable[[Play], object] = lambda _: None,
-    modules: str = "learned",
+    modules: ModuleSet = ModuleSet.learned,
 ) -> Play:
     """The pass graph with ``store_dir``'s models and ``modules``, and one rally on it."""
     env = variables(seed, store_dir, modules)

@@ -16,9 +16,8 @@ import numpy as np
 from orchestrator.rally import media
 from orchestrator.rally.experiment import ROBOTS, Play
 from orchestrator.rally.referee import NEAR_FOOT_M
+from schemas.modules import timeline_row, timeline_rows
 from sim.world import load_world
-
-MODULE_ROWS = {"approach": 0, "kick_partner": 1, "trap": 2, "": 3}
 
 
 def top_view(play: Play, path: Path) -> None:
@@ -47,15 +46,17 @@ def top_view(play: Play, path: Path) -> None:
 
 
 def timeline(play: Play, path: Path) -> None:
-    """Each robot's module over sim time, from its behavior states."""
-    fig, axes = plt.subplots(len(ROBOTS), 1, figsize=(9, 3.5), sharex=True)
+    """Each robot's module over sim time, from its behavior states: one row per kind of module
+    in the vocabulary (approach, kick, trap, search, back off), whichever module set plays."""
+    rows = {name: i for i, name in enumerate(timeline_rows())}
+    fig, axes = plt.subplots(len(ROBOTS), 1, figsize=(9, 4.5), sharex=True)
     for ax, robot in zip(axes, ROBOTS, strict=True):
         states = [s for s in play.timeline if s.robot == robot]
         times = [s.stamp_s for s in states] + [play.sim_s]
         for s, t_end in zip(states, times[1:], strict=True):
-            row = MODULE_ROWS.get(s.module, 3)
-            ax.plot([s.stamp_s, t_end], [row, row], lw=6, solid_capstyle="butt")
-        ax.set_yticks(list(MODULE_ROWS.values()), ["approach", "kick", "trap", "stopped"])
+            row = rows[timeline_row(s.module)]
+            ax.plot([s.stamp_s, t_end], [row, row], f"C{row}", lw=6, solid_capstyle="butt")
+        ax.set_yticks(list(rows.values()), list(rows))
         ax.set_ylabel(robot)
     axes[-1].set_xlabel("sim time [s]")
     fig.suptitle("modules of both robots through the rally", fontsize=9)

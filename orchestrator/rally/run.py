@@ -17,6 +17,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from orchestrator.rally import report
 from orchestrator.rally.experiment import ROBOTS, Play, rally_on_graph
 from orchestrator.rally.learn import read_phase
+from schemas.modules import ModuleSet
 from services.runtime.errors import UserError
 
 console = Console(stderr=True)
@@ -64,7 +65,7 @@ def run_pass(
     max_sim_s: float,
     budget: dict[str, int],
     run_dir: Path | None = None,
-    modules: str = "learned",
+    modules: ModuleSet = ModuleSet.learned,
 ) -> tuple[Path, dict[str, Any]]:
     """Learn (unless ``models``), play with ``modules`` (the learned ones or the ``hand_set``
     baseline), report; the report's path and its JSON."""

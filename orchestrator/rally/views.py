@@ -10,6 +10,7 @@ import numpy as np
 
 from schemas.cues import VisionCues
 from schemas.learning import SelectorDecision
+from schemas.modules import timeline_row
 from schemas.referee import OverviewImage
 from schemas.sensors import CameraImage
 
@@ -39,8 +40,9 @@ class Views:
 
     def on_decision(self, decision: SelectorDecision) -> None:
         """A robot's first kick or trap: take the frame a moment later."""
-        event = decision.reason
-        if event in SHOT_DELAY_S and decision.chosen and (decision.robot, event) not in self._due:
+        event = timeline_row(decision.module)
+        starts = decision.chosen and decision.outcome is None
+        if event in SHOT_DELAY_S and starts and (decision.robot, event) not in self._due:
             self._due[(decision.robot, event)] = decision.stamp_s + SHOT_DELAY_S[event]
 
     def on_camera(self, frame: CameraImage) -> None:

@@ -187,7 +187,7 @@ def _trap(
 
     def end() -> SelectorDecision | None:
         return next(
-            (d for d in rig.decisions[decisions:] if not d.chosen and "predict" not in d.reason),
+            (d for d in rig.decisions[decisions:] if d.outcome is not None),
             None,
         )
 
@@ -224,7 +224,7 @@ def _score(trial: TrapTrial, reach: ReachCalibration) -> None:
     """Each prediction's errors against the referee's arrival; those nearest 0.6 s before."""
     assert trial.arrival_s is not None and trial.arrival_y_m is not None
     for d in trial.decisions:
-        if not d.reason.startswith("predict"):
+        if d.chosen or d.outcome is not None:  # a trap or the end, not a prediction
             continue
         left = trial.arrival_s - d.values["t_s"]
         dt = abs(d.values["time_left_s"] - left)

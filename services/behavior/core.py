@@ -2,8 +2,9 @@
 machine over its modules.
 
 Pure core, no I/O. It asks the selector for one module at a time (``ModuleRequest``) and moves
-on when the selector logs the module's end (a decision without a chosen primitive, or the kick's
-``kicked``), keeping an eye on the ball in its own view. What the paper leaves open, decided:
+on when the selector logs the module's end (a decision with an ``outcome``), by the table in
+:mod:`services.behavior.transitions`, keeping an eye on the ball in its own view. What the paper
+leaves open, decided:
 
 - **Who kicks first**: the robot named ``first_kicker``; the other starts receiving.
 - **approach → kick → receive**: a robot in position kicks at its partner (``kick_partner``),
@@ -32,54 +33,34 @@ on when the selector logs the module's end (a decision without a chosen primitiv
   only then, so a request asked on any frame takes effect at the end of the primitive it came
   in, whatever the bus's timing.
 
-``modules`` picks the learned modules or the hand-set baseline (no learned maps: the
+``modules`` picks the module set (:data:`schemas.modules.MODULE_SETS`): the learned modules or
+the hand-set baseline (no learned maps: the
 proportional approach, the kick aimed by the image bearing, the trap at a fixed line).
 """
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
-from typing import Literal, NamedTuple
 
 from pydantic import BaseModel, Field
 
 from schemas.cues import VisionCues
-from schemas.learning import (
-    NO_ARRIVAL,
-    BehaviorSeen,
-    BehaviorState,
-    ModuleRequest,
-    SelectorDecision,
-    out_of_view,
-)
+from schemas.learning import BehaviorSeen, BehaviorState, ModuleRequest, SelectorDecision
+from schemas.modules import MODULE_SETS, Module, ModuleSet, Role
+from services.behavior.transitions import TRANSITIONS, Then
 from services.perception.cues import PARTNER_LABELS, ball_px, receiver_blobs_px
 
 Out = ModuleRequest | BehaviorState | BehaviorSeen
-SEARCH, SEARCH_PARTNER, BACK_OFF = "search", "search_partner", "back_off"
-LOST, PARTNER_LOST = out_of_view("ball"), out_of_view("partner")
-"""How the modules end with the ball, or the partner, out of view."""
-
-
-class Modules(NamedTuple):
-    """The selector's module for each role of the pass."""
-
-    approach: str
-    kick: str
-    receive: str
-
-
-MODULE_SETS = {
-    "learned": Modules("approach", "kick_partner", "trap"),
-    "hand_set": Modules("approach_proportional", "kick_partner_geometric", "trap_fixed_line"),
-}
+log = logging.getLogger("visuomotor.behavior")
 
 
 class BehaviorConfig(BaseModel):
     """The state machine's choices (see the module's docstring)."""
 
     first_kicker: str = Field(default="hoap1", description="The robot that kicks first.")
-    modules: Literal["learned", "hand_set"] = Field(
-        default="learned", description="The learned modules or the hand-set baseline."
+    modules: ModuleSet = Field(
+        default=ModuleSet.learned, description="The learned modules or the hand-set baseline."
     )
     still_s: float = Field(default=3.0, gt=0.0, description="A ball this still is fetched.")
     still_px: float = Field(default=2.0, gt=0.0, description="Motion below this is still.")
@@ -121,11 +102,12 @@ class PassBehavior:
         self.robot, self.height_px = robot, height_px
         self.config = config or BehaviorConfig()
         self.roles = MODULE_SETS[self.config.modules]
+        self.role: Role | None = None
         self.module = ""
         self.trial = 0
         self.retries = 0
-        self.resume = ""
-        """The module a running search resumes once the ball is found."""
+        self.resume = Role.approach
+        """The role a running search or back-off resumes once it ends well."""
         self.asked_s = 0.0
         self.still = _Still()
 
@@ -133,81 +115,54 @@ class PassBehavior:
         """The first module: the first kicker approaches, the other receives."""
         first = self.robot == self.config.first_kicker
         why = "kicks first" if first else "the partner kicks first"
-        return self._ask(self.roles.approach if first else self.roles.receive, why, now_s)
+        return self._ask(Role.approach if first else Role.receive, why, now_s)
 
     def stop(self) -> list[Out]:
         """Stop the running module and the machine."""
         if not self.module:
             return []
-        self.module = ""
+        self.module, self.role = "", None
         state = BehaviorState(robot=self.robot, module="", state="stopped", reason="stop")
-        return [state, ModuleRequest(robot=self.robot, module="stop", trial=self.trial + 1)]
+        return [state, ModuleRequest(robot=self.robot, module=Module.stop, trial=self.trial + 1)]
 
-    def _ask(self, module: str, reason: str, now_s: float) -> list[Out]:
+    def _ask(self, role: Role, reason: str, now_s: float) -> list[Out]:
+        module = self.roles[role]
         if module != self.module:  # asked again, a still ball keeps its clock
             self.still = _Still()
-        self.module, self.asked_s = module, now_s
+        self.role, self.module, self.asked_s = role, module, now_s
         self.trial += 1
         state = BehaviorState(robot=self.robot, module=module, state=module, reason=reason)
-        limit = self.config.approach_max_steps if module == self.roles.approach else 0
+        limit = self.config.approach_max_steps if role == Role.approach else 0
         request = ModuleRequest(robot=self.robot, module=module, trial=self.trial, max_steps=limit)
         return [state, request]
 
     def on_decision(self, decision: SelectorDecision, now_s: float = 0.0) -> list[Out]:
-        """The end of the running module decides the next one; anything else is ignored."""
-        if decision.robot != self.robot or decision.module != self.module:
+        """The end of the running module decides the next one (:data:`TRANSITIONS`); anything
+        else is ignored."""
+        role = self.role
+        if decision.robot != self.robot or decision.module != self.module or role is None:
             return []
-        roles, reason = self.roles, decision.reason
-        if self.module == roles.kick:
-            return self._after_kick(decision, now_s)
-        if decision.chosen or reason.startswith("predict"):
+        if decision.outcome is None:
             return []
-        if reason == LOST and self.module in (roles.approach, roles.receive):
-            return self._search(
-                SEARCH, self.module, f"{self.module}: the ball is out of view", now_s
-            )
-        if self.module == BACK_OFF:
-            return self._ask(self.resume, f"then again ({reason})", now_s)
-        if self.module in (SEARCH, SEARCH_PARTNER):
-            if reason == "found":
-                return self._ask(self.resume, "found the ball", now_s)
-            return self._ask(roles.receive, f"gave up ({reason})", now_s)
-        if self.module == roles.approach:
-            return self._after_approach(reason, now_s)
-        if reason == "trapped":
-            return self._ask(roles.approach, "trapped: the ball is mine", now_s)
-        return self._ask(roles.receive, f"again ({reason})", now_s)
-
-    def _search(self, module: str, resume: str, reason: str, now_s: float) -> list[Out]:
-        """Ask a search (or a back-off) that resumes ``resume`` when it ends well."""
-        self.resume = resume
-        return self._ask(module, reason, now_s)
-
-    def _after_kick(self, decision: SelectorDecision, now_s: float) -> list[Out]:
-        roles = self.roles
-        if decision.reason == "kicked":
-            self.retries = 0
-            return self._ask(roles.receive, "kicked: the partner has the ball", now_s)
-        if decision.chosen:
+        then = TRANSITIONS.get((role, decision.outcome))
+        if then is None:
+            log.warning("%s: no transition for %s ending %s", self.robot, role, decision.outcome)
             return []
-        why = f"kick stopped ({decision.reason})"
-        lost = {LOST: SEARCH, PARTNER_LOST: SEARCH_PARTNER}.get(decision.reason)
-        if lost:
-            return self._search(lost, roles.approach, why, now_s)
-        return self._ask(roles.approach, why, now_s)
+        return self._follow(then, decision.reason, now_s)
 
-    def _after_approach(self, reason: str, now_s: float) -> list[Out]:
-        roles = self.roles
-        if reason.startswith("arrived"):
-            self.retries = 0
-            return self._ask(roles.kick, "in position", now_s)
-        if reason.startswith(NO_ARRIVAL):
-            return self._search(BACK_OFF, roles.approach, reason, now_s)
-        if self.retries < self.config.retries:
+    def _follow(self, then: Then, reason: str, now_s: float) -> list[Out]:
+        """Ask for what ``then`` says, counting retries."""
+        if then.retry is not None:
+            if self.retries >= self.config.retries:
+                return self._follow(then.retry, reason, now_s)
             self.retries += 1
-            return self._ask(roles.approach, f"again ({reason})", now_s)
-        self.retries = 0
-        return self._ask(roles.receive, f"gave up ({reason})", now_s)
+        if then.settle:
+            self.retries = 0
+        why = then.why.format(module=self.module, reason=reason)
+        role = self.resume if then.role is None else then.role
+        if then.resume is not None:
+            self.resume = then.resume
+        return self._ask(role, why, now_s)
 
     def _mine(self, cues: VisionCues, ball_row_px: float) -> bool:
         """Whether a still ball at this image row lies nearer to this robot than its partner."""
@@ -233,8 +188,9 @@ class PassBehavior:
             return []
         now = cues.stamp_s
         if now - self.asked_s > self.config.module_timeout_s:
-            return self._ask(self.module, "no end logged: asked again", now)
-        if self.module != self.roles.receive:
+            assert self.role is not None  # a module runs
+            return self._ask(self.role, "no end logged: asked again", now)
+        if self.role != Role.receive:
             return []
         ball = ball_px(cues)
         if ball is None:
@@ -246,5 +202,5 @@ class PassBehavior:
             self.still = _Still(now, here)
             return []
         if self._mine(cues, here[1]) and now - self.still.since_s >= self.config.still_s:
-            return self._ask(self.roles.approach, "the ball lies still within reach of a walk", now)
+            return self._ask(Role.approach, "the ball lies still within reach of a walk", now)
         return []

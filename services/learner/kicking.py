@@ -18,6 +18,7 @@ import numpy as np
 from schemas.commands import PrimitiveStatus, RobotDescription
 from schemas.cues import VisionCues
 from schemas.learning import SelectorDecision
+from schemas.modules import Module, Outcome
 from schemas.tasks import Task, TaskReport, TaskRequest
 from services.models.kick_net import KickNet, KickRanges, KickSample
 from services.models.names import KICK_FLOW_MODEL, KICK_MODEL
@@ -82,11 +83,11 @@ class KickLearner:
     def on_decision(self, decision: SelectorDecision) -> list[Output]:
         """The selector's end of a kick module: learn the kick, or report why there is none."""
         request = self.request
-        ending = decision.reason == "kicked" or not decision.chosen  # not the kick's start
-        if request is None or decision.module not in ("kick", "kick_learn") or not ending:
+        ending = decision.outcome is not None  # not the kick's start
+        if request is None or decision.module not in (Module.kick, Module.kick_learn) or not ending:
             return []
         self.request = None
-        if decision.reason != "kicked":
+        if decision.outcome != Outcome.kicked:
             return [self._report(request, decision.reason, {}, finished=False)]
         flows = self._static_flow()  # the sway is the same whatever the ball did
         values = decision.values

@@ -15,15 +15,14 @@ from pathlib import Path
 from pydantic import Field
 from pydantic_settings import SettingsConfigDict
 
-from schemas import keys
 from schemas.commands import RobotDescription
-from schemas.learning import ModelAnnouncement
 from services.models.motion_basis import MotionBasis
 from services.models.names import BASIS_MODEL, q_model
 from services.models.q_table import QTable
 from services.qlearner.core import TABLES, SketchAgent
 from services.qlearner.movers import MoverGuard
 from services.runtime import BrainSettings, Node, open_node
+from services.runtime.model_follow import follow_models
 from services.runtime.model_store import ModelStore
 from services.runtime.outbox import Outbox
 
@@ -55,13 +54,12 @@ class QLearnerService:
         )
         self.store = ModelStore(settings.store_dir)
         self._reload()
-        node.subscribe(keys.models(node.world, node.robot), ModelAnnouncement, self._on_model)
+        codecs = {BASIS_MODEL: MotionBasis.from_bytes}
+        follow_models(node, self.store, codecs, lambda _name, basis: self.agent.set_basis(basis))
         Outbox(node, settings.store_dir).run_tasks(self.agent)
 
     def _reload(self) -> None:
-        basis = self.store.latest(self.robot, BASIS_MODEL, MotionBasis.from_bytes)
-        if basis is not None:
-            self.agent.set_basis(basis)
+        """Its own Q-tables as the store has them (the basis comes with the models it follows)."""
         for task in TABLES:
             table = self.store.latest(self.robot, q_model(task), self._table)
             if table is not None:
@@ -71,11 +69,6 @@ class QLearnerService:
     def _table(self, payload: bytes) -> QTable:
         """A stored Q-table, refused unless it has this robot's actions."""
         return QTable.from_bytes(payload, actions=len(self.agent.actions))
-
-    def _on_model(self, announcement: ModelAnnouncement) -> None:
-        if announcement.model_name == BASIS_MODEL:
-            self.agent.set_basis(self.store.read(announcement, MotionBasis.from_bytes))
-            log.info("qlearner: basis v%d", announcement.version)
 
 
 def main(settings: QLearnerSettings | None = None) -> None:

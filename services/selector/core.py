@@ -48,17 +48,20 @@ and parameters) and ``approach_proportional`` (a hand-written proportional contr
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 from pydantic import BaseModel, Field
 
 from schemas.commands import RobotDescription
 from schemas.cues import VisionCues
-from schemas.learning import ModuleRequest, SelectorDecision, no_arrival, out_of_view
+from schemas.learning import ModuleRequest, SelectorDecision
+from schemas.modules import Module, Outcome
 from services.models.approach_maps import ApproachMaps, scaled
+from services.models.names import MAPS_MODEL
 from services.perception.cues import ball_px, receiver_px
-from services.selector.module import LOOK_PRIMITIVE, ModuleRunner, Out
-
-APPROACH_MODULES = ("approach", "approach_random", "approach_proportional")
+from services.runtime.model_follow import Codecs
+from services.selector.module import LOOK_PRIMITIVE, ModuleRunner, Out, out_of_view
 
 
 class SelectorConfig(BaseModel):
@@ -109,7 +112,6 @@ class SelectorConfig(BaseModel):
     proportional_far_px: float = Field(
         default=20.0, gt=0.0, description="Baseline: s_ball,y beyond which it walks and turns."
     )
-    seed: int = Field(default=0, ge=0, description="Seed of the random baseline.")
 
 
 def parameter_grid(values_per_param: int, count: int = 2) -> np.ndarray:
@@ -193,37 +195,44 @@ def evaluate(
     return params, values, n_step
 
 
-class ApproachSelector(ModuleRunner):
+def no_arrival(steps: int) -> str:
+    """The words of an approach's end after ``steps`` primitives without arriving."""
+    return f"no arrival in {steps} steps"
+
+
+class ApproachSelector(ModuleRunner[SelectorConfig]):
     """One robot's approach modules: a module at a time, one primitive at a time."""
 
-    family = "approach"
+    modules = (Module.approach, Module.approach_random, Module.approach_proportional)
+    family = Module.approach
+    section = "approach"
+    settings = SelectorConfig
+    follows: ClassVar[Codecs] = {MAPS_MODEL: ApproachMaps.from_bytes}
 
-    def __init__(self, description: RobotDescription, config: SelectorConfig | None = None):
-        super().__init__(description)
-        self.config = config or SelectorConfig()
+    def setup(self, description: RobotDescription) -> None:
         self.specs = {p.name: p for p in description.primitives if p.module == "approach"}
         self.maps: ApproachMaps | None = None
         self.target_px: np.ndarray | None = None
-        self.rng = np.random.default_rng(self.config.seed)
+        self.rng = np.random.default_rng(self.seed)
         self.steps = self.max_steps = 0
         """Primitives the running approach has chosen, and how many it may (0: no limit)."""
 
-    def set_maps(self, maps: ApproachMaps) -> None:
-        self.maps = maps
+    def set_model(self, name: str, model: ApproachMaps) -> None:
+        self.maps = model
 
     # --- inputs -------------------------------------------------------------------------
-    def on_request(self, request: ModuleRequest, cues: VisionCues | None = None) -> list[Out]:
-        """Start an approach module (anything else stops); look first, or decide on ``cues``."""
+    def on_request(self, request: ModuleRequest, latest: VisionCues | None = None) -> list[Out]:
+        """Start an approach module (anything else stops); look first, or decide on ``latest``."""
         self.driver.cancel()
         self.module, self.target_px = None, None
-        if request.module not in APPROACH_MODULES:
+        if request.module not in self.modules:
             return []
         self.module = request.module
         self.steps, self.max_steps = 0, request.max_steps
-        self.rng = np.random.default_rng([self.config.seed, request.trial])
-        if self.config.look_first or cues is None:
+        self.rng = np.random.default_rng([self.seed, request.trial])
+        if self.config.look_first or latest is None:
             return [self.driver.command(LOOK_PRIMITIVE, {"duration": self.config.look_s})]
-        return self.decide(cues)
+        return self.decide(latest)
 
     def next(self, cues: VisionCues) -> list[Out]:
         return self.decide(cues)
@@ -233,10 +242,10 @@ class ApproachSelector(ModuleRunner):
         assert self.module is not None
         r_ball = ball_px(cues)
         if self.maps is None or len(self.maps.kick_targets_px) == 0:
-            return [self._stop("no maps: learn first")]
+            return [self._stop(Outcome.no_model, "no maps: learn first")]
         r_re = receiver_px(cues, self.config.receiver_labels, self.height_px, self.maps.own_px)
         if r_ball is None:
-            return [self._stop(out_of_view("ball"))]
+            return [self._stop(Outcome.ball_lost, out_of_view("ball"))]
         if self.target_px is None:
             targets = self.maps.kick_targets_px
             self.target_px = targets[np.argmin(np.linalg.norm(targets - r_ball, axis=1))]
@@ -248,13 +257,13 @@ class ApproachSelector(ModuleRunner):
             and abs(s_re) <= self.config.arrive_receiver_px
         ):
             where = f"s_ball {s_ball.round(1).tolist()} px, s_re {s_re:.1f} px"
-            return [self._stop(f"arrived: {where}")]
+            return [self._stop(Outcome.arrived, f"arrived: {where}")]
         if self.max_steps and self.steps >= self.max_steps:
-            return [self._stop(no_arrival(self.max_steps))]
+            return [self._stop(Outcome.no_arrival, no_arrival(self.max_steps))]
         self.steps += 1
-        if self.module == "approach":
+        if self.module == Module.approach:
             return self._approach(r_ball, r_re)
-        if self.module == "approach_random":
+        if self.module == Module.approach_random:
             return self._random()
         return self._proportional(s_ball, s_re)
 
@@ -264,7 +273,7 @@ class ApproachSelector(ModuleRunner):
         params = scaled(self.specs[primitive], a)
         decision = SelectorDecision(
             robot=self.robot,
-            module=self.module or "approach",
+            module=self.module or self.family,
             candidates=sorted(values or {primitive: 0.0}),
             values=values or {},
             chosen=primitive,
@@ -291,7 +300,8 @@ class ApproachSelector(ModuleRunner):
             cfg.k_far,
         )
         if not values:
-            return [self._stop("search: no primitive in the maps for this flow")]
+            why = "search: no primitive in the maps for this flow"
+            return [self._stop(Outcome.no_candidate, why)]
         chosen = min(values, key=values.__getitem__)
         return self._emit(chosen, params[chosen], f"n_step {n_step:.2f}", values)
 

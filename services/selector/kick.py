@@ -13,41 +13,37 @@ the pole's base, no learning; ``kick_partner_geometric`` to the partner's knees)
 from __future__ import annotations
 
 import math
+from typing import ClassVar
 
 import numpy as np
 from pydantic import BaseModel, Field
 
 from schemas.commands import PrimitiveSpec, RobotDescription
 from schemas.cues import VisionCues
-from schemas.learning import ModuleRequest, SelectorDecision, out_of_view
-from services.models.approach_maps import scaled
+from schemas.learning import ModuleRequest, SelectorDecision
+from schemas.modules import Module, Outcome
+from services.models.approach_maps import ApproachMaps, scaled
 from services.models.kick_net import KickNet, KickRanges
+from services.models.names import KICK_MODEL, MAPS_MODEL
 from services.perception.cues import PARTNER_LABELS, ball_px, receiver_px
-from services.runtime.action_driver import ActionDriver
-from services.selector.module import LOOK_PRIMITIVE, ModuleRunner, Out
+from services.runtime.model_follow import Codecs
+from services.selector.module import LOOK_PRIMITIVE, ModuleRunner, Out, out_of_view
 
-KICK_MODULES = (
-    "kick",
-    "kick_learn",
-    "kick_zero",
-    "kick_geometric",
-    "kick_partner",
-    "kick_partner_geometric",
-)
-PARTNER_MODULES = ("kick_partner", "kick_partner_geometric")
+PARTNER_MODULES = (Module.kick_partner, Module.kick_partner_geometric)
 """The modules that aim at the partner instead of the pole (the pass)."""
+LEARNED_MODULES = (Module.kick, Module.kick_learn, Module.kick_partner)
+"""The modules that kick with the kick net's parameters."""
 DIRECTION_PARAM = "hip_yaw"
 """The kick's parameter that sets the swing direction (the geometric baseline aims it)."""
 
 
 class KickConfig(BaseModel):
-    """The kick module's timing and its random seed."""
+    """The kick module's timing."""
 
     look_s: float = Field(default=0.3, gt=0.0, description="The look before the kick.")
     watch_s: float = Field(
         default=4.0, gt=0.0, description="How long the robot watches the kicked ball roll."
     )
-    seed: int = Field(default=0, ge=0, description="Seeds the exploration, with the trial.")
 
 
 def pole_base_px(cues: VisionCues) -> np.ndarray | None:
@@ -59,39 +55,49 @@ def pole_base_px(cues: VisionCues) -> np.ndarray | None:
     return np.array([x + width / 2.0, float(y + height)])
 
 
-class KickSelector(ModuleRunner):
+class KickSelector(ModuleRunner[KickConfig]):
     """One robot's kick module: a look, one kick, a watch."""
 
-    family = "kick"
+    modules = (
+        Module.kick,
+        Module.kick_learn,
+        Module.kick_zero,
+        Module.kick_geometric,
+        Module.kick_partner,
+        Module.kick_partner_geometric,
+    )
+    family = Module.kick
+    section = "kick"
+    settings = KickConfig
+    follows: ClassVar[Codecs] = {
+        MAPS_MODEL: ApproachMaps.from_bytes,
+        KICK_MODEL: KickNet.from_bytes,
+    }
 
-    def __init__(
-        self,
-        description: RobotDescription,
-        config: KickConfig | None = None,
-        driver: ActionDriver | None = None,
-    ) -> None:
-        super().__init__(description, driver)
-        self.config = config or KickConfig()
+    def setup(self, description: RobotDescription) -> None:
         self.specs = {p.name: p for p in description.primitives if p.module == "kick"}
         self.ranges = KickRanges.of(list(self.specs.values()))
         self.net: KickNet | None = None
         self.phase = ""
-        self.rng = np.random.default_rng(self.config.seed)
+        self.rng = np.random.default_rng(self.seed)
         self.kick: SelectorDecision | None = None
         self.own_px = np.zeros((0, 2))
         """Where the robot sees its own knees (its approach maps'), not the partner's."""
 
-    def set_net(self, net: KickNet) -> None:
-        self.net = net
+    def set_model(self, name: str, model: ApproachMaps | KickNet) -> None:
+        if isinstance(model, ApproachMaps):
+            self.own_px = model.own_px
+        else:
+            self.net = model
 
-    def on_request(self, request: ModuleRequest) -> list[Out]:
+    def on_request(self, request: ModuleRequest, latest: VisionCues | None = None) -> list[Out]:
         """Start a kick module (anything else stops): a look first."""
         self.driver.cancel()
         self.module, self.kick = None, None
-        if request.module not in KICK_MODULES:
+        if request.module not in self.modules:
             return []
         self.module, self.phase = request.module, "look"
-        self.rng = np.random.default_rng([self.config.seed, request.trial])
+        self.rng = np.random.default_rng([self.seed, request.trial])
         return [self.driver.command(LOOK_PRIMITIVE, {"duration": self.config.look_s})]
 
     def next(self, cues: VisionCues) -> list[Out]:
@@ -104,7 +110,7 @@ class KickSelector(ModuleRunner):
         kick = self.kick
         assert kick is not None
         self.module = None
-        return [kick.model_copy(update={"reason": "kicked"})]
+        return [kick.model_copy(update={"reason": "kicked", "outcome": Outcome.kicked})]
 
     def _target(self, cues: VisionCues) -> np.ndarray | None:
         """What the kick aims at: the partner's knees for ``kick_partner``, else the pole."""
@@ -115,19 +121,20 @@ class KickSelector(ModuleRunner):
     def _kick(self, cues: VisionCues) -> list[Out]:
         ball, pole = ball_px(cues), self._target(cues)
         if ball is None:
-            return [self._stop(out_of_view("ball"))]
+            return [self._stop(Outcome.ball_lost, out_of_view("ball"))]
         if pole is None:
-            target = "partner" if self.module in PARTNER_MODULES else "pole"
-            return [self._stop(out_of_view(target))]
+            if self.module in PARTNER_MODULES:
+                return [self._stop(Outcome.partner_lost, out_of_view("partner"))]
+            return [self._stop(Outcome.pole_lost, out_of_view("pole"))]
         foot = "left" if ball[0] < self.width_px / 2.0 else "right"
         spec = self.specs.get(f"kick_{foot}")
         if spec is None:
-            return [self._stop(f"no kick_{foot} primitive")]
+            return [self._stop(Outcome.no_primitive, f"no kick_{foot} primitive")]
         params = self._params(spec, ball, pole)
         self.phase = "kick"
         self.kick = SelectorDecision(
             robot=self.robot,
-            module=self.module or "kick",
+            module=self.module or self.family,
             candidates=[spec.name],
             values={"ball_x_px": float(ball[0]), "ball_y_px": float(ball[1])}
             | {"pole_x_px": float(pole[0]), "pole_y_px": float(pole[1])},
@@ -140,17 +147,17 @@ class KickSelector(ModuleRunner):
     def _params(self, spec: PrimitiveSpec, ball: np.ndarray, pole: np.ndarray) -> dict[str, float]:
         """The kick's parameters for the running module."""
         names = [p.name for p in spec.params]
-        if self.module in ("kick", "kick_learn", "kick_partner"):
+        if self.module in LEARNED_MODULES:
             size = (self.width_px, self.height_px)
             net = self.net if self.net is not None else KickNet(size, self.ranges.names)
             a = net.params_for(ball, pole)
-            a = net.explore(a, self.rng) if self.module == "kick_learn" else a
+            a = net.explore(a, self.rng) if self.module == Module.kick_learn else a
             return self.ranges.values(a, spec)
         a = np.full(len(spec.params), 0.5)
         if DIRECTION_PARAM in names:
             i = names.index(DIRECTION_PARAM)
             yaw = 0.0  # kick_zero: straight ahead
-            if self.module in ("kick_geometric", "kick_partner_geometric"):  # + to the left
+            if self.module in (Module.kick_geometric, Module.kick_partner_geometric):  # + left
                 yaw = -math.atan2(pole[0] - ball[0], ball[1] - pole[1])
             a[i] = (yaw - spec.params[i].min) / (spec.params[i].max - spec.params[i].min)
         return scaled(spec, a)

@@ -11,17 +11,23 @@ its knees, the robot's own left out (``own_px``, from its approach maps).
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 from pydantic import BaseModel, Field
 
 from schemas.commands import RobotDescription
 from schemas.cues import VisionCues
 from schemas.learning import ModuleRequest
+from schemas.modules import Module, Outcome
+from services.models.approach_maps import ApproachMaps
+from services.models.names import MAPS_MODEL
 from services.perception.cues import PARTNER_LABELS, ball_px, receiver_px
-from services.runtime.action_driver import ActionDriver
+from services.runtime.model_follow import Codecs
 from services.selector.module import LOOK_PRIMITIVE, ModuleRunner, Out
 
-SEARCH_MODULES = ("search", "search_partner", "back_off")
+TARGETS = (Module.search, Module.search_partner)
+"""The searches, each for its target: the ball, the partner."""
 
 
 class SearchConfig(BaseModel):
@@ -32,65 +38,64 @@ class SearchConfig(BaseModel):
     back_off_steps: int = Field(default=2, ge=1, description="Back steps of a back-off.")
 
 
-class SearchSelector(ModuleRunner):
+class SearchSelector(ModuleRunner[SearchConfig]):
     """One robot's search: a look, a back step, then turns until the ball is in view."""
 
-    family = "search"
+    modules = (*TARGETS, Module.back_off)
+    family = Module.search
+    section = "search"
+    settings = SearchConfig
+    follows: ClassVar[Codecs] = {MAPS_MODEL: ApproachMaps.from_bytes}
 
-    def __init__(
-        self,
-        description: RobotDescription,
-        config: SearchConfig | None = None,
-        driver: ActionDriver | None = None,
-    ) -> None:
-        super().__init__(description, driver)
-        self.config = config or SearchConfig()
+    def setup(self, description: RobotDescription) -> None:
         self.moves = 0
-        self.side = {"search": "left", "search_partner": "left"}
+        self.side = dict.fromkeys(TARGETS, "left")
         """The side each target was last seen on: its search turns that way."""
         self.own_px = np.zeros((0, 2))
         """Where the robot sees its own knees (its approach maps')."""
 
-    def _target(self, module: str, cues: VisionCues) -> np.ndarray | None:
-        if module == "search":
+    def set_model(self, name: str, model: ApproachMaps) -> None:
+        self.own_px = model.own_px
+
+    def _target(self, module: Module, cues: VisionCues) -> np.ndarray | None:
+        if module == Module.search:
             return ball_px(cues)
         return receiver_px(cues, PARTNER_LABELS, self.height_px, self.own_px)
 
     def seen(self, cues: VisionCues) -> None:
         """Any frame of the robot's: where the ball and the partner were last seen."""
-        for module in ("search", "search_partner"):
+        for module in TARGETS:
             target = self._target(module, cues)
             if target is not None:
                 self.side[module] = "left" if target[0] < self.width_px / 2.0 else "right"
 
-    def on_request(self, request: ModuleRequest) -> list[Out]:
+    def on_request(self, request: ModuleRequest, latest: VisionCues | None = None) -> list[Out]:
         """Start a search (anything else stops): a look first."""
         self.driver.cancel()
         self.module = None
-        if request.module not in SEARCH_MODULES:
+        if request.module not in self.modules:
             return []
         self.module, self.moves = request.module, 0
         return [self.driver.command(LOOK_PRIMITIVE, {"duration": self.config.look_s})]
 
     def next(self, cues: VisionCues) -> list[Out]:
         """Found, or the next move: for the ball a back step first, then turns."""
-        module = self.module or "search"
-        if module == "back_off":
+        module = self.module or self.family
+        if module == Module.back_off:
             return self._back_off()
         if self._target(module, cues) is not None:
-            return [self._stop("found")]
-        if self.moves >= self.config.max_turns + (module == "search"):
-            return [self._stop("search: not found")]
+            return [self._stop(Outcome.found, "found")]
+        if self.moves >= self.config.max_turns + (module == Module.search):
+            return [self._stop(Outcome.not_found, "search: not found")]
         self.moves += 1
         side = self.side[module]
-        if module == "search" and self.moves == 1:
+        if module == Module.search and self.moves == 1:
             return [self.driver.command(f"back_step_{side}", {"back": 1.0, "drift": 0.0})]
         return [self.driver.command(f"curve_walk_{side}", {"stride": 0.0, "turn": 1.0})]
 
     def _back_off(self) -> list[Out]:
         if self.moves >= self.config.back_off_steps:
-            return [self._stop("backed off")]
+            return [self._stop(Outcome.backed_off, "backed off")]
         self.moves += 1
-        return [
-            self.driver.command(f"back_step_{self.side['search']}", {"back": 1.0, "drift": 0.0})
-        ]
+        side = self.side[Module.search]
+        return [self.driver.command(f"back_step_{side}", {"back": 1.0, "drift": 0.0})]

@@ -1,4 +1,5 @@
-"""The selector service: a thin bus adapter around :class:`ApproachSelector`, one per robot.
+"""The selector service: a thin bus adapter around the registered module runners
+(:data:`services.selector.runners.RUNNERS`), one process per robot.
 
 It reads its robot's module requests, cues, primitive status, description and model
 announcements (contract 1); it publishes primitive commands and one logged decision per choice.
@@ -6,53 +7,41 @@ Where a behavior state machine asks for the modules (``--follow-behavior``), the
 each command's last frame until the behavior says it has weighed it (``BehaviorSeen``), and a
 request that comes while a primitive runs until then: a request takes effect at the end of the
 primitive it came in, whatever the bus's timing (contract 4).
-The maps come from the model store the learner writes to: the newest stored version at start,
-then every announced one.
+The models each runner follows come from the model store the learner writes to: the newest
+stored version at start, then every announced one. Each runner's settings are a section of the
+service's (``--kick.look-s 0.3``).
 Run: ``python -m services.selector --world W --robot R --store-dir D``.
 """
 
 from __future__ import annotations
 
-import logging
-from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import torch
-from pydantic import Field
+from pydantic import Field, create_model
 from pydantic_settings import SettingsConfigDict
 
 from schemas import keys
 from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription
 from schemas.cues import VisionCues
-from schemas.learning import BehaviorSeen, ModelAnnouncement, ModuleRequest
-from services.models.approach_maps import ApproachMaps
-from services.models.kick_net import KickNet
-from services.models.names import KICK_MODEL, MAPS_MODEL, TRAP_MODEL
-from services.models.trap_predictor import TrapPredictor
+from schemas.learning import BehaviorSeen, ModuleRequest
 from services.runtime import BrainSettings, Node, open_node
+from services.runtime.action_driver import ActionDriver
+from services.runtime.model_follow import follow_models
 from services.runtime.model_store import ModelStore
 from services.runtime.outbox import Outbox
-from services.selector.core import ApproachSelector, SelectorConfig
 from services.selector.follow import FollowBehavior
-from services.selector.kick import KICK_MODULES, KickConfig, KickSelector
 from services.selector.module import ModuleRunner, Out
-from services.selector.search import SEARCH_MODULES, SearchSelector
-from services.selector.trap import TRAP_MODULES, TrapConfig, TrapSelector
-
-log = logging.getLogger("visuomotor.selector")
-
-#: The learned models the selector acts on, with the validator each is read with.
-MODELS: dict[str, Callable[[bytes], ApproachMaps | KickNet | TrapPredictor]] = {
-    MAPS_MODEL: ApproachMaps.from_bytes,
-    KICK_MODEL: KickNet.from_bytes,
-    TRAP_MODEL: TrapPredictor.from_bytes,
-}
+from services.selector.runners import RUNNERS, followed_models
 
 
-class SelectorSettings(BrainSettings, SelectorConfig):
-    """The shared service fields plus the selector core's tuning, from ``VM_SELECTOR_*``."""
+class SelectorFields(BrainSettings):
+    """The shared service fields and the selector's own, from ``VM_SELECTOR_*``."""
 
-    model_config = SettingsConfigDict(env_prefix="VM_SELECTOR_", extra="forbid")
+    model_config = SettingsConfigDict(
+        env_prefix="VM_SELECTOR_", extra="forbid", env_nested_delimiter="__"
+    )
 
     store_dir: Path = Field(default=Path("models"), description="Root of the model store.")
     follow_behavior: bool = Field(
@@ -60,27 +49,39 @@ class SelectorSettings(BrainSettings, SelectorConfig):
         description="Decide at a command's end only once the behavior has weighed its last "
         "frame (the pass graph runs one per robot).",
     )
+    seed: int = Field(default=0, ge=0, description="Seeds what the modules draw, with the trial.")
+
+
+_SECTIONS: dict[str, Any] = {
+    runner.section: (
+        runner.settings,
+        Field(default_factory=runner.settings, description=runner.settings.__doc__),
+    )
+    for runner in RUNNERS
+}
+SelectorSettings = create_model(
+    "SelectorSettings",
+    __base__=SelectorFields,
+    __doc__="The selector's fields plus one section per module runner (``--kick.look-s``, "
+    "``VM_SELECTOR_KICK__LOOK_S``).",
+    __module__=__name__,
+    **_SECTIONS,
+)
 
 
 class SelectorService:
-    """Binds a core to a node: requests, statuses and cues in; what the core returns out."""
+    """Binds the registered runners to a node: requests, statuses and cues in; what the running
+    module returns out."""
 
-    def __init__(self, node: Node, settings: SelectorSettings, description: RobotDescription):
-        self.core = ApproachSelector(
-            description, SelectorConfig.model_validate(settings, from_attributes=True)
-        )
-        self.kick = KickSelector(description, KickConfig(seed=settings.seed), self.core.driver)
-        self.trap = TrapSelector(description, TrapConfig(), self.core.driver)
-        self.search = SearchSelector(description, driver=self.core.driver)
-        self.others: dict[str, ModuleRunner] = (
-            dict.fromkeys(KICK_MODULES, self.kick)
-            | dict.fromkeys(TRAP_MODULES, self.trap)
-            | dict.fromkeys(SEARCH_MODULES, self.search)
-        )
-        """The modules beside the approach, each with the core that runs it."""
-        self.store = ModelStore(settings.store_dir)
+    def __init__(self, node: Node, settings: SelectorFields, description: RobotDescription):
+        self.driver = ActionDriver(description.robot)
+        """One driver for every runner, so command numbers never repeat."""
+        self.runners: list[ModuleRunner[Any]] = [
+            runner(description, getattr(settings, runner.section), self.driver, settings.seed)
+            for runner in RUNNERS
+        ]
+        self.by_module = {module: runner for runner in self.runners for module in runner.modules}
         self.latest_cues: VisionCues | None = None
-        self.versions: dict[str, int] = {}
         self.follow = FollowBehavior() if settings.follow_behavior else None
         outbox = Outbox(node)
         outbox.on_request(
@@ -90,55 +91,37 @@ class SelectorService:
         outbox.on(keys.cues, VisionCues, self._on_cues)
         if self.follow is not None:
             outbox.on(keys.behavior_seen, BehaviorSeen, self._on_seen)
-        node.subscribe(keys.models(node.world, node.robot), ModelAnnouncement, self._on_model)
         resend = outbox.publisher(PrimitiveCommand).put
-        node.after_error = self.core.driver.resumer(self._busy, resend)
-        for name, validator in MODELS.items():
-            stored = self.store.latest_announcement(node.robot, name, validator)
-            if stored is not None:
-                self._on_model(stored)
+        node.after_error = self.driver.resumer(self._busy, resend)
+        follow_models(node, ModelStore(settings.store_dir), followed_models(), self._on_model)
 
     def _busy(self) -> bool:
         """A module runs (its last command is resent after a handler error)."""
         return self._running().module is not None
 
-    def _on_model(self, announcement: ModelAnnouncement) -> None:
-        name = announcement.model_name
-        if name not in MODELS or announcement.version <= self.versions.get(name, 0):
-            return
-        model = self.store.read(announcement, MODELS[name])
-        if isinstance(model, ApproachMaps):
-            self.core.set_maps(model)
-            self.kick.own_px = self.search.own_px = model.own_px
-        elif isinstance(model, KickNet):
-            self.kick.set_net(model)
-        else:
-            self.trap.set_predictor(model)
-        self.versions[name] = announcement.version
-        log.info("selector: %s v%d", name, announcement.version)
+    def _on_model(self, name: str, model: Any) -> None:
+        for runner in self.runners:
+            if name in runner.follows:
+                runner.set_model(name, model)
 
     def _on_request(self, request: ModuleRequest) -> list[Out]:
         """Now, or (following a behavior) at the end of the running primitive."""
-        running = self.core.driver.pending is not None
+        running = self.driver.pending is not None
         if self.follow is not None and self.follow.hold(request, running):
             return self._release(self.follow)
         return self._start(request)
 
     def _start(self, request: ModuleRequest) -> list[Out]:
-        """One module at a time: the request goes to the core that runs it; the others stop."""
-        target = self.others.get(request.module)
-        for other in (self.kick, self.trap, self.search):
-            if other is not target:
-                other.on_request(request)
-        if target is None:
-            return self.core.on_request(request, self.latest_cues)
-        self.core.on_request(request)
-        return list(target.on_request(request))
+        """One module at a time: the other runners stop, then the module's own starts."""
+        target = self.by_module.get(request.module)
+        for runner in self.runners:
+            if runner is not target:
+                runner.on_request(request)
+        return [] if target is None else list(target.on_request(request, self.latest_cues))
 
-    def _running(self) -> ApproachSelector | ModuleRunner:
-        """The core whose module runs: statuses and cues go to it alone (they share a driver)."""
-        runners = (self.kick, self.trap, self.search)
-        return next((c for c in runners if c.module is not None), self.core)
+    def _running(self) -> ModuleRunner[Any]:
+        """The runner whose module runs: statuses and cues go to it alone (they share a driver)."""
+        return next((r for r in self.runners if r.module is not None), self.runners[0])
 
     def _on_status(self, status: PrimitiveStatus) -> list[Out]:
         return list(self._running().on_status(status))
@@ -146,7 +129,8 @@ class SelectorService:
     def _on_cues(self, cues: VisionCues) -> list[Out]:
         if cues.last_of_command:
             self.latest_cues = cues
-        self.search.seen(cues)
+        for runner in self.runners:
+            runner.seen(cues)
         if self.follow is not None and cues.last_of_command:
             self.follow.frame = cues
             return self._release(self.follow)
@@ -167,7 +151,7 @@ class SelectorService:
         return out + list(self._running().on_cues(cues))
 
 
-def main(settings: SelectorSettings | None = None) -> None:
+def main(settings: SelectorFields | None = None) -> None:
     """Wait for the description, then select primitives until SIGINT/SIGTERM."""
     settings = settings or SelectorSettings()
     torch.set_num_threads(1)

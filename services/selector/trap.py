@@ -12,11 +12,15 @@ crosses a fixed row.
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 from pydantic import BaseModel, Field
 
 from schemas.commands import RobotDescription
 from schemas.cues import VisionCues
-from schemas.learning import ModuleRequest, SelectorDecision, out_of_view
+from schemas.learning import ModuleRequest, SelectorDecision
+from schemas.modules import Module, Outcome
+from services.models.names import TRAP_MODEL
 from services.models.trap_predictor import (
     LEFT,
     RIGHT,
@@ -26,10 +30,8 @@ from services.models.trap_predictor import (
     TrapObservation,
     TrapPredictor,
 )
-from services.runtime.action_driver import ActionDriver
-from services.selector.module import LOOK_PRIMITIVE, ModuleRunner, Out
-
-TRAP_MODULES = ("trap", "trap_fixed_line")
+from services.runtime.model_follow import Codecs
+from services.selector.module import LOOK_PRIMITIVE, ModuleRunner, Out, out_of_view
 
 
 class TrapConfig(BaseModel):
@@ -50,19 +52,16 @@ class TrapConfig(BaseModel):
     )
 
 
-class TrapSelector(ModuleRunner):
+class TrapSelector(ModuleRunner[TrapConfig]):
     """One robot's trap module: looks, predictions, one trap."""
 
-    family = "trap"
+    modules = (Module.trap, Module.trap_fixed_line)
+    family = Module.trap
+    section = "trap"
+    settings = TrapConfig
+    follows: ClassVar[Codecs] = {TRAP_MODEL: TrapPredictor.from_bytes}
 
-    def __init__(
-        self,
-        description: RobotDescription,
-        config: TrapConfig | None = None,
-        driver: ActionDriver | None = None,
-    ) -> None:
-        super().__init__(description, driver)
-        self.config = config or TrapConfig()
+    def setup(self, description: RobotDescription) -> None:
         self.frame_s = description.camera.period_s
         self.predictor: TrapPredictor | None = None
         self.phase = ""
@@ -70,18 +69,19 @@ class TrapSelector(ModuleRunner):
         self.unreachable = 0
         self.before: BallSighting | None = None
 
-    def set_predictor(self, predictor: TrapPredictor) -> None:
-        self.predictor = predictor
+    def set_model(self, name: str, model: TrapPredictor) -> None:
+        self.predictor = model
 
-    def on_request(self, request: ModuleRequest) -> list[Out]:
+    def on_request(self, request: ModuleRequest, latest: VisionCues | None = None) -> list[Out]:
         """Start a trap module (anything else stops): the first look."""
         self.driver.cancel()
         self.module = None
-        if request.module not in TRAP_MODULES:
+        if request.module not in self.modules:
             return []
-        if request.module == "trap" and (self.predictor is None or self.predictor.reach is None):
+        learned = request.module == Module.trap
+        if learned and (self.predictor is None or self.predictor.reach is None):
             self.module = request.module
-            return [self._stop("no trap predictor yet")]
+            return [self._stop(Outcome.no_model, "no trap predictor yet")]
         self.module, self.phase = request.module, "look"
         self.waited_s, self.unreachable, self.before = 0.0, 0, None
         return [self._look()]
@@ -92,15 +92,15 @@ class TrapSelector(ModuleRunner):
     def next(self, cues: VisionCues) -> list[Out]:
         """After a look: predict and trap, look again, or end; after the trap: ``trapped``."""
         if self.phase == "trap":
-            return [self._stop("trapped")]
+            return [self._stop(Outcome.trapped, "trapped")]
         self.waited_s += self.config.period_s
         now = BallSighting.from_cues(cues, self.frame_s)
         before, self.before = self.before, now
         if now is None:
             if self.waited_s >= self.config.wait_s:
-                return [self._stop(out_of_view("ball"))]
+                return [self._stop(Outcome.ball_lost, out_of_view("ball"))]
             return [self._look()]
-        if self.module == "trap_fixed_line":
+        if self.module == Module.trap_fixed_line:
             return self._fixed_line(now)
         if before is None:
             return [self._look()]
@@ -116,7 +116,8 @@ class TrapSelector(ModuleRunner):
         if choice is None:
             self.unreachable += 1
             if self.unreachable >= self.config.unreachable_looks:
-                return [logged, self._stop("unreachable", values=logged.values)]
+                end = self._stop(Outcome.unreachable, "unreachable", values=logged.values)
+                return [logged, end]
             return [logged, self._look()]
         self.unreachable = 0
         if not choice.start_now:
@@ -126,7 +127,7 @@ class TrapSelector(ModuleRunner):
     def _fixed_line(self, now: BallSighting) -> list[Out]:
         if now.v_px < self.config.line_share * self.height_px:
             if self.waited_s >= self.config.wait_s:
-                return [self._stop("search: the ball never came")]
+                return [self._stop(Outcome.ball_never_came, "search: the ball never came")]
             return [self._look()]
         foot = LEFT if now.u_px < self.width_px / 2.0 else RIGHT
         return self._trap(foot, 0.0, {"u_px": now.u_px, "v_px": now.v_px})
@@ -135,7 +136,7 @@ class TrapSelector(ModuleRunner):
         self.phase = "trap"
         decision = SelectorDecision(
             robot=self.robot,
-            module=self.module or "trap",
+            module=self.module or self.family,
             candidates=[LEFT, RIGHT],
             values=values,
             chosen=primitive,
@@ -152,5 +153,5 @@ class TrapSelector(ModuleRunner):
             "time_left_s": prediction.time_left_s,
         }
         return SelectorDecision(
-            robot=self.robot, module=self.module or "trap", values=values, reason=reason
+            robot=self.robot, module=self.module or self.family, values=values, reason=reason
         )

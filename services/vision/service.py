@@ -11,16 +11,17 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 from pydantic import Field
 from pydantic_settings import SettingsConfigDict
 
 from schemas import keys
 from schemas.commands import PrimitiveStatus, RobotDescription
-from schemas.learning import ModelAnnouncement
 from schemas.sensors import CameraImage
 from services.models.names import STATIC_FLOW_MODELS
 from services.models.static_flow import static_flow_from_bytes
 from services.runtime import BrainSettings, Node, open_node
+from services.runtime.model_follow import follow_models
 from services.runtime.model_store import ModelStore
 from services.runtime.outbox import Outbox
 from services.vision.core import VisionConfig, VisionCore
@@ -42,25 +43,13 @@ def attach(node: Node, settings: VisionSettings, description: RobotDescription) 
     outbox = Outbox(node)
     outbox.on(keys.camera, CameraImage, core.on_image)
     node.subscribe(keys.primitive_status(node.world, node.robot), PrimitiveStatus, core.on_status)
-    store = ModelStore(settings.store_dir)
 
-    loaded: dict[str, int] = {}
-    """The version of each static-flow model in use: one the learner announces again (as it
-    does at its start) is not read twice."""
-
-    def on_model(announcement: ModelAnnouncement) -> None:
-        name = announcement.model_name
-        if name not in STATIC_FLOW_MODELS or announcement.version <= loaded.get(name, 0):
-            return
-        for primitive, flow in store.read(announcement, static_flow_from_bytes).items():
+    def use(_name: str, flows: dict[str, np.ndarray]) -> None:
+        for primitive, flow in flows.items():
             core.set_static_flow(primitive, flow)
-        loaded[name] = announcement.version
 
-    node.subscribe(keys.models(node.world, node.robot), ModelAnnouncement, on_model)
-    for name in STATIC_FLOW_MODELS:  # what the store has already, announced or not
-        stored = store.latest_announcement(node.robot, name, static_flow_from_bytes)
-        if stored is not None:
-            on_model(stored)
+    codecs = dict.fromkeys(STATIC_FLOW_MODELS, static_flow_from_bytes)
+    follow_models(node, ModelStore(settings.store_dir), codecs, use)
     return core
 
 

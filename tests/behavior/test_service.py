@@ -8,6 +8,7 @@ import msgpack
 from schemas import keys
 from schemas.codec import decode, encode
 from schemas.learning import BehaviorState, ModuleRequest, SelectorDecision
+from schemas.modules import Outcome
 from schemas.tasks import TaskRequest
 from services.behavior.service import BehaviorSettings, attach
 from services.runtime import MemoryBroker, MemoryBus, Node
@@ -34,7 +35,9 @@ def test_bad_input_is_dropped_and_counted_and_the_pass_goes_on() -> None:
     hoap2_cues = frame(1, [blob("ball", (80.0, 90.0))], 1.0, robot="hoap2")
     other.put(keys.cues("w", "hoap1"), encode(hoap2_cues))
     other.put(keys.decision("w", "hoap1"), msgpack.packb({"robot": "hoap1", "reason": 3}))
-    arrived = SelectorDecision(robot="hoap1", module="approach", reason="arrived: left")
+    arrived = SelectorDecision(
+        robot="hoap1", module="approach", reason="arrived: left", outcome=Outcome.arrived
+    )
     other.put(keys.decision("w", "hoap1"), encode(arrived))
     node.drain()
     assert [r.module for r in asked] == ["approach", "kick_partner"]

@@ -27,7 +27,9 @@ def pair() -> tuple[Node, Node]:
 
 def _put(sender: Node, key: str, index: int) -> None:
     """Send request number ``index`` (carried in its trial field)."""
-    sender.publisher(key, ModuleRequest).put(ModuleRequest(robot="r", module="m", trial=index))
+    sender.publisher(key, ModuleRequest).put(
+        ModuleRequest(robot="r", module="approach", trial=index)
+    )
 
 
 def test_a_lossy_key_drops_and_counts_past_its_backlog(pair, caplog) -> None:

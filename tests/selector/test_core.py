@@ -10,6 +10,7 @@ from torch import nn
 from schemas.commands import PrimitiveCommand, PrimitiveStatus
 from schemas.learning import ModuleRequest, SelectorDecision
 from services.models.approach_maps import SOM_SIDE, ApproachMaps
+from services.models.names import MAPS_MODEL
 from services.selector.core import ApproachSelector, SelectorConfig, evaluate, parameter_grid
 from tests.learner.approach_fakes import WALKS, cues, description
 
@@ -53,7 +54,7 @@ def started(maps: ApproachMaps, config: SelectorConfig | None = None) -> Approac
     """A selector past its look; eq. 12 in pixels unless ``config`` says otherwise (the tests'
     balls are 4 steps out, where the default counts steps)."""
     selector = ApproachSelector(description(), config or SelectorConfig(steps_beyond=0.0))
-    selector.set_maps(maps)
+    selector.set_model(MAPS_MODEL, maps)
     look = selector.on_request(ModuleRequest(robot="hoap1", module="approach"))
     assert isinstance(look[0], PrimitiveCommand) and look[0].primitive == "idle"
     return selector
@@ -158,7 +159,7 @@ def test_arrival_stops_without_a_command() -> None:
 
 def test_an_approach_ends_after_the_steps_its_request_allows() -> None:
     selector = ApproachSelector(description(), SelectorConfig(steps_beyond=0.0))
-    selector.set_maps(fake_maps(MATRICES))
+    selector.set_model(MAPS_MODEL, fake_maps(MATRICES))
     selector.on_request(ModuleRequest(robot="hoap1", module="approach", max_steps=2))
     steps = [finish(selector, ball=(80.0, 60.0), knee=(80.0, 30.0)) for _ in range(2)]
     assert all(isinstance(out[-1], PrimitiveCommand) for out in steps)

@@ -13,6 +13,7 @@ from schemas.commands import (
 )
 from schemas.cues import Blob, VisionCues
 from schemas.learning import ModuleRequest, SelectorDecision
+from schemas.modules import Outcome
 from schemas.tasks import TaskReport, TaskRequest
 from services.learner.kicking import WATCHING, KickLearner
 from services.models.names import KICK_FLOW_MODEL, KICK_MODEL
@@ -108,7 +109,9 @@ def test_a_watched_kick_teaches_the_kick_net() -> None:
         learner.on_cues(_frame(k, (0.0, 0.0), own=(-4.0, -8.0)))
     _, _, decision = _kick("kick")
     assert learner.on_decision(decision) == [], "the kick's start is no end"
-    out = learner.on_decision(decision.model_copy(update={"reason": "kicked"}))
+    out = learner.on_decision(
+        decision.model_copy(update={"reason": "kicked", "outcome": Outcome.kicked})
+    )
     stored, report = out
     assert isinstance(stored, Stored) and stored.model_name == KICK_MODEL
     assert isinstance(report, TaskReport) and report.finished
@@ -132,7 +135,9 @@ def test_the_kicks_frames_become_the_kicks_static_flow() -> None:
             learner.on_cues(frame.model_copy(update={"flow_px": np.full((24, 2), sway * k)}))
         learner.on_cues(_frame(seq + 1, (70.0, 20.0), own=(0.0, -8.0)))
         _, _, decision = _kick("kick")
-        out = learner.on_decision(decision.model_copy(update={"reason": "kicked"}))
+        out = learner.on_decision(
+            decision.model_copy(update={"reason": "kicked", "outcome": Outcome.kicked})
+        )
     flows = [o for o in out if isinstance(o, Stored) and o.model_name == KICK_FLOW_MODEL]
     [flow] = static_flow_from_bytes(flows[0].payload).values()
     assert flow.shape == (5, 24, 2), "one N×2 per frame of the longest kick"

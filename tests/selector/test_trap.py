@@ -6,6 +6,7 @@ from __future__ import annotations
 from schemas.commands import PrimitiveCommand, PrimitiveStatus
 from schemas.cues import VisionCues
 from schemas.learning import ModuleRequest, SelectorDecision
+from services.models.names import TRAP_MODEL
 from services.models.nets import mlp
 from services.models.trap_predictor import Prediction, ReachCalibration, TrapPredictor
 from services.selector.module import Out
@@ -53,7 +54,7 @@ def _run(selector: TrapSelector, module: str, balls: list[tuple[float, float]]) 
 
 def test_a_ball_due_left_soon_is_trapped_with_the_left_foot_reaching_out() -> None:
     selector = TrapSelector(_humanoid())
-    selector.set_predictor(_predicting(u_px=60.0, time_left_s=0.5))
+    selector.set_model(TRAP_MODEL, _predicting(u_px=60.0, time_left_s=0.5))
     out = _run(selector, "trap", [(60.0, 40.0), (60.0, 50.0)])
     decision, command = out[-2:]
     assert isinstance(command, PrimitiveCommand) and command.primitive == "trap_left"
@@ -65,19 +66,19 @@ def test_a_ball_due_left_soon_is_trapped_with_the_left_foot_reaching_out() -> No
 
 def test_a_ball_due_right_later_is_watched_before_the_right_trap() -> None:
     selector = TrapSelector(_humanoid())
-    selector.set_predictor(_predicting(u_px=92.0, time_left_s=2.0))
+    selector.set_model(TRAP_MODEL, _predicting(u_px=92.0, time_left_s=2.0))
     out = _run(selector, "trap", [(92.0, 40.0), (92.0, 45.0)])
     logged, look = out
     assert isinstance(logged, SelectorDecision) and logged.reason == "predict"
     assert isinstance(look, PrimitiveCommand) and look.primitive == "idle"
-    selector.set_predictor(_predicting(u_px=92.0, time_left_s=0.6))
+    selector.set_model(TRAP_MODEL, _predicting(u_px=92.0, time_left_s=0.6))
     out = _done(selector, look, (92.0, 60.0))
     assert isinstance(out[-1], PrimitiveCommand) and out[-1].primitive == "trap_right"
 
 
 def test_a_ball_far_out_of_reach_ends_the_module_without_a_trap() -> None:
     selector = TrapSelector(_humanoid())
-    selector.set_predictor(_predicting(u_px=5.0, time_left_s=0.5))
+    selector.set_model(TRAP_MODEL, _predicting(u_px=5.0, time_left_s=0.5))
     out = _run(selector, "trap", [(20.0, 40.0), (15.0, 50.0), (10.0, 60.0)])
     assert not any(isinstance(o, PrimitiveCommand) for o in out)
     assert isinstance(out[-1], SelectorDecision) and out[-1].reason == "unreachable"
