@@ -8,14 +8,17 @@ lives here, above the contract, because it describes the router and the sim too.
 from __future__ import annotations
 
 import tomllib
+from collections import defaultdict
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, get_args
 
+import msgpack
 from pydantic import TypeAdapter
 
 from orchestrator.wire_template import STATE_MEANINGS, TEMPLATE
 from schemas import keys
+from schemas.acl import PUBLISHES
 from schemas.base import Name
 from schemas.codec import MAX_PAYLOAD_BYTES
 from schemas.commands import PrimitiveState
@@ -23,7 +26,10 @@ from schemas.export import export_schemas
 from schemas.ndarray import MAX_ARRAY_BYTES, WIRE_DTYPES, Array
 from schemas.topics import BRAIN_SERVICES, TOPICS, all_models
 from services.runtime import zenoh_config
+from sim import spec as spec_mod
 from sim.service import SimSettings
+from sim.unreadable import refusal
+from sim.world import WORLDS_DIR, load_world
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -109,6 +115,50 @@ def _sim_defaults() -> dict[str, Any]:
     return {name: fields[name].default for name in fields}
 
 
+def _invalid_example() -> str:
+    """The sim's reason for refusing a command with a NaN parameter."""
+    command = {"seq": 1, "robot": "hoap1", "primitive": "forward_walk_left"}
+    payload = msgpack.packb({**command, "params": {"stride": float("nan"), "drift": 0.5}})
+    status = refusal(keys.cmd("w", "hoap1"), payload)
+    if status is None:
+        raise ValueError("the sim does not answer a command with a NaN parameter")
+    return status.reason
+
+
+def _proprio_periods() -> str:
+    """Each shipped body's proprioception period: ``0.05 s for `hoap1`, `hoap2`; ...``."""
+    bodies: defaultdict[float, list[str]] = defaultdict(list)
+    for path in sorted(spec_mod.ROBOTS_DIR.glob("*.toml")):
+        bodies[spec_mod.load(path).proprio_period_s].append(f"`{path.stem}`")
+    return "; ".join(f"{period:g} s for {', '.join(names)}" for period, names in bodies.items())
+
+
+def _layouts() -> dict[str, list[tuple[str, str]]]:
+    """Each shipped layout's robots as ``(name, spec)``."""
+    return {
+        path.stem: [(r.name, r.spec) for r in load_world(path).robots]
+        for path in sorted(WORLDS_DIR.glob("*.toml"))
+    }
+
+
+def _layout_table(layouts: dict[str, list[tuple[str, str]]]) -> str:
+    rows = ["| layout | robots |", "| --- | --- |"]
+    for name, robots in layouts.items():
+        rows.append(f"| `{name}` | {', '.join(f'`{r}` ({s})' for r, s in robots)} |")
+    return "\n".join(rows)
+
+
+def _one_robot_commands(layouts: dict[str, list[tuple[str, str]]]) -> str:
+    """A sim command per robot of the shipped layouts that serves that robot alone."""
+    lines = []
+    for name, robots in layouts.items():
+        for robot, spec in robots:
+            narrowed = f" --robots {robot}" if len(robots) > 1 else ""
+            lines.append((f"python -m sim --world mine --layout {name}{narrowed}", robot, spec))
+    width = max(len(command) for command, _, _ in lines)
+    return "\n".join(f"{c:<{width}}  # one robot: {r} ({s})" for c, r, s in lines)
+
+
 def _mib(size: int) -> str:
     return f"{size / 2**20:g} MiB"
 
@@ -120,6 +170,7 @@ def wire_text() -> str:
     if missing:
         raise ValueError(f"STATE_MEANINGS lacks {missing}")
     sim = _sim_defaults()
+    layouts = _layouts()
     compose = ROOT / "compose" / "zenoh"
     files = sorted(p.name for p in compose.glob("*.json5")) if compose.is_dir() else []
     return TEMPLATE.format(
@@ -128,6 +179,7 @@ def wire_text() -> str:
         endpoint_env=zenoh_config.ENDPOINT_ENV,
         config_env=zenoh_config.CONFIG_ENV,
         client_json5=_client_json5(),
+        connect_timeout=zenoh_config.client_config().get_json("connect/timeout_ms"),
         compose_files=", ".join(f"`{f}`" for f in files) or "none",
         dtypes=", ".join(f"`{d}`" for d in WIRE_DTYPES),
         max_payload=_mib(MAX_PAYLOAD_BYTES),
@@ -151,6 +203,15 @@ def wire_text() -> str:
         startup=f"{sim['startup_timeout_s']:g}",
         max_primitive=f"{sim['max_primitive_s']:g}",
         hold=f"{sim['hold_s']:g}",
+        invalid_example=_invalid_example(),
+        proprio_periods=_proprio_periods(),
+        cmd_identities=", ".join(
+            f"`{k}`" for k in sorted(BRAIN_SERVICES) if "cmd" in PUBLISHES.get(k, ())
+        ),
+        default_layout=f"`{sim['layout']}`",
+        layouts=_layout_table(layouts),
+        specs=", ".join(f"`{p.stem}`" for p in sorted(spec_mod.ROBOTS_DIR.glob("*.toml"))),
+        one_robot_commands=_one_robot_commands(layouts),
     )
 
 

@@ -10,8 +10,9 @@ STATE_MEANINGS: dict[str, str] = {
     "release, or `refused` with a reason starting `cancelled:`",
     "running": "accepted and started; frames and proprioception of this command follow",
     "done": "the primitive ended; the robot waits for the next command",
-    "refused": "not executed (`reason` says why); unless the reason starts `busy:`, the robot "
-    "still waits for a command",
+    "refused": "not executed (`reason` says why), and nothing else changes: a robot that waited "
+    "still waits for a command, and a primitive that was running runs on to its own status (a "
+    "command the body could run is then refused as `busy: …`)",
     "timeout": "stopped: it ran past the primitive limit, or ends a safe stop held for a silent "
     "brain (`primitive` is `stop`); the robot waits for the next command",
     "fallen": "the body fell during the primitive; the robot waits for the next command",
@@ -22,7 +23,7 @@ TEMPLATE = """# The visuomotor wire format
 How a client in any language talks to the visuomotor bus, with no access to its Python code.
 This folder holds this file and one JSON Schema per message (`<Model>.schema.json`, JSON
 Schema 2020-12). The sections below are: connecting, encoding, keys, the lockstep, liveness,
-and the robot description, then a minimal brain.
+the robot description, and a sim for one brain, then a minimal brain.
 
 ## 1. Connecting
 
@@ -40,6 +41,11 @@ endpoint (e.g. `tcp/127.0.0.1:7500`), for the router and every service alike.
 ```json5
 {client_json5}
 ```
+
+- `timeout_ms: {connect_timeout}` makes opening the session wait for the router as long as it
+  takes: while no router listens on the endpoint, `open` blocks, for ever if none comes. A
+  client that must give up sets a positive number of milliseconds instead; `open` then fails
+  with an error after that time (zenoh: "Unable to connect to any of [...]").
 
 - Across machines, the Python services read a zenoh JSON5 file named by `{config_env}` (or
   `--zenoh-config FILE`); `compose/zenoh/` holds ready ones ({compose_files}): a router that
@@ -63,7 +69,8 @@ and typed as in its JSON Schema:
   fields are refused (`additionalProperties: false`), as is any value outside the schema's
   bounds, pattern, `enum` or `const`.
 - **Envelope**: every message carries `schema_version` (int, `const` in its schema; 1 for every
-  message here), `seq` (int ≥ 0, counts messages per publisher and key) and `stamp_s` (float ≥
+  message here), `seq` (int ≥ 0, counts messages per publisher and key; no receiver
+  refuses a message for its `seq`, so a gap is fine) and `stamp_s` (float ≥
   0, **sim time** in seconds, never the wall clock). A Python publisher fills the two when they
   are left unset: `seq` 0 becomes its next count on that key (1, 2, …) and `stamp_s` 0.0 the
   sim time of the newest message it handled, so an output carries the time of the input that
@@ -71,10 +78,11 @@ and typed as in its JSON Schema:
   copied from the message it answers.
 - **NaN**: every scalar float must be finite; a msgpack NaN or infinity in one refuses the whole
   message. Arrays are finite unless the table below allows NaN (it marks a missing value) or
-  ±inf. A command parameter that is not finite is refused with a status.
+  ±inf. A JSON Schema `number` admits NaN, so a validator does not catch it: the sender must.
 - A payload larger than {max_payload}, one that is not a msgpack map, or one that does not
-  validate is dropped by its receiver and counted in its health (`dropped_invalid`,
-  `dropped_by_key`); nothing answers it.
+  validate is dropped by its receiver, counted in its health (`dropped_invalid`,
+  `dropped_by_key`) and logged once per key and reason. Nothing answers it, except that the
+  sim answers a command whose `seq` it can read (section 4, step 2).
 
 ### Arrays
 
@@ -125,8 +133,16 @@ Time belongs to the sim, and it advances in lockstep with the brains:
 2. A brain sends a `PrimitiveCommand` on `{cmd}`: `robot` equal to the key's robot,
    `primitive` the `name` of one of the description's primitives, `params` a map with exactly
    that primitive's parameters, each finite and within `[min, max]`, and its own `seq` (unique
-   per robot: from 1 upward). The command's `seq` is its id. A command that does not fit its
-   schema is dropped with no answer; one that fits it but not the body is `refused`.
+   per robot: from 1 upward). The command's `seq` is its id: the sim only echoes it, never
+   checks its order, so it may skip (1, 2, 10 is fine); a seq used twice makes two commands'
+   answers alike. A command that fits its schema but not the body is `refused`. One that does
+   not fit its schema (a NaN or infinite parameter, a field missing, unknown or out of bounds)
+   is dropped and counted (section 2), and when its payload is a msgpack map whose `seq` is an
+   int ≥ 0 (or left out: 0) the sim answers it too: a `refused` status of that `command_seq`
+   for the key's robot, `primitive` as sent (when it is a string), `reason` `invalid: ` and the
+   first problem. A NaN `stride`, for instance, is answered with the reason
+   `{invalid_example}`.
+   A payload with no such `seq` gets no answer.
 3. The sim answers on `{status}` with `PrimitiveStatus` messages whose `command_seq` is the
    command's `seq` (and `primitive` its primitive). Their `state` goes `running` → `done` (or
    `timeout`, `fallen`); `refused` instead of `running` when the command cannot run; `queued`
@@ -135,8 +151,10 @@ Time belongs to the sim, and it advances in lockstep with the brains:
 {states}
 
 4. While a command runs, `CameraImage` frames (`{camera}`, one per camera `period_s` of sim
-   time, the first one period after the start) and `Proprioception` (`{proprio}`) carry its
-   seq as `command_seq`. When it ends, the sim sends the primitive's last frame
+   time, the first one period after the start) and `Proprioception` (`{proprio}`, one per
+   proprioception period of the body, the first one period after the start; the description
+   does not give the period: {proprio_periods}) carry its seq as
+   `command_seq`. When it ends, the sim sends the primitive's last frame
    (`last_of_command: true`), then its proprioception, then the status that ends it, in that
    order on the link: a client that handles samples in arrival order across keys (one
    callback thread) has the last frame before the status. A frame with `placed: true` follows
@@ -144,14 +162,28 @@ Time belongs to the sim, and it advances in lockstep with the brains:
 5. A brain **answers each status that ends a command** (`done`, `timeout`, `fallen`, or
    `refused` other than `busy:`) with its next `PrimitiveCommand`, deciding on that command's
    last frame. A command sent while another runs is refused (`busy: …`) and changes nothing.
-6. A brain that is **gone** does not stall the world: when a token of one of the robot's
-   brains is gone (section 5) and has not come back, or the robot never had one, and the
-   robot has waited {silent} s of wall
-   time ({startup} s before its first command), the sim holds a **safe stop** for {hold} s of
-   sim time, ends it with a `timeout` status (`primitive` `stop`, `command_seq` the last
-   command's), and waits again. A primitive running past {max_primitive} s of sim time ends
-   with `timeout`. (These are the sim's defaults: `--silent-timeout-s`, `--startup-timeout-s`,
-   `--hold-s`, `--max-primitive-s`.)
+6. A brain that is **gone** does not stall the world. A robot is *unattended* while a token
+   of one of its brains (section 5) is gone and has not come back, or when it never had a
+   token. An unattended robot that waits (step 1) for {silent} s of wall time ({startup} s
+   while it has run no command), counted from the later of the moment it began to wait and
+   the moment a token of it last went away, gets a **safe stop**:
+   - it begins with no status: the body's primitive stops, and the robot counts as running
+     for {hold} s of sim time, so the world goes on;
+   - meanwhile frames and proprioception come on the same schedule as for a command, carrying
+     the `command_seq` of the robot's last command that **ran** (a command that was refused,
+     or queued and cancelled, does not count; 0 when none ran);
+   - at its end come a second frame with `last_of_command: true` for that seq, its
+     proprioception, then a `timeout` status with `primitive` `stop` and that `command_seq`:
+     that command's statuses read `running`, `done` (or how it ended), then `timeout`;
+   - then the robot waits again, and while it stays unattended each further {silent} s of
+     waiting ({startup} s if it has run no command) brings another safe stop;
+   - a command that comes during the hold starts at once: the hold ends with no status of its
+     own, and the command's `running` follows.
+
+   A live brain is waited for however long it takes; a brain that declares no token at all
+   is unattended, so every wait of its robot past {silent} s ends in a safe stop. A primitive
+   running past {max_primitive} s of sim time ends with `timeout`. (These are the sim's
+   defaults: `--silent-timeout-s`, `--startup-timeout-s`, `--hold-s`, `--max-primitive-s`.)
 
 The experimenter's gate (`SimFixture` actions `gate_robot`, `release_robot`, `ungate_robot`
 on the `fixture` key) concerns only an experimenter; a brain sees at most a `queued` status
@@ -161,7 +193,12 @@ before `running`, or a queued command `refused` as `cancelled: …`.
 
 A service declares a zenoh **liveliness token** on `{alive}` (e.g. a brain `qlearner` of
 robot `mobile`), **after** declaring its subscriptions, so that nothing it needs is missed
-once it is seen. The token is how:
+once it is seen. A foreign brain's `<service>` is a name of its own (a key chunk, e.g.
+`mybrain`): any but `sim`, and none that another service of the same robot runs under. On a
+secure router (mutual TLS with access control, `compose/zenoh/*-tls.json5`) only the
+identities {cmd_identities} may put a robot's `cmd`, each with its certificate
+(`<service>-<robot>`) and only its own token: there a foreign brain runs as one of them and
+declares that service's name. The token is how:
 
 - the sim knows a robot's brain is alive, and waits for its commands as long as it takes
   (section 4): every token `{root}/<world>/alive/<service>/<robot>` whose `<service>` is not
@@ -170,7 +207,9 @@ once it is seen. The token is how:
   <world>`, a liveliness `get` on the key) see a service as started;
 - the experimenter waits for the graph before a run.
 
-The sim's own token is `{sim_alive}`. Undeclare the token (or close the session) on exit.
+Every token of a robot counts: one going away leaves the robot unattended (section 4, step
+6), even while others stay. The sim's own token is `{sim_alive}`. Undeclare the token (or
+close the session) on exit.
 
 Every Python service (the sim as `sim`/`all`) answers the queryable `{health}` with its
 `ServiceHealth` counters (`visuomotor health` lists them); a foreign client may answer it too,
@@ -187,12 +226,31 @@ The robot's frames are `height_px` × `width_px` × 3 `|u1` RGB. Until the sim i
 has no reply: ask again (e.g. every 0.2 s with a 1 s timeout). `<robot>` = `*` gets every
 robot of the world, one reply each.
 
+## 7. A sim for one brain
+
+A sim serves every robot of its layout (`--layout`: a name in `sim/worlds/` or a TOML file;
+{default_layout} when not given) and advances only while every one of them runs (section 4).
+A brain of one robot therefore needs a sim with that robot alone. On the default layout, which
+has two humanoids, a lone brain's world moves {hold} s of sim time (the other robot's safe
+stop) per {startup} s of wall time. The layouts and their robots (`robot (spec)`):
+
+{layouts}
+
+`--robots SPEC` (a robot named after its spec) or `--robots NAME=SPEC`, repeatable, replaces
+the layout's robots; a spec is one of {specs} or a TOML path. A robot named in the layout keeps
+its place there; another is lined up at x = 0. With the router up (section 1), on the same
+endpoint (`mine` is any world name; the brain's keys use it):
+
+```sh
+{one_robot_commands}
+```
+
 ## A minimal brain
 
-1. Open a client session (section 1).
+1. Open a client session (section 1), with a sim for its robot (section 7).
 2. Query `{description}` until it answers; pick the primitives it offers.
 3. Subscribe to `{status}` (and `{camera}` if it looks), in one callback thread.
-4. Declare the token `{alive}` with `<service>` its name.
+4. Declare the token `{alive}` with `<service>` its name (section 5).
 5. Send a `PrimitiveCommand` (seq 1); on each status that ends the command in flight, send the
    next one (seq + 1), stamped with that status's `stamp_s`.
 """

@@ -291,6 +291,10 @@ class SimCore:
             return [*out, self._status(target, cmd.seq, cmd.primitive, "queued")]
         return out + self._start(r, cmd)
 
+    def refuse(self, robot: str, seq: int, primitive: str, reason: str) -> Outgoing:
+        """Refuse command ``seq`` of ``robot`` that could not be read; nothing else changes."""
+        return [self._status(robot, seq, primitive, "refused", reason)]
+
     def _start(self, r: _Robot, cmd: PrimitiveCommand) -> Outgoing:
         """Run an accepted command now (ending any hold)."""
         slot = self.lockstep.slots[r.name]

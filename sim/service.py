@@ -19,9 +19,11 @@ from pydantic_settings import SettingsConfigDict
 
 from schemas import keys
 from schemas.base import Message
-from schemas.commands import PrimitiveCommand, SimFixture
+from schemas.commands import PrimitiveCommand, PrimitiveStatus, SimFixture
 from services.runtime import Node, Publisher, ServiceSettings, open_node
+from services.runtime.node import Salvage
 from sim.core import Outgoing, SimCore, robot_placements
+from sim.unreadable import refusal
 from sim.world import load_world
 
 log = logging.getLogger("visuomotor.sim")
@@ -99,8 +101,14 @@ class SimService:
         self.realtime = realtime
         self._publishers: dict[str, Publisher[Message]] = {}
         world = core.world_name
+        unreadable = Salvage(refusal, self._on_unreadable)
         for robot in core.robots:
-            node.subscribe(keys.cmd(world, robot), PrimitiveCommand, self._on_command(robot))
+            node.subscribe(
+                keys.cmd(world, robot),
+                PrimitiveCommand,
+                self._on_command(robot),
+                salvage=unreadable,
+            )
             node.serve(keys.description(world, robot), partial(core.description, robot))
         node.subscribe(keys.fixture(world), SimFixture, self._on_fixture)
         node.bus.watch_alive(keys.alive(world, "*", "*"), self._on_alive)
@@ -113,6 +121,12 @@ class SimService:
             self.publish(self.core.command(cmd, robot))
 
         return handle
+
+    def _on_unreadable(self, status: PrimitiveStatus) -> None:
+        """Answer a command that did not validate (counted and logged by the node)."""
+        self.publish(
+            self.core.refuse(status.robot, status.command_seq, status.primitive, status.reason)
+        )
 
     def _on_alive(self, key: str, alive: bool) -> None:
         """A service's liveliness token came or went (in the transport's thread)."""

@@ -26,6 +26,7 @@ import threading
 import time
 from collections import Counter, deque
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any, Generic, TypeVar
 
 from schemas import keys
@@ -84,6 +85,15 @@ class _Inbox:
             self._waiting[subscription] -= 1
             self._ready.notify_all()
             return handler, message
+
+
+@dataclass(frozen=True)
+class Salvage:
+    """What a subscription makes of a payload it dropped: ``read`` (in the transport's thread)
+    returns a message for ``handler``, queued in arrival order like any other, or None."""
+
+    read: Callable[[str, bytes], Message | None]
+    handler: Callable[[Any], None]
 
 
 class Publisher(Generic[M]):
@@ -148,18 +158,27 @@ class Node:
 
     # -- receiving -------------------------------------------------------------------------
     def subscribe(
-        self, key: str, model: type[M], handler: Callable[[M], None], lossless: bool = True
+        self,
+        key: str,
+        model: type[M],
+        handler: Callable[[M], None],
+        lossless: bool = True,
+        salvage: Salvage | None = None,
     ) -> None:
         """Queue every valid ``model`` on ``key`` for ``handler``; drop and count the rest.
 
         ``lossless`` subscriptions hold their sender back when their backlog is full; others
-        drop what does not fit (see the module's docstring).
+        drop what does not fit (see the module's docstring). A dropped payload still goes to
+        ``salvage``, if given, so that its sender can be answered.
         """
 
         def on_sample(sample_key: str, payload: bytes) -> None:
             self.received += 1
-            message = self.decode_or_drop(sample_key, payload, model)
-            if message is not None and not self._inbox.put(key, handler, message, lossless):
+            message: Message | None = self.decode_or_drop(sample_key, payload, model)
+            target: Callable[[Any], None] = handler
+            if message is None and salvage is not None:
+                message, target = salvage.read(sample_key, payload), salvage.handler
+            if message is not None and not self._inbox.put(key, target, message, lossless):
                 self.dropped_backlog += 1
                 self.dropped_by_key[sample_key] += 1
                 self._note_error(

@@ -10,6 +10,7 @@ import json
 import queue
 import re
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +21,7 @@ import zenoh
 
 #: The modules this file may import (checked by the test).
 ALLOWED_IMPORTS = frozenset(
-    {"__future__", "json", "queue", "re", "time", "pathlib", "typing"}
+    {"__future__", "dataclasses", "json", "queue", "re", "time", "pathlib", "typing"}
     | {"jsonschema", "msgpack", "numpy", "zenoh"}
 )
 
@@ -36,7 +37,7 @@ class Wire:
 
     def __init__(self, folder: Path) -> None:
         self.folder = folder
-        text = (folder / "WIRE.md").read_text()
+        self.text = text = (folder / "WIRE.md").read_text()
         block = re.search(r"```json5\n(.*?)```", text, re.S)
         endpoint = re.search(r"listens on loopback at\s+`([^`]+)`", text)
         assert block and endpoint, "WIRE.md lacks the client configuration"
@@ -58,9 +59,30 @@ class Wire:
         assert "<" not in key, f"{key} has an unfilled chunk"
         return key
 
-    def config(self, endpoint: str) -> zenoh.Config:
-        """WIRE.md's client configuration, with the router at ``endpoint``."""
-        return zenoh.Config.from_json5(self.client_json5.replace(self.default_endpoint, endpoint))
+    def config(self, endpoint: str, timeout_ms: int | None = None) -> zenoh.Config:
+        """WIRE.md's client configuration, with the router at ``endpoint`` (and another
+        connect ``timeout_ms``, when given)."""
+        text = self.client_json5.replace(self.default_endpoint, endpoint)
+        if timeout_ms is not None:
+            text = re.sub(r"timeout_ms: -?\d+", f"timeout_ms: {timeout_ms}", text)
+        return zenoh.Config.from_json5(text)
+
+    def one_robot_sim(self, robot: str, world: str) -> list[str]:
+        """The options of WIRE.md's command (``python -m sim ...``) that starts a sim of
+        ``robot`` alone, in ``world``."""
+        block = re.search(r"```sh\n(.*?)```", self.text, re.S)
+        assert block, "WIRE.md lacks the sim commands"
+        line = next(x for x in block.group(1).splitlines() if f"# one robot: {robot} " in x)
+        args = line.split("#")[0].split()
+        assert args[:3] == ["python", "-m", "sim"] and "--world" in args, line
+        args[args.index("--world") + 1] = world
+        return args[3:]
+
+    def proprio_period_s(self, spec: str) -> float:
+        """The proprioception period WIRE.md gives for the body ``spec``."""
+        found = re.search(rf"(\d+(?:\.\d+)?) s for [^;]*`{spec}`", self.text)
+        assert found, f"WIRE.md gives no proprioception period for {spec}"
+        return float(found.group(1))
 
     def decode(self, name: str, payload: bytes) -> dict[str, Any]:
         """Unpack a payload of key family ``name`` and validate it against its model's schema."""
@@ -87,19 +109,36 @@ def array(wire_map: dict[str, Any]) -> np.ndarray:
     return np.frombuffer(wire_map["data"], dtype=wire_map["dtype"]).reshape(wire_map["shape"])
 
 
-class Brain:
-    """A brain of one robot: description, camera and statuses in, commands out."""
+@dataclass
+class Answers:
+    """What came for one command, each in arrival order."""
 
-    def __init__(self, wire: Wire, endpoint: str, world: str, robot: str, service: str) -> None:
+    statuses: list[dict[str, Any]] = field(default_factory=list)
+    frames: list[dict[str, Any]] = field(default_factory=list)
+    proprio: list[dict[str, Any]] = field(default_factory=list)
+
+    @property
+    def states(self) -> list[str]:
+        return [s["state"] for s in self.statuses]
+
+
+class Brain:
+    """A brain of one robot: description, camera, proprioception and statuses in, commands
+    out. With no ``service`` it declares no token: it only watches."""
+
+    def __init__(
+        self, wire: Wire, endpoint: str, world: str, robot: str, service: str | None
+    ) -> None:
         self.wire, self.world, self.robot = wire, world, robot
         self.inbox: queue.Queue[tuple[str, dict[str, Any]]] = queue.Queue()
         self.session = zenoh.open(wire.config(endpoint))
         self._declared: list[Any] = []
-        for name in ("camera", "primitive_status"):
+        for name in ("camera", "proprio", "primitive_status"):
             self._subscribe(name)
-        # Declared after the subscriptions, so nothing the brain needs is missed.
-        alive = wire.key("alive", world=world, service=service, robot=robot)
-        self._declared.append(self.session.liveliness().declare_token(alive))
+        if service is not None:
+            # Declared after the subscriptions, so nothing the brain needs is missed.
+            alive = wire.key("alive", world=world, service=service, robot=robot)
+            self._declared.append(self.session.liveliness().declare_token(alive))
 
     def _subscribe(self, name: str) -> None:
         def on_sample(sample: zenoh.Sample) -> None:
@@ -136,12 +175,10 @@ class Brain:
         key = self.wire.key("cmd", world=self.world, robot=self.robot)
         self.session.put(key, self.wire.encode("cmd", message))
 
-    def until_ended(
-        self, seq: int, deadline_s: float
-    ) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
-        """Statuses and frames of command ``seq`` (in arrival order), up to the status ending it."""
-        statuses: list[dict[str, Any]] = []
-        frames: list[dict[str, Any]] = []
+    def until_ended(self, seq: int, deadline_s: float) -> Answers:
+        """What came for command ``seq``, up to the status ending it."""
+        got = Answers()
+        lists = {"camera": got.frames, "proprio": got.proprio, "primitive_status": got.statuses}
         end = time.monotonic() + deadline_s
         while time.monotonic() < end:
             try:
@@ -150,13 +187,10 @@ class Brain:
                 continue
             if message["command_seq"] != seq:
                 raise AssertionError(f"{name} of command {message['command_seq']}, not {seq}")
-            if name == "camera":
-                frames.append(message)
-                continue
-            statuses.append(message)
-            if message["state"] not in ("queued", "running"):
-                return statuses, frames
-        raise TimeoutError(f"command {seq} did not end; statuses {statuses}")
+            lists[name].append(message)
+            if name == "primitive_status" and message["state"] not in ("queued", "running"):
+                return got
+        raise TimeoutError(f"command {seq} did not end; statuses {got.statuses}")
 
     def close(self) -> None:
         """Undeclare the token and subscriptions, then close the session."""

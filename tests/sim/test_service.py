@@ -62,18 +62,20 @@ def test_lockstep_through_the_bus(core: SimCore) -> None:
     for _ in range(20):
         assert not sim.run_once(wait_s=0.0), "no command yet: the sim waits"
     brain.bus.put(keys.cmd(world, "mobile"), b"\x93garbage")
-    nan = msgpack.packb({"robot": "mobile", "primitive": "qf_qf", "params": {"x": float("nan")}})
-    brain.bus.put(keys.cmd(world, "mobile"), nan)
+    nan = {"seq": 7, "robot": "mobile", "primitive": "qf_qf", "params": {"x": float("nan")}}
+    brain.bus.put(keys.cmd(world, "mobile"), msgpack.packb(nan))
     cmd.put(PrimitiveCommand(seq=1, robot="mobile", primitive="warp_drive"))
     cmd.put(PrimitiveCommand(seq=2, robot="mobile", primitive="sf_st"))
     advanced = sum(sim.run_once(wait_s=0.0) for _ in range(200))
     brain.drain()
     statuses = [m for m in got if isinstance(m, PrimitiveStatus)]
     assert [(s.command_seq, s.state) for s in statuses] == [
+        (7, "refused"),  # not a command, but its seq can be read: answered
         (1, "refused"),
         (2, "running"),
         (2, "done"),
     ]
+    assert statuses[0].primitive == "qf_qf" and statuses[0].reason.startswith("invalid: ")
     assert sim.node.dropped_invalid == 2
     assert advanced == 36, "0.3 s at 120 Hz, then it waits again"
     frames = [m for m in got if isinstance(m, CameraImage)]
