@@ -28,6 +28,7 @@ from schemas.referee import OverviewImage, RefereeEvent, RefereeState
 from schemas.sensors import CameraImage
 from schemas.tasks import TaskRequest
 from services.runtime import Node
+from services.runtime.node import Subscription
 from sim.world import load_world
 
 WORLD = "rally"
@@ -37,6 +38,9 @@ PROCESSES = {"sim": "sim-pass"} | {f"{s}/{r}": f"{s}-{r}" for r in ROBOTS for s 
 """Liveliness name → compose process of the pass graph."""
 VIDEO_ROUND_TRIPS = 3
 """The video shows the rally up to this many round trips (and the overview's sim time)."""
+SHOT_DEPTH = 4
+"""Frames (and cues) of one robot that may wait at the experimenter while a shot is due: it
+wants one of them, so it drops the rest rather than hold back the sim."""
 
 
 @dataclass
@@ -60,6 +64,31 @@ def variables(seed: int, store_dir: Path, modules: ModuleSet = ModuleSet.learned
         "VM_PASS_STORE_DIR": str(store_dir),
         "VM_PASS_MODULES": modules,
     }
+
+
+class ShotFeed:
+    """Both robots' camera frames and cues, subscribed (lossy and shallow) only while a shot is
+    due: the experimenter decodes a few frames for the report, not every frame of the rally."""
+
+    def __init__(self, node: Node, views: Views) -> None:
+        self.node, self.views = node, views
+        self.open: list[Subscription] = []
+
+    def sync(self) -> None:
+        """Open the subscriptions when a shot falls due, close them once none is."""
+        wanted = self.views.wants_frames()
+        if wanted and not self.open:
+            node, views = self.node, self.views
+            for robot in ROBOTS:
+                camera, cues = keys.camera(WORLD, robot), keys.cues(WORLD, robot)
+                self.open += [
+                    node.subscribe(camera, CameraImage, views.on_camera, False, depth=SHOT_DEPTH),
+                    node.subscribe(cues, VisionCues, views.on_cues, False, depth=SHOT_DEPTH),
+                ]
+        elif not wanted and self.open:
+            for subscription in self.open:
+                subscription.close()
+            self.open = []
 
 
 def play(
@@ -95,11 +124,10 @@ def play(
 
     node.subscribe(keys.referee_state(WORLD), RefereeState, on_state)
     node.subscribe(keys.referee_event(WORLD), RefereeEvent, on_event)
-    node.subscribe(keys.overview(WORLD), OverviewImage, result.views.on_overview)
+    overview = node.subscribe(keys.overview(WORLD), OverviewImage, result.views.on_overview)
+    shots = ShotFeed(node, result.views)
     tasks = {}
     for robot in ROBOTS:
-        node.subscribe(keys.camera(WORLD, robot), CameraImage, result.views.on_camera)
-        node.subscribe(keys.cues(WORLD, robot), VisionCues, result.views.on_cues)
         node.subscribe(keys.decision(WORLD, robot), SelectorDecision, on_decision)
         node.subscribe(keys.behavior_state(WORLD, robot), BehaviorState, result.timeline.append)
         tasks[robot] = node.publisher(keys.task(WORLD, robot), TaskRequest)
@@ -110,6 +138,9 @@ def play(
         node.spin_once(0.05)
         result.wall_s = time.monotonic() - started
         result.views.recording = rally.round_trips < VIDEO_ROUND_TRIPS
+        if not result.views.recording:
+            overview.close()  # the video is made
+        shots.sync()
         tick(result)
     if not rally.ended_by:
         rally.ended_by = (

@@ -45,6 +45,10 @@ class Views:
         if event in SHOT_DELAY_S and starts and (decision.robot, event) not in self._due:
             self._due[(decision.robot, event)] = decision.stamp_s + SHOT_DELAY_S[event]
 
+    def wants_frames(self) -> bool:
+        """A shot is due and not taken yet, or taken and waiting for its cues."""
+        return any(due not in self.shots for due in self._due) or bool(self._frames)
+
     def on_camera(self, frame: CameraImage) -> None:
         """The first frame past a due time waits for its cues."""
         for (robot, event), due_s in self._due.items():

@@ -34,7 +34,7 @@ from schemas.base import Message
 from schemas.codec import DecodeError, decode, encode
 from schemas.commands import RobotDescription
 from schemas.health import ServiceHealth
-from services.runtime.bus import Bus
+from services.runtime.bus import Bus, Handle
 
 M = TypeVar("M", bound=Message)
 log = logging.getLogger("visuomotor")
@@ -55,14 +55,22 @@ class _Inbox:
         self._ready = threading.Condition()
         self._consumer = threading.get_ident()  # services build their node where they spin it
 
-    def put(self, subscription: str, handler: _Handler, message: Message, lossless: bool) -> bool:
+    def put(
+        self,
+        subscription: str,
+        handler: _Handler,
+        message: Message,
+        lossless: bool,
+        depth: int | None = None,
+    ) -> bool:
         """Queue ``message``; False when a lossy subscription is full and it was not queued.
 
-        A full lossless subscription waits (polling, so ``stop`` from a signal handler, which
-        cannot notify, still releases it) unless the caller is the consumer thread itself.
+        A subscription is full with ``depth`` (else ``backlog``) of its messages waiting. A full
+        lossless subscription waits (polling, so ``stop`` from a signal handler, which cannot
+        notify, still releases it) unless the caller is the consumer thread itself.
         """
         with self._ready:
-            while self._waiting[subscription] >= self.backlog:
+            while self._waiting[subscription] >= (depth or self.backlog):
                 if not lossless:
                     return False
                 if self._stop.is_set() or threading.get_ident() == self._consumer:
@@ -94,6 +102,22 @@ class Salvage:
 
     read: Callable[[str, bytes], Message | None]
     handler: Callable[[Any], None]
+
+
+class Subscription:
+    """One subscription of a node, which its owner may close before the node (a consumer that
+    wants a few frames stops receiving, and decoding, the rest)."""
+
+    def __init__(self) -> None:
+        self.handle: Handle | None = None
+        """The transport's subscriber, once declared."""
+        self.closed = False
+
+    def close(self) -> None:
+        """Undeclare it; a sample already on its way is dropped on arrival."""
+        if not self.closed and self.handle is not None:
+            self.handle.undeclare()
+        self.closed = True
 
 
 class Publisher(Generic[M]):
@@ -164,28 +188,34 @@ class Node:
         handler: Callable[[M], None],
         lossless: bool = True,
         salvage: Salvage | None = None,
-    ) -> None:
+        depth: int | None = None,
+    ) -> Subscription:
         """Queue every valid ``model`` on ``key`` for ``handler``; drop and count the rest.
 
-        ``lossless`` subscriptions hold their sender back when their backlog is full; others
-        drop what does not fit (see the module's docstring). A dropped payload still goes to
-        ``salvage``, if given, so that its sender can be answered.
+        ``lossless`` subscriptions hold their sender back when ``depth`` (else the node's
+        backlog) of their messages wait; others drop what does not fit (see the module's
+        docstring). A dropped payload still goes to ``salvage``, if given, so that its sender
+        can be answered. The subscription lasts until it, or the node, is closed.
         """
 
+        subscription = Subscription()
+        limit = depth or self._inbox.backlog
+
         def on_sample(sample_key: str, payload: bytes) -> None:
+            if subscription.closed:
+                return
             self.received += 1
             message: Message | None = self.decode_or_drop(sample_key, payload, model)
             target: Callable[[Any], None] = handler
             if message is None and salvage is not None:
                 message, target = salvage.read(sample_key, payload), salvage.handler
-            if message is not None and not self._inbox.put(key, target, message, lossless):
+            if message is not None and not self._inbox.put(key, target, message, lossless, limit):
                 self.dropped_backlog += 1
                 self.dropped_by_key[sample_key] += 1
-                self._note_error(
-                    sample_key, "backlog_full", f"backlog full, {self._inbox.backlog} messages wait"
-                )
+                self._note_error(sample_key, "backlog_full", f"backlog full, {limit} messages wait")
 
-        self.bus.subscribe(key, on_sample)
+        subscription.handle = self.bus.subscribe(key, on_sample)
+        return subscription
 
     def decode_or_drop(self, key: str, payload: bytes, model: type[M]) -> M | None:
         """Decode ``payload``; on failure, or when it names another robot than this node's own

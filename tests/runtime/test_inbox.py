@@ -92,3 +92,26 @@ def test_closing_releases_a_held_sender(pair) -> None:
     receiver.close()
     thread.join(timeout=2.0)
     assert not thread.is_alive()
+
+
+def test_a_subscription_declares_its_own_depth_and_can_be_closed(pair) -> None:
+    """A lossy subscription of depth 2 keeps the first two of five; once closed it receives,
+    and decodes, nothing, while the node's other subscriptions go on."""
+    sender, receiver = pair
+    got: list[int] = []
+    other: list[int] = []
+    shallow = receiver.subscribe(
+        REQUESTS, ModuleRequest, lambda m: got.append(m.trial), lossless=False, depth=2
+    )
+    receiver.subscribe(OTHER, ModuleRequest, lambda m: other.append(m.trial))
+    for seq in range(5):
+        _put(sender, REQUESTS, seq)
+    receiver.drain()
+    assert got == [0, 1] and receiver.dropped_by_key[REQUESTS] == 3
+    shallow.close()
+    received = receiver.received
+    _put(sender, REQUESTS, 9)
+    _put(sender, OTHER, 7)
+    receiver.drain()
+    assert got == [0, 1] and other == [7] and receiver.received == received + 1
+    shallow.close()  # closing twice is harmless
