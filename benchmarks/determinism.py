@@ -25,6 +25,7 @@ from pathlib import Path
 
 from rich.console import Console
 
+from orchestrator.approach.commands import ApproachSettings
 from orchestrator.approach.evaluate import run as approach_run
 from orchestrator.paths import DEFAULT_COMPOSE
 from orchestrator.sketch.phases import Budget
@@ -126,15 +127,8 @@ def approach(robot: str) -> Callable[[int, Path, bool], dict[str, object]]:
     """A humanoid's short approach run; its fingerprint."""
 
     def one(seed: int, run_dir: Path, in_process: bool) -> dict[str, object]:
-        result = approach_run(
-            robot,
-            APPROACH["trials"],
-            seed,
-            APPROACH["babble"],
-            run_dir,
-            APPROACH["max_primitives"],
-            local=in_process,
-        )
+        settings = ApproachSettings(robot, seed=seed, **APPROACH)
+        result = approach_run(settings, run_dir, local=in_process)
         return fingerprint(run_dir, result, f"trials_{robot}.jsonl")
 
     return one

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
+import importlib
+import inspect
 import json
 from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any, Protocol, TypeVar, get_type_hints
 
 import typer
 
@@ -21,6 +24,62 @@ InProcess = Annotated[
     bool,
     typer.Option("--in-process", help="The same services in this process, on the in-memory bus."),
 ]
+
+
+class HumanoidSettings(Protocol):
+    """What every humanoid scenario's settings name: the robot and the seed."""
+
+    @property
+    def robot(self) -> str: ...
+
+    @property
+    def seed(self) -> int: ...
+
+
+Settings = TypeVar("Settings", bound=HumanoidSettings)
+
+
+def _shared_options(
+    *, run_dir: RunDir = None, as_json: AsJson = False, local: InProcess = False
+) -> None:
+    """The options every humanoid ``eval`` command has after its scenario's own."""
+
+
+def register_eval(
+    eval_app: typer.Typer,
+    scenario: str,
+    settings: type[Settings],
+    evaluate: str,
+    help: str,
+    fresh: bool = False,
+) -> None:
+    """Add ``eval <scenario>``: one option per field of the ``settings`` dataclass (each field
+    annotated with its typer option), then the run folder, ``--json`` and ``--in-process``.
+
+    The command checks the robot and the folder, then calls module ``evaluate``'s
+    ``run(settings, folder, local)`` (imported only then: it loads the work).
+    """
+    hints = get_type_hints(settings, include_extras=True)
+    keyword = inspect.Parameter.KEYWORD_ONLY
+    own = [
+        inspect.Parameter(f.name, keyword, default=f.default, annotation=hints[f.name])
+        for f in dataclasses.fields(settings)  # type: ignore[arg-type]
+    ]
+    shared = inspect.signature(_shared_options, eval_str=True).parameters.values()
+    parameters = [*own, *shared]
+
+    def command(run_dir: Path | None, as_json: bool, local: bool, **options: Any) -> None:
+        chosen = settings(**options)
+
+        def work(folder: Path) -> dict[str, object]:
+            run = importlib.import_module(evaluate).run
+            return run(chosen, folder, local)  # type: ignore[no-any-return]
+
+        run_humanoid_eval(scenario, chosen.robot, chosen.seed, run_dir, as_json, work, fresh)
+
+    command.__signature__ = inspect.Signature(parameters)  # type: ignore[attr-defined]
+    command.__annotations__ = {p.name: p.annotation for p in parameters}
+    eval_app.command(scenario, help=help)(command)
 
 
 def run_humanoid_eval(

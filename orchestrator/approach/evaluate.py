@@ -12,8 +12,6 @@ same service adapters run in this process on the in-memory bus
 from __future__ import annotations
 
 import contextlib
-import json
-import statistics
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -24,8 +22,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 from rich.progress import Progress
 
+from orchestrator.approach.commands import ApproachSettings
 from orchestrator.approach.experiment import (
     ExperimentError,
+    Placement,
     Rig,
     Trial,
     approach_trial,
@@ -33,15 +33,18 @@ from orchestrator.approach.experiment import (
     random_placement,
 )
 from orchestrator.approach.graph import PROCESSES, WORLD, in_process, variables
+from orchestrator.approach.results import ApproachRow, ApproachSummary
 from orchestrator.paths import DEFAULT_COMPOSE
+from orchestrator.scenario import compare, write_rows
 from orchestrator.zenoh_graph import zenoh_graph
 from schemas.commands import RobotDescription
 from services.models.approach_maps import ApproachMaps
 from services.models.names import MAPS_MODEL
 from services.runtime.model_store import ModelStore
 
+LEARNED = "approach"
 MODULES = {
-    "approach": "approach",
+    LEARNED: "approach",
     "random": "approach_random",
     "proportional": "approach_proportional",
 }
@@ -125,72 +128,38 @@ def rig_on_graph(
         yield Rig(node, WORLD, robot, lambda: node.spin_once(0.02), height), description
 
 
-def run(
-    robot: str,
-    trials: int,
-    seed: int,
-    babble: int,
-    run_dir: Path,
-    max_primitives: int,
-    local: bool = False,
-) -> dict[str, object]:
+def run(settings: ApproachSettings, run_dir: Path, local: bool = False) -> dict[str, object]:
     """Learn unless the run folder's store has maps, then every controller on every placement."""
+    robot, seed = settings.robot, settings.seed
     store = ModelStore(run_dir / "models")
     with rig_on_graph(robot, seed, run_dir, local) as (rig, description):
         camera = description.camera
         samples, learn_wall_s = 0, 0.0
         stored = store.latest(robot, MAPS_MODEL, ApproachMaps.from_bytes)
         if stored is None:
-            samples, learn_wall_s = learn(rig, babble, seed)
+            samples, learn_wall_s = learn(rig, settings.babble, seed)
         maps = stored or store.latest(robot, MAPS_MODEL, ApproachMaps.from_bytes)
         if maps is None:
             raise ExperimentError(f"the learner stored no {MAPS_MODEL}")
         samples = samples or int(maps.metrics.get("samples", 0))
         rig.own_px = maps.own_px
         rng = np.random.default_rng(seed + 1)
-        placements = [random_placement(rng) for _ in range(trials)]
-        results: dict[str, list[Trial]] = {}
+        placements = [random_placement(rng) for _ in range(settings.trials)]
+
+        def trial(module: str, placement: Placement, index: int) -> Trial:
+            return approach_trial(rig, module, placement, settings.max_primitives, index)
+
         with Progress(transient=True) as progress:
-            for name, module in MODULES.items():
-                task = progress.add_task(f"{robot} {name}", total=trials)
-                results[name] = []
-                for i, placement in enumerate(placements):
-                    trial = approach_trial(rig, module, placement, max_primitives, i)
-                    results[name].append(trial)
-                    progress.advance(task)
+            results = compare(robot, MODULES, placements, trial, progress)
         restarts = rig.restarts.summary()
-    ours = results["approach"]
+    ours = results[LEARNED]
     run_dir.mkdir(parents=True, exist_ok=True)
     som_figure(maps, run_dir / f"som_{robot}.png")
     error_figure(maps, run_dir / f"forward_error_{robot}.png")
     best = next((t for t in ours if t.success), ours[0])
     size = (float(camera.width_px), float(camera.height_px))
     trajectory_figure(best, maps, size, run_dir / f"trajectory_{robot}.png")
-    with (run_dir / f"trials_{robot}.jsonl").open("w") as handle:
-        for name, done in results.items():
-            for t in done:
-                row = {"controller": name, "success": t.success, "primitives": t.primitives}
-                row |= {"fell": t.fell, "ended": t.ended, "verdict": t.verdict}
-                row |= {
-                    "ball_xy_m": t.placement.ball_xy_m,
-                    "partner_xy_m": t.placement.partner_xy_m,
-                    "trace": t.trace,
-                }
-                handle.write(json.dumps(row) + "\n")
-
-    def rate(done: list[Trial]) -> float:
-        return round(sum(t.success for t in done) / max(len(done), 1), 3)
-
-    return {
-        "robot": robot,
-        "success_rate": rate(ours),
-        "primitives_median": statistics.median([t.primitives for t in ours if t.success] or [0]),
-        "falls": sum(t.fell for t in ours),
-        "samples_used": samples,
-        "learn_wall_s": round(learn_wall_s, 1),
-        "restarts": restarts,
-        "baselines": {
-            "random": rate(results["random"]),
-            "proportional": rate(results["proportional"]),
-        },
-    }
+    rows = [ApproachRow.of(name, t) for name, done in results.items() for t in done]
+    write_rows(run_dir / f"trials_{robot}.jsonl", rows)
+    summary = ApproachSummary.of(robot, results, LEARNED, samples, learn_wall_s, restarts)
+    return summary.model_dump()

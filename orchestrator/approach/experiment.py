@@ -24,6 +24,7 @@ import numpy as np
 
 from orchestrator.gate import Gate
 from orchestrator.restarts import Restarts
+from orchestrator.scenario import Start, run_trial
 from schemas import keys
 from schemas.commands import FixtureAction, PrimitiveStatus, SimFixture
 from schemas.cues import VisionCues
@@ -355,37 +356,41 @@ def approach_trial(
     The verdict uses the ground truth the sim publishes as each primitive ends; the gate holds
     the next primitive until the verdict is taken.
     """
-    return rig.restarts.run(
-        f"{module} trial {index}",
-        lambda: _trial(rig, module, placement, max_primitives, index),
-    )
+    episode = lambda: ApproachEpisode(module, placement, max_primitives)  # noqa: E731
+    return run_trial(rig, f"{module} trial {index}", module, index, episode)
 
 
-def _trial(rig: Rig, module: str, placement: Placement, max_primitives: int, index: int) -> Trial:
-    """One try of a trial."""
-    trial = Trial(module, placement)
-    rig.place(placement)
-    falls, decisions, statuses, tracks = (
-        rig.falls,
-        len(rig.decisions),
-        len(rig.statuses),
-        len(rig.tracks),
-    )
-    first_decision = decisions
+class ApproachEpisode:
+    """The approach's hooks: judged at the end of every primitive, over when in position,
+    fallen, stopped by the selector or out of primitives."""
 
-    def stopped() -> SelectorDecision | None:
-        return next((d for d in rig.decisions[decisions:] if d.outcome is not None), None)
+    what = "the selector"
 
-    def judged() -> bool:
+    def __init__(self, module: str, placement: Placement, max_primitives: int) -> None:
+        self.trial = Trial(module, placement)
+        self.max_primitives = max_primitives
+        self.decisions = self.statuses = self.tracks = 0
+
+    def initialise(self, rig: Rig) -> None:
+        rig.place(self.trial.placement)
+
+    def before_request(self, rig: Rig) -> None:
+        self.decisions, self.statuses, self.tracks = (
+            len(rig.decisions),
+            len(rig.statuses),
+            len(rig.tracks),
+        )
+
+    def should_terminate(self, rig: Rig, start: Start) -> bool:
         """The verdict at the end of a primitive: in position, fallen, stopped or out of time."""
-        nonlocal decisions, statuses
-        new, stop = rig.decisions[decisions:], stopped()
-        decisions = len(rig.decisions)
-        for status in rig.statuses[statuses:]:
+        trial = self.trial
+        new, stop = rig.decisions[self.decisions :], start.end(rig)
+        self.decisions = len(rig.decisions)
+        for status in rig.statuses[self.statuses :]:
             trial.primitives += status.primitive in WALKING
             trial.fell |= status.state == "fallen"
-        statuses = len(rig.statuses)
-        trial.fell |= rig.falls > falls
+        self.statuses = len(rig.statuses)
+        trial.fell |= rig.falls > start.falls
         poses = rig.poses
         trial.success, trial.verdict = judge(poses[rig.robot], poses["ball"], poses[PARTNER])
         trial.success &= not trial.fell
@@ -401,17 +406,13 @@ def _trial(rig: Rig, module: str, placement: Placement, max_primitives: int, ind
             trial.ended = "in position"
         elif stop is not None:
             trial.ended = f"selector: {stop.reason}"
-        elif trial.primitives >= max_primitives:
-            trial.ended = f"{max_primitives} primitives"
+        elif trial.primitives >= self.max_primitives:
+            trial.ended = f"{self.max_primitives} primitives"
         return bool(trial.ended)
 
-    ask = lambda: rig.request(module, index)  # noqa: E731
-    ask()
-    rig.gate.run(
-        rig.pump, judged, lambda: stopped() is not None, rig.timeout_s, "the selector", ask
-    )
-    trial.decisions = rig.decisions[first_decision:]
-    trial.ball_track_px = [b for b, _ in rig.tracks[tracks:] if b is not None]
-    trial.receiver_track_px = [r for _, r in rig.tracks[tracks:] if r is not None]
-    rig.request("stop")
-    return trial
+    def judge(self, rig: Rig, start: Start) -> Trial:
+        trial = self.trial
+        trial.decisions = rig.decisions[start.decisions :]
+        trial.ball_track_px = [b for b, _ in rig.tracks[self.tracks :] if b is not None]
+        trial.receiver_track_px = [r for _, r in rig.tracks[self.tracks :] if r is not None]
+        return trial

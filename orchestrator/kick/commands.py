@@ -1,35 +1,34 @@
-"""`visuomotor eval kick`: its options, importable at no cost (the work loads on run)."""
+"""`visuomotor eval kick`: its settings, importable at no cost (the work loads on run)."""
 
 from __future__ import annotations
 
-from pathlib import Path
+from dataclasses import dataclass
 from typing import Annotated
 
 import typer
 
-from orchestrator.options import AsJson, InProcess, Robot, RunDir, Seed, run_humanoid_eval
+from orchestrator.options import Robot, Seed, register_eval
+
+
+@dataclass(frozen=True)
+class KickSettings:
+    """What one kick evaluation learns from and runs; each field is an ``eval`` option."""
+
+    robot: Robot = "hoap1"
+    trials: Annotated[
+        int, typer.Option(min=1, help="Unseen pole placements, each kicked by every module.")
+    ] = 20
+    learn_trials: Annotated[int, typer.Option(min=1, help="Kicks to learn from.")] = 30
+    seed: Seed = 0
 
 
 def register(eval_app: typer.Typer) -> None:
     """Add ``kick`` to the ``eval`` sub-app."""
-
-    @eval_app.command("kick")
-    def eval_kick(
-        robot: Robot = "hoap1",
-        trials: Annotated[
-            int, typer.Option(min=1, help="Unseen pole placements, each kicked by every module.")
-        ] = 20,
-        learn_trials: Annotated[int, typer.Option(min=1, help="Kicks to learn from.")] = 30,
-        seed: Seed = 0,
-        run_dir: RunDir = None,
-        as_json: AsJson = False,
-        local: InProcess = False,
-    ) -> None:
-        """Learn a humanoid's kick net from its own kicks, then kick at poles (pass paper §3.2)."""
-
-        def work(folder: Path) -> dict[str, object]:
-            from orchestrator.kick.evaluate import run
-
-            return run(robot, trials, learn_trials, seed, folder, local)
-
-        run_humanoid_eval("kick", robot, seed, run_dir, as_json, work, fresh=True)
+    register_eval(
+        eval_app,
+        "kick",
+        KickSettings,
+        "orchestrator.kick.evaluate",
+        "Learn a humanoid's kick net from its own kicks, then kick at poles (pass paper §3.2).",
+        fresh=True,
+    )

@@ -9,9 +9,6 @@ error in its view (pass paper Fig. 10b); hits, misses and speeds are the referee
 
 from __future__ import annotations
 
-import json
-import math
-import statistics
 import time
 from pathlib import Path
 
@@ -24,17 +21,21 @@ from rich.progress import Progress
 
 from orchestrator.approach.evaluate import rig_on_graph
 from orchestrator.approach.experiment import Rig
+from orchestrator.kick.commands import KickSettings
 from orchestrator.kick.experiment import (
-    ARRIVAL_M_S,
     KickPlacement,
     KickTrial,
     kick_trial,
     learning_placements,
     random_kick_placement,
 )
+from orchestrator.kick.results import KickRow, KickScore, KickSummary, learning_curve_px
+from orchestrator.scenario import compare, each, write_rows
 
 LAYOUT = "kick"
+LEARNED = "kick"
 BASELINES = {"zero": "kick_zero", "geometric": "kick_geometric"}
+MODULES = {LEARNED: "kick", **BASELINES}
 
 
 def learn_kicks(
@@ -42,11 +43,11 @@ def learn_kicks(
 ) -> tuple[list[KickTrial], float]:
     """One ``kick_learn`` trial per placement (the net learns after each); the wall time."""
     started = time.monotonic()
-    task = progress.add_task(f"{rig.robot} learning to kick", total=len(placements))
-    trials = []
-    for i, placement in enumerate(placements):
-        trials.append(kick_trial(rig, "kick_learn", placement, i, learn=True))
-        progress.advance(task)
+
+    def trial(placement: KickPlacement, index: int) -> KickTrial:
+        return kick_trial(rig, "kick_learn", placement, index, learn=True)
+
+    trials = each(f"{rig.robot} learning to kick", placements, trial, progress)
     return trials, time.monotonic() - started
 
 
@@ -88,68 +89,35 @@ def traces_figure(
     plt.close(fig)
 
 
-def summary(trials: list[KickTrial]) -> dict[str, object]:
-    """Hit rate, median miss and the speeds at the pole of a set of judged kicks."""
-    verdicts = [t.verdict for t in trials if t.verdict is not None]
-    misses = [v.miss_m for v in verdicts] or [math.nan]
-    speeds = sorted(v.speed_m_s for v in verdicts if v.reached) or [math.nan]
-    return {
-        "hit_rate": round(sum(v.hit for v in verdicts) / max(len(trials), 1), 3),
-        "median_error_m": round(statistics.median(misses), 3),
-        "speed_at_pole_m_s": [
-            round(speeds[0], 3),
-            round(statistics.median(speeds), 3),
-            round(speeds[-1], 3),
-        ],
-        "in_speed_range": sum(
-            ARRIVAL_M_S[0] <= v.speed_m_s <= ARRIVAL_M_S[1] for v in verdicts if v.hit
-        ),
-        "falls": sum(t.fell for t in trials),
-    }
-
-
-def run(
-    robot: str, trials: int, learn_trials: int, seed: int, run_dir: Path, local: bool = False
-) -> dict[str, object]:
+def run(settings: KickSettings, run_dir: Path, local: bool = False) -> dict[str, object]:
     """Learn from ``learn_trials`` kicks, then kick at ``trials`` unseen poles, every module."""
+    robot, seed, learn_trials = settings.robot, settings.seed, settings.learn_trials
     placements = learning_placements(np.random.default_rng([seed, 0]), learn_trials)
     unseen = np.random.default_rng([seed, 1])
-    tests = [random_kick_placement(unseen) for _ in range(trials)]
-    results: dict[str, list[KickTrial]] = {}
+    tests = [random_kick_placement(unseen) for _ in range(settings.trials)]
     with rig_on_graph(robot, seed, run_dir, local, LAYOUT) as (rig, description):
         camera = description.camera
+
+        def trial(module: str, placement: KickPlacement, index: int) -> KickTrial:
+            return kick_trial(rig, module, placement, index, learn=False)
+
         with Progress(transient=True) as progress:
             learned, learn_wall_s = learn_kicks(rig, placements, progress)
-            for name, module in {"kick": "kick", **BASELINES}.items():
-                task = progress.add_task(f"{robot} {name}", total=trials)
-                results[name] = []
-                for i, placement in enumerate(tests):
-                    index = learn_trials + i
-                    results[name].append(kick_trial(rig, module, placement, index, learn=False))
-                    progress.advance(task)
+            results = compare(robot, MODULES, tests, trial, progress, first_index=learn_trials)
         restarts = rig.restarts.summary()
     run_dir.mkdir(parents=True, exist_ok=True)
     curve_figure(learned, robot, run_dir / f"kick_curve_{robot}.png")
     size = (camera.width_px, camera.height_px)
     traces_figure(learned[-8:], size, robot, run_dir / f"kick_traces_{robot}.png")
-    with (run_dir / f"kicks_{robot}.jsonl").open("w") as handle:
-        for name, done in [("kick_learn", learned), *results.items()]:
-            for t in done:
-                v = t.verdict
-                row = {"module": name, "ended": t.ended, "fell": t.fell, "error_px": t.error_px}
-                row |= {"ball_xy_m": t.placement.ball_xy_m, "pole_xy_m": t.placement.pole_xy_m}
-                row |= {"params": None if t.decision is None else t.decision.params}
-                row |= {} if v is None else {"miss_m": v.miss_m, "speed_m_s": v.speed_m_s}
-                row |= {} if v is None else {"hit": v.hit, "verdict": v.detail}
-                handle.write(json.dumps(row) + "\n")
-    ours = summary(results["kick"])
-    return {
-        "robot": robot,
-        "learning_curve_px": [
-            None if math.isnan(t.error_px) else round(t.error_px, 1) for t in learned
-        ],
-        **ours,
-        "baselines": {name: summary(results[name]) for name in BASELINES},
-        "learn_wall_s": round(learn_wall_s, 1),
-        "restarts": restarts,
-    }
+    logged = [("kick_learn", learned), *results.items()]
+    rows = [KickRow.of(name, t) for name, done in logged for t in done]
+    write_rows(run_dir / f"kicks_{robot}.jsonl", rows)
+    summary = KickSummary(
+        robot=robot,
+        learning_curve_px=learning_curve_px(learned),
+        **KickScore.of(results[LEARNED]).model_dump(),
+        baselines={name: KickScore.of(results[name]) for name in BASELINES},
+        learn_wall_s=round(learn_wall_s, 1),
+        restarts=restarts,
+    )
+    return summary.model_dump()

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from orchestrator.approach.experiment import FOOT_Y_M, KICK_SPOT_X_M, Point, Rig
+from orchestrator.scenario import Start, run_trial
 from schemas.learning import SelectorDecision
 from schemas.modules import Outcome
 from schemas.tasks import TaskReport
@@ -150,44 +151,50 @@ def kick_trial(
 ) -> KickTrial:
     """Trial ``index``: place, (have the learner watch,) request the kick, judge it (run again
     from the placement if a restart cuts it)."""
-    return rig.restarts.run(
-        f"{module} kick {index}", lambda: _kick(rig, module, placement, index, learn)
-    )
+    episode = lambda: KickEpisode(module, placement, index, learn)  # noqa: E731
+    return run_trial(rig, f"{module} kick {index}", module, index, episode)
 
 
-def _kick(rig: Rig, module: str, placement: KickPlacement, index: int, learn: bool) -> KickTrial:
-    """One try of a kick trial."""
-    trial = KickTrial(module, placement)
-    rig.place_at(placement.ball_xy_m, {POLE: placement.pole_xy_m})
-    falls, decisions, reports = rig.falls, len(rig.decisions), len(rig.reports)
-    if learn:
-        rig.ask(KICK_TASK, index, reason=WATCHING)
-        reports = len(rig.reports)
-    rig.watch, track = trial.trace, len(rig.ball_track)
+class KickEpisode:
+    """The kick's hooks: over when the selector ends the kick (and, while learning, once the
+    learner reported what it saw); the referee judges the ball's path at the pole."""
 
-    def end() -> SelectorDecision | None:
-        return next((d for d in rig.decisions[decisions:] if d.outcome is not None), None)
+    what = "the kick"
 
-    def report() -> TaskReport | None:
-        return next((r for r in rig.reports[reports:] if r.reason != WATCHING), None)
+    def __init__(self, module: str, placement: KickPlacement, index: int, learn: bool) -> None:
+        self.trial = KickTrial(module, placement)
+        self.index, self.learn = index, learn
+        self.reports = self.track = 0
 
-    def over() -> bool:
-        decision = end()
+    def initialise(self, rig: Rig) -> None:
+        rig.place_at(self.trial.placement.ball_xy_m, {POLE: self.trial.placement.pole_xy_m})
+
+    def before_request(self, rig: Rig) -> None:
+        if self.learn:
+            rig.ask(KICK_TASK, self.index, reason=WATCHING)
+        self.reports = len(rig.reports)
+        rig.watch, self.track = self.trial.trace, len(rig.ball_track)
+
+    def report(self, rig: Rig) -> TaskReport | None:
+        """The learner's report on the kick (not the one that it is watching)."""
+        return next((r for r in rig.reports[self.reports :] if r.reason != WATCHING), None)
+
+    def should_terminate(self, rig: Rig, start: Start) -> bool:
+        decision = start.end(rig)
         kicked = decision is not None and decision.outcome == Outcome.kicked
-        return decision is not None and (not learn or not kicked or bool(report()))
+        return decision is not None and (not self.learn or not kicked or bool(self.report(rig)))
 
-    ask = lambda: rig.request(module, index)  # noqa: E731
-    ask()
-    rig.gate.run(rig.pump, over, lambda: end() is not None, rig.timeout_s, "the kick", ask)
-    rig.watch = None
-    trial.decision = end()
-    assert trial.decision is not None
-    trial.fell = rig.falls > falls
-    trial.ended = "fell" if trial.fell else trial.decision.reason
-    learned = report()
-    if learned is not None and "error_px" in learned.metrics:
-        trial.error_px = learned.metrics["error_px"]
-    if trial.decision.outcome == Outcome.kicked:
-        trial.verdict = judge_kick(rig.track_since(track)[:, 1:4], placement.pole_xy_m)
-    rig.request("stop")
-    return trial
+    def judge(self, rig: Rig, start: Start) -> KickTrial:
+        trial = self.trial
+        rig.watch = None
+        trial.decision = start.end(rig)
+        assert trial.decision is not None
+        trial.fell = rig.falls > start.falls
+        trial.ended = "fell" if trial.fell else trial.decision.reason
+        learned = self.report(rig)
+        if learned is not None and "error_px" in learned.metrics:
+            trial.error_px = learned.metrics["error_px"]
+        if trial.decision.outcome == Outcome.kicked:
+            pole = trial.placement.pole_xy_m
+            trial.verdict = judge_kick(rig.track_since(self.track)[:, 1:4], pole)
+        return trial

@@ -5,7 +5,6 @@ each on its own one-humanoid graph as the ``eval`` commands run them."""
 from __future__ import annotations
 
 import json
-import math
 import time
 from pathlib import Path
 
@@ -16,6 +15,7 @@ from orchestrator.approach.evaluate import rig_on_graph
 from orchestrator.approach.experiment import learn
 from orchestrator.kick.evaluate import learn_kicks
 from orchestrator.kick.experiment import learning_placements
+from orchestrator.kick.results import learning_curve_px
 from orchestrator.trap.evaluate import learn_traps, max_reach_m
 
 
@@ -79,9 +79,7 @@ def learn_humanoid(
     return {
         "robot": robot,
         "samples": samples,
-        "kick_curve_px": [
-            None if math.isnan(t.error_px) else round(t.error_px, 1) for t in learned
-        ],
+        "kick_curve_px": learning_curve_px(learned),
         "trap_predictor": {k: round(v, 3) for k, v in trap.items()},
         "learn_wall_s": {
             "approach": round(approach_s, 1),

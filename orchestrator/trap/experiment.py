@@ -18,6 +18,7 @@ import numpy as np
 
 from orchestrator.approach.experiment import FOOT_Y_M, KICK_SPOT_X_M, Point, Rig, in_world
 from orchestrator.kick.experiment import POLE
+from orchestrator.scenario import Start, run_trial
 from schemas.learning import SelectorDecision
 from schemas.tasks import TaskReport
 from services.learner.trapping import CALIBRATION
@@ -173,51 +174,48 @@ def trap_trial(
     rig: Rig, module: str, roll: Roll, index: int, reach: ReachCalibration | None
 ) -> TrapTrial:
     """Trial ``index``: roll, request the module, judge (run again if a restart cuts it)."""
-    return rig.restarts.run(
-        f"{module} roll {index}", lambda: _trap(rig, module, roll, index, reach)
-    )
+    episode = lambda: TrapEpisode(module, roll, reach)  # noqa: E731
+    return run_trial(rig, f"{module} roll {index}", module, index, episode)
 
 
-def _trap(
-    rig: Rig, module: str, roll: Roll, index: int, reach: ReachCalibration | None
-) -> TrapTrial:
-    trial = TrapTrial(module, roll)
-    roll_ball(rig, roll)
-    falls, decisions, track = rig.falls, len(rig.decisions), len(rig.ball_track)
+class TrapEpisode:
+    """The trap's hooks: over when the selector ends the trap; the referee judges where the
+    ball lies after it arrived, and scores the predictions against the arrival."""
 
-    def end() -> SelectorDecision | None:
-        return next(
-            (d for d in rig.decisions[decisions:] if d.outcome is not None),
-            None,
-        )
+    what = "the trap"
 
-    ask = lambda: rig.request(module, index)  # noqa: E731
-    ask()
-    rig.gate.run(
-        rig.pump,
-        lambda: end() is not None,
-        lambda: end() is not None,
-        rig.timeout_s,
-        "the trap",
-        ask,
-    )
-    ended = end()
-    assert ended is not None
-    trial.ended = ended.reason
-    trial.decisions = rig.decisions[decisions:]
-    trial.fell = rig.falls > falls
-    rows = rig.track_since(track)
-    crossing = arrival(rows)
-    if crossing is not None:
-        trial.arrival_s, trial.arrival_y_m = crossing
-        ok, trial.verdict = trapped(rows, crossing[0], sole_size_m(rig.robot))
-        trial.success = ok and not trial.fell
-        if reach is not None:
-            _score(trial, reach)
-    else:
-        trial.verdict = "the ball never arrived"
-    rig.request("stop")
-    return trial
+    def __init__(self, module: str, roll: Roll, reach: ReachCalibration | None) -> None:
+        self.trial = TrapTrial(module, roll)
+        self.reach = reach
+        self.track = 0
+
+    def initialise(self, rig: Rig) -> None:
+        roll_ball(rig, self.trial.roll)
+
+    def before_request(self, rig: Rig) -> None:
+        self.track = len(rig.ball_track)
+
+    def should_terminate(self, rig: Rig, start: Start) -> bool:
+        return start.end(rig) is not None
+
+    def judge(self, rig: Rig, start: Start) -> TrapTrial:
+        trial = self.trial
+        ended = start.end(rig)
+        assert ended is not None
+        trial.ended = ended.reason
+        trial.decisions = rig.decisions[start.decisions :]
+        trial.fell = rig.falls > start.falls
+        rows = rig.track_since(self.track)
+        crossing = arrival(rows)
+        if crossing is not None:
+            trial.arrival_s, trial.arrival_y_m = crossing
+            ok, trial.verdict = trapped(rows, crossing[0], sole_size_m(rig.robot))
+            trial.success = ok and not trial.fell
+            if self.reach is not None:
+                _score(trial, self.reach)
+        else:
+            trial.verdict = "the ball never arrived"
+        return trial
 
 
 def _score(trial: TrapTrial, reach: ReachCalibration) -> None:

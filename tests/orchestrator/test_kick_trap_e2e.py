@@ -7,7 +7,9 @@ from pathlib import Path
 
 import pytest
 
+from orchestrator.kick.commands import KickSettings
 from orchestrator.kick.evaluate import run as run_kick
+from orchestrator.trap.commands import TrapSettings
 from orchestrator.trap.evaluate import run as run_trap
 from services.models.kick_net import KickNet
 from services.models.names import KICK_MODEL, TRAP_MODEL
@@ -18,7 +20,7 @@ pytestmark = [pytest.mark.slow, pytest.mark.timeout(900)]
 
 
 def test_kicks_over_the_bus_teach_the_kick_net_and_are_judged(tmp_path: Path) -> None:
-    result = run_kick("hoap1", trials=2, learn_trials=3, seed=5, run_dir=tmp_path)
+    result = run_kick(KickSettings("hoap1", trials=2, learn_trials=3, seed=5), tmp_path)
     curve = result["learning_curve_px"]
     assert isinstance(curve, list) and len(curve) == 3
     assert all(e is not None and e >= 0.0 for e in curve), "every learning kick was seen"
@@ -29,7 +31,9 @@ def test_kicks_over_the_bus_teach_the_kick_net_and_are_judged(tmp_path: Path) ->
 
 
 def test_rolls_over_the_bus_train_the_trap_predictor_and_are_trapped(tmp_path: Path) -> None:
-    result = run_trap("hoap2", trials=2, learn_rolls=4, unreachable=0, seed=5, run_dir=tmp_path)
+    result = run_trap(
+        TrapSettings("hoap2", trials=2, unreachable=0, learn_rolls=4, seed=5), tmp_path
+    )
     assert result["rolls"] == 2 and result["falls"] == 0
     predictor = ModelStore(tmp_path / "models").latest(
         "hoap2", TRAP_MODEL, TrapPredictor.from_bytes
