@@ -190,7 +190,7 @@ processes:
         condition: process_healthy
   behavior-hoap1:
     description: the module state machine of hoap1 in the pass
-    command: python -m services.behavior --world rally --robot hoap1 --modules "${VM_PASS_MODULES:-learned}"
+    command: python -m services.behavior --world rally --robot hoap1 --partner hoap2 --modules "${VM_PASS_MODULES:-learned}" --store-dir "${VM_PASS_STORE_DIR:-runs/pass/models}"
     availability:
       restart: on_failure
       backoff_seconds: 1
@@ -230,7 +230,7 @@ processes:
         condition: process_healthy
   behavior-hoap2:
     description: the module state machine of hoap2 in the pass
-    command: python -m services.behavior --world rally --robot hoap2 --modules "${VM_PASS_MODULES:-learned}"
+    command: python -m services.behavior --world rally --robot hoap2 --partner hoap1 --modules "${VM_PASS_MODULES:-learned}" --store-dir "${VM_PASS_STORE_DIR:-runs/pass/models}"
     availability:
       restart: on_failure
       backoff_seconds: 1

@@ -34,7 +34,7 @@ PUBLISHES: dict[str, tuple[str, ...]] = {
     "learner": ("cmd", "models", "task_report"),
     "selector": ("cmd", "decision"),
     "qlearner": ("cmd", "models", "task_report"),
-    "behavior": ("module_request", "behavior_state", "behavior_seen"),
+    "behavior": ("module_request", "behavior_state", "behavior_seen", "team"),
     "experimenter": ("module_request", "task", "fixture", "doctor"),
     "benchmark": ("bench_small", "bench_image"),
 }

@@ -80,6 +80,11 @@ def behavior_seen(world: str, robot: str) -> str:
     return _robot(world, robot, "behavior", "seen")
 
 
+def team(world: str, robot: str) -> str:
+    """A behavior's word to its partner: its role and its cost to reach a still ball."""
+    return _robot(world, robot, "behavior", "team")
+
+
 def task(world: str, robot: str) -> str:
     """Task requests (orchestrator → learner, qlearner): which behaviour to run or learn."""
     return _robot(world, robot, "task", "request")

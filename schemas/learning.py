@@ -5,7 +5,7 @@ from __future__ import annotations
 from pydantic import Field
 
 from schemas.base import Message, Name
-from schemas.modules import Module, Outcome
+from schemas.modules import Module, Outcome, Role
 
 
 class ModelAnnouncement(Message):
@@ -68,3 +68,18 @@ class BehaviorSeen(Message):
     robot: Name
     command_seq: int = Field(ge=0, description="The command whose last frame it weighed.")
     trial: int = Field(default=0, ge=0, description="Its newest module request's trial.")
+
+
+class TeamMessage(Message):
+    """What a behavior tells its partner on every frame it weighs (``stamp_s`` is the frame's):
+    the role it plays and its cost to reach a ball lying still in its view. The one message a
+    brain reads of its partner (contract 1); it decides who goes for a loose ball."""
+
+    robot: Name
+    role: Role | None = Field(default=None, description="None: no module runs.")
+    ball_cost_steps: float | None = Field(
+        default=None,
+        ge=0.0,
+        description="Steps of the robot's own maps to the ball; None: no ball lying still in "
+        "view (the ball unseen, moving, or still for less than the behavior's still_s).",
+    )

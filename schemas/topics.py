@@ -27,6 +27,7 @@ from schemas.learning import (
     ModelAnnouncement,
     ModuleRequest,
     SelectorDecision,
+    TeamMessage,
 )
 from schemas.referee import OverviewImage, RefereeEvent, RefereeState
 from schemas.sensors import CameraImage, Proprioception
@@ -107,6 +108,7 @@ TOPICS: tuple[Topic, ...] = (
     ),
     _t("behavior_state", keys.behavior_state, BehaviorState, {"behavior"}, {"orchestrator"}),
     _t("behavior_seen", keys.behavior_seen, BehaviorSeen, {"behavior"}, {"selector"}),
+    _t("team", keys.team, TeamMessage, {"behavior"}, {"behavior", "orchestrator"}),
     _t("task", keys.task, TaskRequest, {"orchestrator"}, {"learner", "qlearner", "behavior"}),
     _t("task_report", keys.task_report, TaskReport, {"learner", "qlearner"}, {"orchestrator"}),
     _t("clock", keys.clock, SimClock, {"sim"}, {"orchestrator"}),

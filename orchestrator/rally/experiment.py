@@ -23,7 +23,7 @@ from orchestrator.zenoh_graph import zenoh_graph
 from schemas import keys
 from schemas.cues import VisionCues
 from schemas.learning import BehaviorState, SelectorDecision
-from schemas.modules import ModuleSet
+from schemas.modules import ModuleSet, timeline_row
 from schemas.referee import OverviewImage, RefereeEvent, RefereeState
 from schemas.sensors import CameraImage
 from schemas.tasks import TaskRequest
@@ -114,13 +114,17 @@ def play(
         if event.kind == "fall":
             rally.on_fall(event.robot)
         elif event.kind == "ball_touch":
-            rally.on_touch(event.stamp_s)
+            rally.on_touch(event.robot, event.stamp_s)
 
     def on_decision(decision: SelectorDecision) -> None:
         result.decisions.append(decision)
         result.views.on_decision(decision)
         if decision.outcome is None and decision.chosen.startswith("kick_"):  # a kick starts
             rally.on_kick(decision.robot, decision.stamp_s)
+
+    def on_behavior(state: BehaviorState) -> None:
+        result.timeline.append(state)
+        rally.on_going(state.robot, timeline_row(state.module) == "approach")
 
     node.subscribe(keys.referee_state(WORLD), RefereeState, on_state)
     node.subscribe(keys.referee_event(WORLD), RefereeEvent, on_event)
@@ -129,7 +133,7 @@ def play(
     tasks = {}
     for robot in ROBOTS:
         node.subscribe(keys.decision(WORLD, robot), SelectorDecision, on_decision)
-        node.subscribe(keys.behavior_state(WORLD, robot), BehaviorState, result.timeline.append)
+        node.subscribe(keys.behavior_state(WORLD, robot), BehaviorState, on_behavior)
         tasks[robot] = node.publisher(keys.task(WORLD, robot), TaskRequest)
     started = time.monotonic()
     for robot, publisher in tasks.items():

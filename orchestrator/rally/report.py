@@ -5,6 +5,7 @@ robot's camera at a kick and a trap) and the overview video of the first round t
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from pathlib import Path
 
 import matplotlib
@@ -21,24 +22,29 @@ from sim.world import load_world
 
 
 def top_view(play: Play, path: Path) -> None:
-    """The ball's path over the whole rally on the field, the robots' starts, each pass's end."""
+    """The ball's and both robots' paths over the whole rally on the field, the robots' starts,
+    where each kicked ball came to rest."""
     layout = load_world("pass")
     sx, sy = layout.field.size_m
     fig, ax = plt.subplots(figsize=(7, 5))
     xy = np.array([(x, y) for _, x, y in play.rally.path]).reshape(-1, 2)
     if len(xy):
         ax.plot(xy[:, 0], xy[:, 1], "-", color="tab:orange", lw=0.8, label="ball")
-    for placed in layout.robots:
-        ax.plot(*placed.xy_m, "s", ms=10, label=placed.name)
+    for i, placed in enumerate(layout.robots):
+        ax.plot(*placed.xy_m, "s", color=f"C{i}", ms=10, label=placed.name)
+        walked = np.array(play.rally.robot_paths.get(placed.name, [])).reshape(-1, 2)
+        ax.plot(walked[:, 0], walked[:, 1], "-", color=f"C{i}", lw=0.6, alpha=0.7)
     for p in play.rally.passes:
         if p.rest_s:
             at = next(((x, y) for t, x, y in play.rally.path if t >= p.rest_s), None)
             if at is not None:
-                ax.plot(*at, "o" if p.success else "x", color="k", ms=5)
+                ax.plot(*at, "o" if p.clean else "x", color="k", ms=5)
     ax.set_xlim(-sx / 2, sx / 2)
     ax.set_ylim(-sy / 2, sy / 2)
     ax.set_aspect("equal")
-    ax.set_title("the ball over the rally (o: trapped by the partner, x: not)", fontsize=9)
+    ax.set_title(
+        "the ball and the robots over the rally (o: at rest by the receiver, x: not)", fontsize=9
+    )
     ax.legend(fontsize=8, loc="upper right")
     fig.tight_layout()
     fig.savefig(path, dpi=100)
@@ -77,7 +83,7 @@ def in_play(play: Play, path: Path) -> None:
         if rested:
             x, y = zip(*rested, strict=True)
             kicks.bar(x, y, color=colour, label=f"kicked by {robot}")
-        mine = [d for d in play.decisions if d.robot == robot and d.module == "trap"]
+        mine = [d for d in play.decisions if d.robot == robot and timeline_row(d.module) == "trap"]
         predicted = [
             (d.stamp_s, d.values["time_left_s"]) for d in mine if "time_left_s" in d.values
         ]
@@ -85,9 +91,9 @@ def in_play(play: Play, path: Path) -> None:
             t, left = zip(*predicted, strict=True)
             traps.plot(t, left, ".", ms=3, color=colour, label=f"{robot}: predicted time left")
         for d in mine:
-            if d.reason == "trap":
+            if d.chosen:  # the trap starts
                 traps.axvline(d.stamp_s, color=colour, lw=0.6, ls="--")
-    kicks.axhline(NEAR_FOOT_M, color="k", lw=0.8, ls=":", label="trapped within")
+    kicks.axhline(NEAR_FOOT_M, color="k", lw=0.8, ls=":", label="clean within")
     kicks.set_xlabel("kick")
     kicks.set_ylabel("ball at rest from the receiver's sole [m]")
     kicks.legend(fontsize=7)
@@ -128,8 +134,13 @@ def write(run_dir: Path, play: Play, learned: list[dict[str, object]], seed: int
             "receiver": p.receiver,
             "kicked_s": round(p.kicked_s, 2),
             "success": p.success,
+            "clean": p.clean,
+            "why": p.why,
             "rest_from_receiver_m": None if not p.rest_s else round(p.rest_from_receiver_m, 3),
+            "arrival_m_s": None if p.arrival_m_s is None else round(p.arrival_m_s, 3),
             "fastest_near_receiver_m_s": round(p.fastest_near_receiver_m_s, 3),
+            "heading_error_rad": _rounded(p.heading_error_rad),
+            "lateral_m": _rounded(p.lateral_m),
         }
         for p in play.rally.passes
     ]
@@ -142,7 +153,7 @@ def write(run_dir: Path, play: Play, learned: list[dict[str, object]], seed: int
             handle.write(json.dumps(row) + "\n")
     rows = "\n".join(
         f"| {i + 1} | {p['kicker']} → {p['receiver']} | {p['kicked_s']} | "
-        f"{'trapped' if p['success'] else 'not trapped'} | {p['rest_from_receiver_m']} |"
+        f"{_outcome(p)} | {p['rest_from_receiver_m']} | {p['arrival_m_s']} |"
         for i, p in enumerate(passes)
     )
     pictures = "\n\n".join(
@@ -152,11 +163,14 @@ def write(run_dir: Path, play: Play, learned: list[dict[str, object]], seed: int
     md = f"""# The face-to-face pass, seed {seed}
 
 Round trips in a row: **{summary["round_trips"]}**; passes {summary["passes"]} of
-{summary["kicks"]} kicks; falls {summary["falls"]}; ended by: {summary["ended_by"]};
-{summary["sim_s"]} s of sim time in {summary["wall_s"]} s of wall time.
+{summary["kicks"]} kicks ({summary["clean_passes"]} clean: at rest by the receiver's sole);
+both robots went for one ball {summary["both_went"]} times; falls {summary["falls"]}; ended by:
+{summary["ended_by"]}; {summary["sim_s"]} s of sim time in {summary["wall_s"]} s of wall time.
 
-| # | pass | kicked at (sim s) | outcome | ball at rest from the receiver's sole (m) |
-| --- | --- | --- | --- | --- |
+A pass: the other robot kicks the ball next, within 30 s, the kicker not touching it again.
+
+| # | kick | kicked at (sim s) | outcome | at rest from the receiver's sole (m) | arrival (m/s) |
+| --- | --- | --- | --- | --- | --- |
 {rows}
 
 {pictures}
@@ -164,3 +178,13 @@ Round trips in a row: **{summary["round_trips"]}**; passes {summary["passes"]} o
     path = run_dir / "report.md"
     path.write_text(md)
     return path
+
+
+def _outcome(row: Mapping[str, object]) -> str:
+    if row["success"]:
+        return "clean pass" if row["clean"] else "pass"
+    return f"failed: {row['why']}" if row["why"] else "open"
+
+
+def _rounded(value: float | None) -> float | None:
+    return None if value is None else round(value, 3)

@@ -12,12 +12,12 @@ leaves open, decided:
 - **While the partner has the ball**: receive, which watches in 0.3 s looks and traps once the
   ball comes; a receive that ends without a trap (the ball not coming, out of reach) starts
   again.
-- **A ball that stopped out of reach of both**: the nearer robot, as it sees it, goes for
-  it. A receiver that sees the ball lie still for ``still_s`` takes it for its own when it lies
-  nearer to it than to the partner in its view: below the partner's knees by more than
-  ``mine_share`` of the rows from the knees to the image's bottom (rows shrink with distance:
-  the halfway point lies about a quarter of the way down). With the partner out of view, a
-  ball below ``near_row_share`` of the image height is its own.
+- **A loose ball** (one that stopped out of reach of both): the two behaviors talk
+  (:mod:`services.behavior.team`). Each says on every frame its role and, once the ball has lain
+  still in its view for ``still_s``, its cost to reach it (steps of its own approach maps); a
+  robot already going for a ball keeps it, else the cheaper goes, ties to the first kicker. Both
+  judge the same words, so never both go; a robot going for a ball its partner owns turns back
+  to receiving.
 - **A lost ball**: a module that ends with the ball out of view asks for the search (a back
   step, then turns in place); a found ball resumes what was running, one not found turns the
   robot to receiving. A kick with the partner out of view asks for the partner's search
@@ -43,15 +43,24 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass
 
+import numpy as np
 from pydantic import BaseModel, Field
 
 from schemas.cues import VisionCues
-from schemas.learning import BehaviorSeen, BehaviorState, ModuleRequest, SelectorDecision
+from schemas.learning import (
+    BehaviorSeen,
+    BehaviorState,
+    ModuleRequest,
+    SelectorDecision,
+    TeamMessage,
+)
 from schemas.modules import MODULE_SETS, Module, ModuleSet, Role
+from services.behavior.team import ACTIVE, TeamTalk
 from services.behavior.transitions import TRANSITIONS, Then
-from services.perception.cues import PARTNER_LABELS, ball_px, receiver_blobs_px
+from services.models.approach_maps import ApproachMaps
+from services.perception.cues import ball_px
 
-Out = ModuleRequest | BehaviorState | BehaviorSeen
+Out = ModuleRequest | BehaviorState | BehaviorSeen | TeamMessage
 log = logging.getLogger("visuomotor.behavior")
 
 
@@ -59,24 +68,22 @@ class BehaviorConfig(BaseModel):
     """The state machine's choices (see the module's docstring)."""
 
     first_kicker: str = Field(default="hoap1", description="The robot that kicks first.")
+    partner: str = Field(
+        default="", description="The partner whose team talk it hears; none: it plays alone."
+    )
     modules: ModuleSet = Field(
         default=ModuleSet.learned, description="The learned modules or the hand-set baseline."
     )
     still_s: float = Field(default=3.0, gt=0.0, description="A ball this still is fetched.")
     still_px: float = Field(default=2.0, gt=0.0, description="Motion below this is still.")
-    near_row_share: float = Field(
-        default=0.45,
-        gt=0.0,
-        lt=1.0,
-        description="With the partner out of view, a still ball below this row is fetched.",
+    team_slot_s: float = Field(
+        default=0.5, gt=0.0, description="Sim time between two judgements of who goes."
     )
-    mine_share: float = Field(
-        default=0.28,
-        gt=0.0,
-        lt=1.0,
-        description="A still ball this share of the rows below the partner's knees is fetched "
-        "(the midpoint to a partner 1 m away lies at 0.25 and 0.30 of them in hoap1's and "
-        "hoap2's view: benchmarks/pass_fetch_rows.py).",
+    team_lag_s: float = Field(
+        default=0.25,
+        gt=0.1,
+        description="A slot is judged this long after it: more than a camera period, so the "
+        "partner has a frame past it whatever the sim was waiting on.",
     )
     retries: int = Field(default=3, ge=0, description="Approaches again after a lost ball.")
     approach_max_steps: int = Field(
@@ -110,6 +117,16 @@ class PassBehavior:
         """The role a running search or back-off resumes once it ends well."""
         self.asked_s = 0.0
         self.still = _Still()
+        self.team = TeamTalk(
+            robot, self.config.partner, self.config.team_slot_s, self.config.team_lag_s
+        )
+        self.maps: ApproachMaps | None = None
+        """The robot's approach maps: its cost to reach a ball."""
+        self.cost_steps: float | None = None
+        """Its word's cost at the last frame (:meth:`_track`)."""
+
+    def set_maps(self, maps: ApproachMaps) -> None:
+        self.maps = maps
 
     def start(self, now_s: float = 0.0) -> list[Out]:
         """The first module: the first kicker approaches, the other receives."""
@@ -164,20 +181,30 @@ class PassBehavior:
             self.resume = then.resume
         return self._ask(role, why, now_s)
 
-    def _mine(self, cues: VisionCues, ball_row_px: float) -> bool:
-        """Whether a still ball at this image row lies nearer to this robot than its partner."""
-        knees = receiver_blobs_px(cues, PARTNER_LABELS, self.height_px)  # own knees lie lower
-        if not knees:
-            return ball_row_px >= self.config.near_row_share * self.height_px
-        partner_row = min(y for _, y in knees)
-        return ball_row_px >= partner_row + self.config.mine_share * (self.height_px - partner_row)
+    def ready(self, cues: VisionCues) -> bool:
+        """Whether ``cues`` can be weighed now: the partner has said what the slot due at it
+        needs (:meth:`TeamTalk.ready`); the service holds the frame until then."""
+        return cues.robot != self.robot or not self.module or self.team.ready(cues.stamp_s)
+
+    def on_team(self, message: TeamMessage) -> None:
+        """The partner's word."""
+        self.team.said(message)
 
     def on_cues(self, cues: VisionCues) -> list[Out]:
-        """While receiving, a ball lying still near enough is fetched; a silent module is asked
-        for again. A command's last frame, weighed, is acknowledged."""
+        """A ball lying still is tracked and, when the talk gives it to this robot, fetched; a
+        silent module is asked for again. Then its word to the partner, and a command's last
+        frame, weighed, is acknowledged."""
         if cues.robot != self.robot:
             return []
         out = self._weigh(cues)
+        told = TeamMessage(
+            robot=self.robot,
+            stamp_s=cues.stamp_s,
+            role=self.role,
+            ball_cost_steps=self.cost_steps,
+        )
+        self.team.said(told)
+        out.append(told)
         if cues.last_of_command:
             seq = cues.command_seq
             out.append(BehaviorSeen(robot=self.robot, command_seq=seq, trial=self.trial))
@@ -187,20 +214,40 @@ class PassBehavior:
         if not self.module:
             return []
         now = cues.stamp_s
+        self._track(cues)
         if now - self.asked_s > self.config.module_timeout_s:
             assert self.role is not None  # a module runs
             return self._ask(self.role, "no end logged: asked again", now)
-        if self.role != Role.receive:
+        if self.team.due(now) is None:
             return []
+        goes = self.team.judge(now, self.config.first_kicker)
+        if goes == self.robot and self.role == Role.receive and self.cost_steps is not None:
+            return self._ask(Role.approach, "the ball lies still and is mine", now)
+        if goes == self.config.partner and self.role in ACTIVE:
+            return self._ask(Role.receive, "the partner goes for the ball", now)
+        return []
+
+    def _track(self, cues: VisionCues) -> None:
+        """How long the ball has lain still in view, and the word's cost: to the ball wherever
+        it is while going for it, else once it has lain still for ``still_s``."""
         ball = ball_px(cues)
+        self.cost_steps = None
         if ball is None:
             self.still = _Still()
-            return []
+            return
         here = (float(ball[0]), float(ball[1]))
         moved = max(abs(here[0] - self.still.at_px[0]), abs(here[1] - self.still.at_px[1]))
         if self.still.since_s < 0.0 or moved > self.config.still_px:
-            self.still = _Still(now, here)
-            return []
-        if self._mine(cues, here[1]) and now - self.still.since_s >= self.config.still_s:
-            return self._ask(Role.approach, "the ball lies still within reach of a walk", now)
-        return []
+            self.still = _Still(cues.stamp_s, here)
+        lain = cues.stamp_s - self.still.since_s >= self.config.still_s
+        if self.role in ACTIVE or lain:
+            self.cost_steps = self._cost(ball)
+
+    def _cost(self, ball: np.ndarray) -> float | None:
+        """Steps of the robot's own maps from the ball to its nearest kicking position."""
+        maps = self.maps
+        if maps is None or not len(maps.kick_targets_px):
+            return None
+        targets = maps.kick_targets_px
+        target = targets[np.argmin(np.linalg.norm(targets - ball, axis=1))]
+        return maps.steps_to(ball, target)

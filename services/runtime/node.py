@@ -275,12 +275,13 @@ class Node:
         if self._token is None:
             self._token = self.bus.token(keys.alive(self.world, self.service, self.robot))
 
-    def spin(self) -> None:
+    def spin(self, idle: Callable[[], None] | None = None) -> None:
         """Declare the service ready, then run handlers until ``stop`` (or SIGINT/SIGTERM
-        through ``install_signal_handlers``)."""
+        through ``install_signal_handlers``); ``idle`` runs whenever nothing came for 0.1 s."""
         self.ready()
         while not self.stop_event.is_set():
-            self.spin_once()
+            if not self.spin_once() and idle is not None:
+                idle()
 
     def stop(self) -> None:
         self.stop_event.set()

@@ -3,7 +3,13 @@ ball out of reach of both, a missed trap, a silent module, another robot's messa
 
 from __future__ import annotations
 
-from schemas.learning import BehaviorSeen, BehaviorState, ModuleRequest, SelectorDecision
+from schemas.learning import (
+    BehaviorSeen,
+    BehaviorState,
+    ModuleRequest,
+    SelectorDecision,
+    TeamMessage,
+)
 from schemas.modules import MODULE_SETS, ModuleSet, Outcome, Role
 from services.behavior.core import BehaviorConfig, Out, PassBehavior
 from tests.learner.approach_fakes import blob, frame
@@ -14,6 +20,11 @@ APPROACH, KICK, RECEIVE = LEARNED[Role.approach], LEARNED[Role.kick], LEARNED[Ro
 
 def _modules(out: list[Out]) -> list[str]:
     return [o.module for o in out if isinstance(o, ModuleRequest)]
+
+
+def _told(out: list[Out]) -> list[Out]:
+    """What the behavior said but its team talk."""
+    return [o for o in out if not isinstance(o, TeamMessage)]
 
 
 def _end(
@@ -93,11 +104,11 @@ def test_each_commands_last_frame_is_acknowledged_with_the_newest_trial() -> Non
     last frame: every last frame of its own robot is answered, whatever the module."""
     robot = PassBehavior("hoap1", 120)
     last = frame(7, [blob("ball", (60, 100))])
-    [seen] = robot.on_cues(last)
+    [seen] = _told(robot.on_cues(last))
     assert isinstance(seen, BehaviorSeen) and (seen.command_seq, seen.trial) == (7, 0)
     robot.start()
     assert robot.on_cues(last)[-1] == seen.model_copy(update={"trial": 1})
-    assert robot.on_cues(frame(7, [blob("ball", (60, 100))], last=False)) == []
+    assert _told(robot.on_cues(frame(7, [blob("ball", (60, 100))], last=False))) == []
     assert robot.on_cues(frame(7, [], robot="hoap2")) == []
 
 
@@ -116,52 +127,11 @@ def test_a_missed_or_unreachable_ball_is_waited_for_again() -> None:
         assert _modules(robot.on_decision(_end("hoap2", RECEIVE, outcome))) == [RECEIVE]
 
 
-def test_a_ball_lying_still_near_a_receiver_is_fetched() -> None:
-    robot = PassBehavior("hoap2", 120)
-    robot.start()
-    far = [
-        frame(1, [blob("ball", (80.0, 30.0))], t / 10, last=False, robot="hoap2") for t in range(50)
-    ]
-    assert not any(robot.on_cues(c) for c in far), "a still ball far off is the partner's"
-    near = [frame(1, [blob("ball", (80.0, 90.0))], 5 + t / 10, robot="hoap2") for t in range(40)]
-    outs = [robot.on_cues(c) for c in near]
-    fetched = [i for i, out in enumerate(outs) if _modules(out) == [APPROACH]]
-    assert fetched and fetched[0] >= 30, "after 3 s lying still"
-
-
-def test_a_receive_asked_again_keeps_the_still_balls_clock() -> None:
-    """A trap that ends ``unreachable`` every second is asked again; the ball lying still by
-    the receiver all that while is still fetched after 3 s."""
-    robot = PassBehavior("hoap2", 120)
-    robot.start()
-    fetched = []
-    for t in range(40):
-        if t % 9 == 8:
-            robot.on_decision(_end("hoap2", RECEIVE, Outcome.unreachable))
-        cue = frame(1, [blob("ball", (80.0, 90.0))], t / 10, last=False, robot="hoap2")
-        fetched += [t] if _modules(robot.on_cues(cue)) == [APPROACH] else []
-    assert fetched and fetched[0] == 30
-
-
-def test_a_still_ball_is_fetched_when_nearer_than_the_partner_as_it_sees_it() -> None:
-    """Partner's knees at row 40 of 120: ``mine_share`` of the way to the bottom is row 62."""
-    knee = blob("knee", (60.0, 40.0))
-    for ball_row, fetched in ((55.0, False), (70.0, True)):
-        robot = PassBehavior("hoap2", 120)
-        robot.start()
-        seen = [
-            frame(1, [blob("ball", (80.0, ball_row)), knee], t / 10, robot="hoap2")
-            for t in range(40)
-        ]
-        outs = [_modules(robot.on_cues(c)) for c in seen]
-        assert ([APPROACH] in outs) is fetched, ball_row
-
-
 def test_a_silent_module_is_asked_for_again_as_a_new_trial() -> None:
     robot = PassBehavior("hoap1", 120)
     [_, first] = robot.start()
-    assert robot.on_cues(frame(1, [], stamp_s=30.0, last=False)) == []
-    [_, again] = robot.on_cues(frame(1, [], stamp_s=61.0, last=False))
+    assert _told(robot.on_cues(frame(1, [], stamp_s=30.0, last=False))) == []
+    [_, again] = _told(robot.on_cues(frame(1, [], stamp_s=61.0, last=False)))
     assert isinstance(first, ModuleRequest) and isinstance(again, ModuleRequest)
     assert again.module == APPROACH and again.trial > first.trial
 

@@ -33,25 +33,59 @@ def _roll(rally: Rally, kicker: str, t0: float, start: float, end: float) -> flo
     return t0 + 4.1
 
 
-def test_two_trapped_passes_are_a_round_trip() -> None:
+def test_the_next_kick_by_the_receiver_makes_a_pass_and_two_a_round_trip() -> None:
     rally = _rally()
+    rally.on_state(0.0, _poses((-0.35, 0.0)), 0.0)  # the ball at hoap1's feet before the kick
     t = _roll(rally, "hoap1", 0.0, -0.35, 0.40)  # rests 0.06 m from hoap2's toes
     t = _roll(rally, "hoap2", t, 0.40, -0.38)
-    assert [p.success for p in rally.passes] == [True, True]
-    assert rally.passes[0].receiver == "hoap2" and rally.passes[1].receiver == "hoap1"
+    assert rally.passes[0].success and rally.passes[0].clean, "hoap2 kicked next"
+    assert not rally.passes[1].resolved_s, "open until the next kick"
+    _roll(rally, "hoap1", t, -0.38, 0.40)
+    assert [p.success for p in rally.passes] == [True, True, False]
     assert rally.round_trips == 1 and rally.summary()["passes"] == 2
-    assert rally.round_trip_s == [pytest.approx(6.1)], "first kick to the ball back at rest"
+    assert rally.round_trip_s == [pytest.approx(8.2)], "first kick to the kick it came back to"
+    first = rally.passes[0]
+    assert first.heading_error_rad == pytest.approx(0.0, abs=1e-6), "straight at the feet"
+    assert first.arrival_m_s == 0.5 and first.lateral_m == pytest.approx(0.0, abs=1e-4)
     assert not rally.ended_by
 
 
-def test_a_ball_stopping_short_breaks_the_run_of_passes() -> None:
+def test_a_ball_stopping_short_is_a_pass_that_is_not_clean() -> None:
     rally = _rally()
-    t = _roll(rally, "hoap1", 0.0, -0.35, 0.40)
-    t = _roll(rally, "hoap2", t, 0.40, 0.0)  # stops halfway: not trapped
-    t = _roll(rally, "hoap1", t, -0.35, 0.40)
-    assert [p.success for p in rally.passes] == [True, False, True]
-    assert rally.round_trips == 0 and rally.round_trip_s == []
-    assert rally.passes[1].rest_from_receiver_m > 0.3
+    t = _roll(rally, "hoap1", 0.0, -0.35, 0.0)  # stops halfway; hoap2 walks to it and kicks
+    _roll(rally, "hoap2", t + 5.0, 0.0, -0.38)
+    first = rally.passes[0]
+    assert first.success and not first.clean and first.rest_from_receiver_m > 0.3
+    assert first.lateral_m == pytest.approx(0.0, abs=1e-4), "lay short of the feet line, on it"
+    assert rally.summary()["clean_passes"] == 0 and rally.summary()["pass_rate"] == 1.0
+
+
+def test_a_pass_fails_when_the_kicker_kicks_again_touches_it_or_nobody_kicks_in_time() -> None:
+    again = _rally()
+    t = _roll(again, "hoap1", 0.0, -0.35, 0.0)
+    _roll(again, "hoap1", t, -0.35, 0.40)
+    assert again.passes[0].why == "the kicker kicked again"
+    touched = _rally()
+    t = _roll(touched, "hoap1", 0.0, -0.35, 0.0)
+    touched.on_touch("hoap1", t)
+    _roll(touched, "hoap2", t + 1.0, 0.0, -0.38)
+    assert touched.passes[0].why == "the kicker touched it again"
+    late = _rally()
+    _roll(late, "hoap1", 0.0, -0.35, 0.0)
+    late.on_state(31.0, _poses((0.0, 0.0)), 0.0)
+    assert not late.passes[0].success and "in 30 s" in late.passes[0].why
+    assert late.summary()["pass_rate"] == 0.0 and late.round_trips == 0
+
+
+def test_both_robots_going_for_the_ball_at_once_is_counted() -> None:
+    rally = _rally()
+    rally.on_going("hoap1", True)
+    rally.on_going("hoap2", False)
+    rally.on_going("hoap2", True)
+    rally.on_going("hoap1", True)  # still both: the same time
+    rally.on_going("hoap1", False)
+    rally.on_going("hoap1", True)
+    assert rally.both_went == 2
 
 
 def test_the_rally_ends_off_the_field_on_a_fall_or_with_no_touch() -> None:

@@ -26,7 +26,9 @@ from schemas.learning import (
     ModelAnnouncement,
     ModuleRequest,
     SelectorDecision,
+    TeamMessage,
 )
+from schemas.modules import Role
 from schemas.referee import BodyPose, OverviewImage, RefereeEvent, RefereeState
 from schemas.sensors import CameraImage, Proprioception
 from schemas.tasks import TaskReport, TaskRequest
@@ -99,6 +101,9 @@ def example(model: type[Message], rng: np.random.Generator) -> Message:
         ),
         BehaviorState: lambda: BehaviorState(robot="hoap2", module="trap", state="waiting"),
         BehaviorSeen: lambda: BehaviorSeen(robot="hoap2", command_seq=4, trial=2),
+        TeamMessage: lambda: TeamMessage(
+            robot="hoap2", stamp_s=3.1, role=Role.receive, ball_cost_steps=2.5
+        ),
         RefereeState: lambda: RefereeState(
             bodies=[BodyPose(name="ball", x_m=1, y_m=2, z_m=0.04, yaw_rad=0)]
         ),

@@ -1,0 +1,112 @@
+"""Who goes for a loose ball: the two behaviors' team talk (the one message a brain reads of
+its partner, contract 1), decided the same way on both sides.
+
+Each behavior says, on every frame it weighs (:class:`schemas.learning.TeamMessage`), its role
+and its own cost to reach a ball lying still in its view (steps of its own maps). Ownership is
+judged on a grid of sim times (``slot_s``): for slot k both robots take each side's last word
+at or before k·slot_s, so both compute the same owner from the same two words, and never both
+go. A robot judges slot k at its first frame ``lag_s`` past it, once its partner has said
+anything later than k·slot_s (then every earlier word of it has come: one publisher, one key,
+in order). The partner has a frame within ``lag_s`` of any sim time the sim passes, so the wait
+never waits on the robot itself; the service gives up on a silent partner after a wall-time
+limit (the one way timing can change a run: a partner that stopped talking).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+from schemas.learning import TeamMessage
+from schemas.modules import Role
+
+ACTIVE = (Role.approach,)
+"""A robot in these roles is going for a ball (its own: it trapped it, or it won it)."""
+CLAIMING = (Role.receive, Role.kick)
+"""A robot in these roles claims a ball it sees lying still (a kicker watches its kick roll)."""
+
+
+@dataclass(frozen=True)
+class Word:
+    """What one robot said of itself at one sim time."""
+
+    stamp_s: float
+    role: Role | None
+    cost_steps: float | None
+
+
+def word(message: TeamMessage) -> Word:
+    return Word(message.stamp_s, message.role, message.ball_cost_steps)
+
+
+def owner(words: dict[str, Word | None], first: str) -> str | None:
+    """The robot that goes: one already going beats one that only sees a still ball; among
+    equals the lower cost (none: infinite), ties to ``first``; None when nobody claims. A
+    robot going for a ball says its cost to the ball wherever it sees it, one that claims says
+    it only once the ball has lain still in its view."""
+
+    def rank(item: tuple[str, Word | None]) -> tuple[int, float, int]:
+        name, said = item
+        assert said is not None
+        cost = math.inf if said.cost_steps is None else said.cost_steps
+        return (0 if said.role in ACTIVE else 1, cost, 0 if name == first else 1)
+
+    claims = [
+        (name, said)
+        for name, said in words.items()
+        if said is not None
+        and (said.role in ACTIVE or (said.role in CLAIMING and said.cost_steps is not None))
+    ]
+    return min(claims, key=rank)[0] if claims else None
+
+
+class TeamTalk:
+    """One robot's side of the talk: its own words, its partner's, and the slots judged."""
+
+    def __init__(self, robot: str, partner: str, slot_s: float, lag_s: float) -> None:
+        self.robot, self.partner = robot, partner
+        self.slot_s, self.lag_s = slot_s, lag_s
+        self.own: deque[Word] = deque()
+        self.heard: deque[Word] = deque()
+        self.judged = -1
+        """The last slot judged."""
+        self.deaf = False
+        """The partner went silent: slots are judged on this robot's word alone."""
+
+    def said(self, message: TeamMessage) -> None:
+        """A word of this robot (published) or of its partner (heard); others are ignored."""
+        if message.robot == self.robot:
+            self.own.append(word(message))
+        elif message.robot == self.partner:
+            self.heard.append(word(message))
+            self.deaf = False
+
+    def due(self, stamp_s: float) -> int | None:
+        """The slot to judge at a frame of this robot at ``stamp_s``, if one is due."""
+        slot = math.floor((stamp_s - self.lag_s) / self.slot_s + 1e-9)
+        return slot if slot > self.judged and slot >= 0 else None
+
+    def ready(self, stamp_s: float) -> bool:
+        """Whether a frame at ``stamp_s`` can be weighed: no slot due, or the partner has said
+        something later than it (or is taken as silent)."""
+        slot = self.due(stamp_s)
+        if slot is None or self.deaf:
+            return True
+        return bool(self.heard) and self.heard[-1].stamp_s > slot * self.slot_s + 1e-9
+
+    def judge(self, stamp_s: float, first: str) -> str | None:
+        """The owner at the slot due at ``stamp_s`` (call when :meth:`ready`); None: nobody."""
+        slot = self.due(stamp_s)
+        assert slot is not None
+        self.judged = slot
+        at_s = slot * self.slot_s + 1e-9
+        words = {self.robot: _last(self.own, at_s), self.partner: _last(self.heard, at_s)}
+        return owner(words, first)
+
+
+def _last(words: deque[Word], at_s: float) -> Word | None:
+    """The last word at or before ``at_s``; older ones are dropped (slots only move on)."""
+    while len(words) > 1 and words[1].stamp_s <= at_s:
+        words.popleft()
+    return words[0] if words and words[0].stamp_s <= at_s else None
