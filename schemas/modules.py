@@ -83,7 +83,12 @@ class ModuleEntry:
 
 
 _APPROACH = _ends(
-    Outcome.arrived, Outcome.no_arrival, Outcome.no_candidate, Outcome.ball_lost, Outcome.no_model
+    Outcome.arrived,
+    Outcome.no_arrival,
+    Outcome.no_candidate,
+    Outcome.ball_lost,
+    Outcome.partner_lost,
+    Outcome.no_model,
 )
 _KICK_POLE = _ends(Outcome.kicked, Outcome.ball_lost, Outcome.pole_lost, Outcome.no_primitive)
 _KICK_PARTNER = _ends(Outcome.kicked, Outcome.ball_lost, Outcome.partner_lost, Outcome.no_primitive)

@@ -43,6 +43,9 @@ TRANSITIONS: dict[tuple[Role, Outcome], Then] = {
     (Role.approach, Outcome.arrived): Then(Role.kick, "in position", settle=True),
     (Role.approach, Outcome.ball_lost): Then(Role.search, _LOST, resume=Role.approach),
     (Role.approach, Outcome.no_arrival): Then(Role.back_off, "{reason}", resume=Role.approach),
+    (Role.approach, Outcome.partner_lost): Then(
+        Role.search_partner, "{module}: the partner is out of view", resume=Role.approach
+    ),
     (Role.approach, Outcome.no_candidate): _APPROACH_AGAIN,
     (Role.approach, Outcome.no_model): _APPROACH_AGAIN,
     (Role.approach, Outcome.primitive_failed): _APPROACH_AGAIN,

@@ -12,6 +12,8 @@ per kick is all a selector needs.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pickle import UnpicklingError
 
@@ -95,6 +97,15 @@ class KickNet:
             return np.full(len(self.param_names), 0.5)
         return np.clip(run(self.net, self._x(ball_px, pole_px))[0], 0.0, 1.0)
 
+    def aims_at(self, ball_px: np.ndarray, point_px: np.ndarray, margin_rad: float) -> bool:
+        """Whether a kick from ``ball_px`` can be aimed at ``point_px``: its image bearing from
+        the ball lies within those of the kicks learned from, ``margin_rad`` inside them."""
+        if not self.samples:
+            return False
+        learned = [_bearing(s.ball_px, s.reached_px) for s in self.samples]
+        bearing = _bearing(ball_px, point_px)
+        return min(learned) + margin_rad <= bearing <= max(learned) - margin_rad
+
     def explore(self, params: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """``params`` with the exploration noise due at this many kicks, kept in [0, 1]."""
         scale = EXPLORE * 0.5 ** (len(self.samples) / HALF_LIFE)
@@ -162,3 +173,12 @@ class KickNet:
 def _rows(values: list[tuple[float, ...]], width: int) -> torch.Tensor:
     """``values`` as a float64 tensor of ``width`` columns (also when empty)."""
     return torch.as_tensor(np.array(values, dtype=np.float64).reshape(-1, width))
+
+
+def _bearing(
+    ball_px: Sequence[float] | np.ndarray, point_px: Sequence[float] | np.ndarray
+) -> float:
+    """The image direction from the ball to a point: 0 straight up the image, + to the right."""
+    return math.atan2(
+        float(point_px[0]) - float(ball_px[0]), float(ball_px[1]) - float(point_px[1])
+    )

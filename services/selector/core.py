@@ -58,7 +58,8 @@ from schemas.cues import VisionCues
 from schemas.learning import ModuleRequest, SelectorDecision
 from schemas.modules import Module, Outcome
 from services.models.approach_maps import ApproachMaps, scaled
-from services.models.names import MAPS_MODEL
+from services.models.kick_net import KickNet
+from services.models.names import KICK_MODEL, MAPS_MODEL
 from services.perception.cues import ball_px, receiver_px
 from services.runtime.model_follow import Codecs
 from services.selector.module import LOOK_PRIMITIVE, ModuleRunner, Out, out_of_view
@@ -100,6 +101,15 @@ class SelectorConfig(BaseModel):
     """Of 1 and 2, 2: at 1 the ball's steps outweighed the receiver's and hoap1 reached the ball
     with the partner 17° and 34° off (seed 0's maps, its 20 placements); on 30 placements of
     another seed (7) 1 gave hoap1 0.93 and hoap2 0.90, 2 gave 0.97 and 0.97."""
+    arrive_within_kick_aim: bool = Field(
+        default=False,
+        description="Arrive with the ball in place and the receiver anywhere the kick net "
+        "learned to aim (the kick aims; the pass), not only straight ahead; with the ball in "
+        "place and the receiver out of view, end (partner_lost) so the robot turns to find it.",
+    )
+    kick_aim_margin_rad: float = Field(
+        default=0.05, ge=0.0, description="How far inside the learned aims the receiver lies."
+    )
     look_s: float = Field(default=0.2, gt=0.0, description="Length of the look on a new request.")
     look_first: bool = Field(default=True, description="Look before the first decision.")
     receiver_labels: list[str] = Field(
@@ -207,18 +217,25 @@ class ApproachSelector(ModuleRunner[SelectorConfig]):
     family = Module.approach
     section = "approach"
     settings = SelectorConfig
-    follows: ClassVar[Codecs] = {MAPS_MODEL: ApproachMaps.from_bytes}
+    follows: ClassVar[Codecs] = {
+        MAPS_MODEL: ApproachMaps.from_bytes,
+        KICK_MODEL: KickNet.from_bytes,
+    }
 
     def setup(self, description: RobotDescription) -> None:
         self.specs = {p.name: p for p in description.primitives if p.module == "approach"}
         self.maps: ApproachMaps | None = None
+        self.kick_net: KickNet | None = None
         self.target_px: np.ndarray | None = None
         self.rng = np.random.default_rng(self.seed)
         self.steps = self.max_steps = 0
         """Primitives the running approach has chosen, and how many it may (0: no limit)."""
 
-    def set_model(self, name: str, model: ApproachMaps) -> None:
-        self.maps = model
+    def set_model(self, name: str, model: ApproachMaps | KickNet) -> None:
+        if isinstance(model, KickNet):
+            self.kick_net = model
+        else:
+            self.maps = model
 
     # --- inputs -------------------------------------------------------------------------
     def on_request(self, request: ModuleRequest, latest: VisionCues | None = None) -> list[Out]:
@@ -252,20 +269,32 @@ class ApproachSelector(ModuleRunner[SelectorConfig]):
         s_ball = self.target_px - r_ball
         s_re = None if r_re is None else self.width_px / 2.0 - r_re[0]
         if (
-            s_re is not None
+            r_re is not None
+            and s_re is not None
             and np.linalg.norm(s_ball) <= self.config.arrive_ball_px
-            and abs(s_re) <= self.config.arrive_receiver_px
+            and (abs(s_re) <= self.config.arrive_receiver_px or self._kick_aims(r_ball, r_re))
         ):
             where = f"s_ball {s_ball.round(1).tolist()} px, s_re {s_re:.1f} px"
             return [self._stop(Outcome.arrived, f"arrived: {where}")]
+        in_place = np.linalg.norm(s_ball) <= self.config.arrive_ball_px
+        if in_place and r_re is None and self.config.arrive_within_kick_aim:
+            return [self._stop(Outcome.partner_lost, out_of_view("partner"))]
         if self.max_steps and self.steps >= self.max_steps:
             return [self._stop(Outcome.no_arrival, no_arrival(self.max_steps))]
         self.steps += 1
         if self.module == Module.approach:
-            return self._approach(r_ball, r_re)
+            re = "none" if s_re is None else f"{s_re:.1f}"
+            return self._approach(r_ball, r_re, f"s_ball {s_ball.round(1).tolist()} px, s_re {re}")
         if self.module == Module.approach_random:
             return self._random()
         return self._proportional(s_ball, s_re)
+
+    def _kick_aims(self, r_ball: np.ndarray, r_re: np.ndarray) -> bool:
+        """The receiver lies where the kick net learned to aim (``arrive_within_kick_aim``)."""
+        net = self.kick_net
+        if not self.config.arrive_within_kick_aim or net is None:
+            return False
+        return net.aims_at(r_ball, r_re, self.config.kick_aim_margin_rad)
 
     def _emit(
         self, primitive: str, a: np.ndarray, reason: str, values: dict[str, float] | None = None
@@ -282,7 +311,7 @@ class ApproachSelector(ModuleRunner[SelectorConfig]):
         )
         return [decision, self.driver.command(primitive, params)]
 
-    def _approach(self, r_ball: np.ndarray, r_re: np.ndarray | None) -> list[Out]:
+    def _approach(self, r_ball: np.ndarray, r_re: np.ndarray | None, where: str) -> list[Out]:
         assert self.maps is not None and self.target_px is not None
         cfg = self.config
         grid = parameter_grid(cfg.param_grid)
@@ -303,7 +332,7 @@ class ApproachSelector(ModuleRunner[SelectorConfig]):
             why = "search: no primitive in the maps for this flow"
             return [self._stop(Outcome.no_candidate, why)]
         chosen = min(values, key=values.__getitem__)
-        return self._emit(chosen, params[chosen], f"n_step {n_step:.2f}", values)
+        return self._emit(chosen, params[chosen], f"n_step {n_step:.2f}, {where}", values)
 
     def _random(self) -> list[Out]:
         names = sorted(self.specs)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 import torch
@@ -9,8 +11,10 @@ from torch import nn
 
 from schemas.commands import PrimitiveCommand, PrimitiveStatus
 from schemas.learning import ModuleRequest, SelectorDecision
+from schemas.modules import Outcome
 from services.models.approach_maps import SOM_SIDE, ApproachMaps
-from services.models.names import MAPS_MODEL
+from services.models.kick_net import KickNet, KickSample
+from services.models.names import KICK_MODEL, MAPS_MODEL
 from services.selector.core import ApproachSelector, SelectorConfig, evaluate, parameter_grid
 from tests.learner.approach_fakes import WALKS, cues, description
 
@@ -264,3 +268,35 @@ def test_g_p_clamped_to_a_step_on_the_spot_is_no_candidate() -> None:
     assert "forward_walk_left" not in values and "side_step_left" not in values
     params, values, _ = evaluate(maps, ball, None, target, 1.0, 0, parameter_grid(3), 2.0)
     assert all(p.any() for p in params.values()) and set(values) == set(MATRICES)
+
+
+def _kick_net(bearings_rad: list[float]) -> KickNet:
+    """A kick net that learned kicks from the ball at the target out along these bearings."""
+    net = KickNet((160, 120), ["hip_yaw", "swing"])
+    ball = TARGET_PX
+    for b in bearings_rad:
+        reached = (ball[0] + 50.0 * math.sin(b), ball[1] - 50.0 * math.cos(b))
+        net.samples.append(KickSample(ball, reached, (0.5, 0.5)))
+    return net
+
+
+def test_for_the_pass_a_receiver_the_kick_can_aim_at_is_enough_to_arrive() -> None:
+    """The ball in place, the receiver 20 px aside (0.28 rad up the image from the ball): no
+    arrival straight ahead; with the kick's learned aims ±0.4 rad, arrived; ±0.2, not."""
+    ball, knee = (80.0, 100.0), (100.0, 30.0)
+    plain = finish(started(fake_maps(MATRICES)), ball=ball, knee=knee)
+    assert isinstance(plain[-1], PrimitiveCommand), "straight ahead only: it moves on"
+    for spread, arrives in ((0.4, True), (0.2, False)):
+        config = SelectorConfig(steps_beyond=0.0, arrive_within_kick_aim=True)
+        selector = started(fake_maps(MATRICES), config)
+        selector.set_model(KICK_MODEL, _kick_net([-spread, spread]))
+        out = finish(selector, ball=ball, knee=knee)
+        assert (out[0].outcome == Outcome.arrived) is arrives, spread
+
+
+def test_for_the_pass_the_ball_in_place_with_the_receiver_unseen_ends_partner_lost() -> None:
+    config = SelectorConfig(steps_beyond=0.0, arrive_within_kick_aim=True)
+    [end] = finish(started(fake_maps(MATRICES), config), ball=(80.0, 100.0), knee=None)
+    assert isinstance(end, SelectorDecision) and end.outcome == Outcome.partner_lost
+    far = finish(started(fake_maps(MATRICES), config), ball=(80.0, 60.0), knee=None)
+    assert isinstance(far[-1], PrimitiveCommand), "a ball still to reach: it walks on"
