@@ -17,7 +17,8 @@ leaves open, decided:
   still in its view for ``still_s``, its cost to reach it (steps of its own approach maps); a
   robot already going for a ball keeps it, else the cheaper goes, ties to the first kicker. Both
   judge the same words, so never both go; a robot going for a ball its partner owns turns back
-  to receiving.
+  to receiving, and a module that would lead it to the ball (a search that found it, a trap, a
+  back-off) leads it to receiving instead while the partner has the ball.
 - **A lost ball**: a module that ends with the ball out of view asks for the search (a back
   step, then turns in place); a found ball resumes what was running, one not found turns the
   robot to receiving. A kick with the partner out of view asks for the partner's search
@@ -124,6 +125,8 @@ class PassBehavior:
         """The robot's approach maps: its cost to reach a ball."""
         self.cost_steps: float | None = None
         """Its word's cost at the last frame (:meth:`_track`)."""
+        self.owner: str | None = None
+        """Who goes for the ball at the last slot judged."""
 
     def set_maps(self, maps: ApproachMaps) -> None:
         self.maps = maps
@@ -177,6 +180,8 @@ class PassBehavior:
             self.retries = 0
         why = then.why.format(module=self.module, reason=reason)
         role = self.resume if then.role is None else then.role
+        if role == Role.approach and self.owner is not None and self.owner != self.robot:
+            role, why = Role.receive, f"the partner goes for the ball ({why})"
         if then.resume is not None:
             self.resume = then.resume
         return self._ask(role, why, now_s)
@@ -220,7 +225,7 @@ class PassBehavior:
             return self._ask(self.role, "no end logged: asked again", now)
         if self.team.due(now) is None:
             return []
-        goes = self.team.judge(now, self.config.first_kicker)
+        goes = self.owner = self.team.judge(now, self.config.first_kicker)
         if goes == self.robot and self.role == Role.receive and self.cost_steps is not None:
             return self._ask(Role.approach, "the ball lies still and is mine", now)
         if goes == self.config.partner and self.role in ACTIVE:

@@ -7,8 +7,8 @@ from __future__ import annotations
 import itertools
 from collections import deque
 
-from schemas.learning import ModuleRequest, TeamMessage
-from schemas.modules import MODULE_SETS, ModuleSet, Role
+from schemas.learning import ModuleRequest, SelectorDecision, TeamMessage
+from schemas.modules import MODULE_SETS, ModuleSet, Outcome, Role
 from services.behavior.core import BehaviorConfig, Out, PassBehavior
 from services.behavior.team import TeamTalk, Word, owner
 from tests.learner.approach_fakes import blob, frame
@@ -124,3 +124,27 @@ def test_a_robot_going_for_a_ball_its_partner_goes_for_too_turns_back_unless_fir
             cues = frame(1, [], t / 10, last=False, robot="hoap2")
             asked += [o.module for o in robot.on_cues(cues) if isinstance(o, ModuleRequest)]
         assert (asked == [LEARNED[Role.receive]]) is turns_back, first
+
+
+def test_a_ball_the_partner_goes_for_is_left_to_it_after_a_trap_or_a_search() -> None:
+    """While hoap1 goes for the ball, hoap2's trap or found ball leads it to receive; once
+    nobody claims the ball, a trap leads it to approach again."""
+    robot = PassBehavior("hoap2", 120, BehaviorConfig(partner="hoap1"))
+    robot.start()
+    for t in range(1, 12):
+        robot.on_team(TeamMessage(robot="hoap1", stamp_s=t / 10, role=Role.approach))
+        robot.on_cues(frame(1, [], t / 10, last=False, robot="hoap2"))
+    assert robot.owner == "hoap1"
+    trapped = robot.on_decision(_decision("hoap2", LEARNED[Role.receive], Outcome.trapped))
+    assert [o.module for o in trapped if isinstance(o, ModuleRequest)] == [LEARNED[Role.receive]]
+    robot.resume = Role.approach  # a search that resumes an approach
+    robot.role, robot.module = Role.search, "search"
+    found = robot.on_decision(_decision("hoap2", "search", Outcome.found))
+    assert [o.module for o in found if isinstance(o, ModuleRequest)] == [LEARNED[Role.receive]]
+    robot.owner = None
+    trapped = robot.on_decision(_decision("hoap2", LEARNED[Role.receive], Outcome.trapped))
+    assert [o.module for o in trapped if isinstance(o, ModuleRequest)] == [LEARNED[Role.approach]]
+
+
+def _decision(robot: str, module: str, outcome: Outcome) -> SelectorDecision:
+    return SelectorDecision(robot=robot, module=module, outcome=outcome)
