@@ -180,7 +180,7 @@ processes:
         condition: process_healthy
   selector-hoap1:
     description: approach, kick and trap modules of hoap1 in the pass
-    command: python -m services.selector --world rally --robot hoap1 --store-dir "${VM_PASS_STORE_DIR:-runs/pass/models}" --follow-behavior --approach.arrive-within-kick-aim
+    command: python -m services.selector --world rally --robot hoap1 --store-dir "${VM_PASS_STORE_DIR:-runs/pass/models}" --follow-behavior
     availability:
       restart: on_failure
       backoff_seconds: 1
@@ -220,7 +220,7 @@ processes:
         condition: process_healthy
   selector-hoap2:
     description: approach, kick and trap modules of hoap2 in the pass
-    command: python -m services.selector --world rally --robot hoap2 --store-dir "${VM_PASS_STORE_DIR:-runs/pass/models}" --follow-behavior --approach.arrive-within-kick-aim
+    command: python -m services.selector --world rally --robot hoap2 --store-dir "${VM_PASS_STORE_DIR:-runs/pass/models}" --follow-behavior
     availability:
       restart: on_failure
       backoff_seconds: 1
