@@ -15,10 +15,10 @@ leaves open, decided:
 - **A loose ball** (one that stopped out of reach of both): the two behaviors talk
   (:mod:`services.behavior.team`). Each says on every frame its role and, once the ball has lain
   still in its view for ``still_s``, its cost to reach it (steps of its own approach maps); a
-  robot already going for a ball keeps it, else the cheaper goes, ties to the first kicker. Both
-  judge the same words, so never both go; a robot going for a ball its partner owns turns back
-  to receiving, and a module that would lead it to the ball (a search that found it, a trap, a
-  back-off) leads it to receiving instead while the partner has the ball.
+  robot already going for a ball keeps it, else the cheaper goes, ties to the first kicker.
+  Both judge the same words, so they agree on every slot; a robot going for a ball its partner
+  owns turns back to receiving, and a module that would lead it to the ball (a search that
+  found it, a trap, a back-off) leads it to receiving instead while the partner has the ball.
 - **A lost ball**: a module that ends with the ball out of view asks for the search (a back
   step, then turns in place); a found ball resumes what was running, one not found turns the
   robot to receiving. A kick with the partner out of view asks for the partner's search

@@ -4,12 +4,12 @@ its partner, contract 1), decided the same way on both sides.
 Each behavior says, on every frame it weighs (:class:`schemas.learning.TeamMessage`), its role
 and its own cost to reach a ball lying still in its view (steps of its own maps). Ownership is
 judged on a grid of sim times (``slot_s``): for slot k both robots take each side's last word
-at or before k·slot_s, so both compute the same owner from the same two words, and never both
-go. A robot judges slot k at its first frame ``lag_s`` past it, once its partner has said
-anything later than k·slot_s (then every earlier word of it has come: one publisher, one key,
-in order). The partner has a frame within ``lag_s`` of any sim time the sim passes, so the wait
-never waits on the robot itself; the service gives up on a silent partner after a wall-time
-limit (the one way timing can change a run: a partner that stopped talking).
+at or before k·slot_s, so both compute the same owner from the same two words. A robot judges
+slot k at its first frame ``lag_s`` past it, once its partner has said anything later than
+k·slot_s (then every earlier word of it has come: one publisher, one key, in order). The
+partner has a frame within ``lag_s`` of any sim time the sim passes, so the wait never waits on
+the robot itself; the service gives up on a silent partner after a wall-time limit (the one
+way timing can change a run: a partner that stopped talking).
 """
 
 from __future__ import annotations
