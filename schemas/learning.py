@@ -77,6 +77,11 @@ class TeamMessage(Message):
 
     robot: Name
     role: Role | None = Field(default=None, description="None: no module runs.")
+    going: bool = Field(
+        default=False,
+        description="It goes for the ball: approaching it, backing off from it, or searching "
+        "for the ball it was approaching.",
+    )
     ball_cost_steps: float | None = Field(
         default=None,
         ge=0.0,

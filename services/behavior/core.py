@@ -56,7 +56,7 @@ from schemas.learning import (
     TeamMessage,
 )
 from schemas.modules import MODULE_SETS, Module, ModuleSet, Role
-from services.behavior.team import ACTIVE, TeamTalk
+from services.behavior.team import TeamTalk
 from services.behavior.transitions import TRANSITIONS, Then
 from services.models.approach_maps import ApproachMaps
 from services.perception.cues import ball_px
@@ -186,6 +186,13 @@ class PassBehavior:
             self.resume = then.resume
         return self._ask(role, why, now_s)
 
+    @property
+    def going(self) -> bool:
+        """It goes for the ball: approaching it, backing off from it, or searching for the
+        ball it was approaching (ownership stays with it through these)."""
+        searching = self.role in (Role.search, Role.search_partner, Role.back_off)
+        return self.role == Role.approach or (searching and self.resume == Role.approach)
+
     def ready(self, cues: VisionCues) -> bool:
         """Whether ``cues`` can be weighed now: the partner has said what the slot due at it
         needs (:meth:`TeamTalk.ready`); the service holds the frame until then."""
@@ -206,6 +213,7 @@ class PassBehavior:
             robot=self.robot,
             stamp_s=cues.stamp_s,
             role=self.role,
+            going=self.going,
             ball_cost_steps=self.cost_steps,
         )
         self.team.said(told)
@@ -228,7 +236,7 @@ class PassBehavior:
         goes = self.owner = self.team.judge(now, self.config.first_kicker)
         if goes == self.robot and self.role == Role.receive and self.cost_steps is not None:
             return self._ask(Role.approach, "the ball lies still and is mine", now)
-        if goes == self.config.partner and self.role in ACTIVE:
+        if goes == self.config.partner and self.going:
             return self._ask(Role.receive, "the partner goes for the ball", now)
         return []
 
@@ -245,7 +253,7 @@ class PassBehavior:
         if self.still.since_s < 0.0 or moved > self.config.still_px:
             self.still = _Still(cues.stamp_s, here)
         lain = cues.stamp_s - self.still.since_s >= self.config.still_s
-        if self.role in ACTIVE or lain:
+        if self.going or lain:
             self.cost_steps = self._cost(ball)
 
     def _cost(self, ball: np.ndarray) -> float | None:

@@ -21,8 +21,6 @@ from dataclasses import dataclass
 from schemas.learning import TeamMessage
 from schemas.modules import Role
 
-ACTIVE = (Role.approach,)
-"""A robot in these roles is going for a ball (its own: it trapped it, or it won it)."""
 CLAIMING = (Role.receive, Role.kick)
 """A robot in these roles claims a ball it sees lying still (a kicker watches its kick roll)."""
 
@@ -34,10 +32,11 @@ class Word:
     stamp_s: float
     role: Role | None
     cost_steps: float | None
+    going: bool = False
 
 
 def word(message: TeamMessage) -> Word:
-    return Word(message.stamp_s, message.role, message.ball_cost_steps)
+    return Word(message.stamp_s, message.role, message.ball_cost_steps, message.going)
 
 
 def owner(words: dict[str, Word | None], first: str) -> str | None:
@@ -50,13 +49,13 @@ def owner(words: dict[str, Word | None], first: str) -> str | None:
         name, said = item
         assert said is not None
         cost = math.inf if said.cost_steps is None else said.cost_steps
-        return (0 if said.role in ACTIVE else 1, cost, 0 if name == first else 1)
+        return (0 if said.going else 1, cost, 0 if name == first else 1)
 
     claims = [
         (name, said)
         for name, said in words.items()
         if said is not None
-        and (said.role in ACTIVE or (said.role in CLAIMING and said.cost_steps is not None))
+        and (said.going or (said.role in CLAIMING and said.cost_steps is not None))
     ]
     return min(claims, key=rank)[0] if claims else None
 

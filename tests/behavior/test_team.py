@@ -18,7 +18,8 @@ LEARNED = MODULE_SETS[ModuleSet.learned]
 
 
 def _w(role: Role | None, cost: float | None) -> Word:
-    return Word(0.0, role, cost)
+    """A word; a robot approaching goes for the ball."""
+    return Word(0.0, role, cost, going=role == Role.approach)
 
 
 def test_one_owner_from_two_costs_ties_to_the_first_kicker_and_silence_counts_as_none() -> None:
@@ -30,6 +31,8 @@ def test_one_owner_from_two_costs_ties_to_the_first_kicker_and_silence_counts_as
     assert owner({"a": _w(receive, None), "b": _w(Role.search, 1.0)}, "a") is None
     assert owner({"a": _w(Role.approach, None), "b": _w(receive, 0.5)}, "b") == "a", "a goes"
     assert owner({"a": _w(Role.kick, 4.0), "b": _w(Role.approach, 1.0)}, "a") == "b"
+    backing_off = Word(0.0, Role.back_off, None, going=True)
+    assert owner({"a": backing_off, "b": _w(receive, 0.5)}, "b") == "a", "a keeps it"
 
 
 def _message(robot: str, stamp_s: float, cost: float | None) -> TeamMessage:
@@ -120,7 +123,9 @@ def test_a_robot_going_for_a_ball_its_partner_goes_for_too_turns_back_unless_fir
         robot.module = LEARNED[Role.approach]
         asked = []
         for t in range(1, 12):
-            robot.on_team(TeamMessage(robot="hoap1", stamp_s=t / 10, role=Role.approach))
+            robot.on_team(
+                TeamMessage(robot="hoap1", stamp_s=t / 10, role=Role.approach, going=True)
+            )
             cues = frame(1, [], t / 10, last=False, robot="hoap2")
             asked += [o.module for o in robot.on_cues(cues) if isinstance(o, ModuleRequest)]
         assert (asked == [LEARNED[Role.receive]]) is turns_back, first
@@ -132,7 +137,7 @@ def test_a_ball_the_partner_goes_for_is_left_to_it_after_a_trap_or_a_search() ->
     robot = PassBehavior("hoap2", 120, BehaviorConfig(partner="hoap1"))
     robot.start()
     for t in range(1, 12):
-        robot.on_team(TeamMessage(robot="hoap1", stamp_s=t / 10, role=Role.approach))
+        robot.on_team(TeamMessage(robot="hoap1", stamp_s=t / 10, role=Role.approach, going=True))
         robot.on_cues(frame(1, [], t / 10, last=False, robot="hoap2"))
     assert robot.owner == "hoap1"
     trapped = robot.on_decision(_decision("hoap2", LEARNED[Role.receive], Outcome.trapped))
@@ -148,3 +153,19 @@ def test_a_ball_the_partner_goes_for_is_left_to_it_after_a_trap_or_a_search() ->
 
 def _decision(robot: str, module: str, outcome: Outcome) -> SelectorDecision:
     return SelectorDecision(robot=robot, module=module, outcome=outcome)
+
+
+def test_a_robot_backing_off_from_its_ball_keeps_it() -> None:
+    """hoap1's approach ran out of steps and backs off: it still goes for the ball, so a
+    partner that sees the ball lying still, even cheaper, leaves it."""
+    robot = PassBehavior("hoap1", 120, BehaviorConfig(partner="hoap2"))
+    robot.start()
+    robot.on_decision(_decision("hoap1", LEARNED[Role.approach], Outcome.no_arrival))
+    assert robot.role == Role.back_off and robot.going
+    said = []
+    for t in range(1, 12):
+        word = TeamMessage(robot="hoap2", stamp_s=t / 10, role=Role.receive, ball_cost_steps=0.0)
+        robot.on_team(word)
+        said += robot.on_cues(frame(1, [], t / 10, last=False))
+    assert robot.owner == "hoap1" and robot.role == Role.back_off
+    assert all(o.going for o in said if isinstance(o, TeamMessage))
