@@ -154,7 +154,7 @@ class Rally:
             if math.hypot(dx, dy) >= HEADING_AFTER_M:
                 tx, ty = p.target_xy_m[0] - p.start_xy_m[0], p.target_xy_m[1] - p.start_xy_m[1]
                 p.heading_error_rad = _wrap(math.atan2(dy, dx) - math.atan2(ty, tx))
-        soles = [p_ for name, p_ in self._poses.items() if name.startswith(f"{p.receiver}/")]
+        soles = self._soles(p.receiver)
         size = self.sole_m[p.receiver]
         near = min(
             (to_sole_m(ball, [s.x_m, s.y_m, s.yaw_rad], size) for s in soles), default=math.inf
@@ -176,16 +176,18 @@ class Rally:
             if p.lateral_m is None and frame is not None:
                 p.lateral_m = frame[1]  # lay short of the feet line
 
+    def _soles(self, robot: str) -> list[BodyPose]:
+        return [p for name, p in self._poses.items() if name.startswith(f"{robot}/")]
+
     def _feet(self, robot: str) -> tuple[float, float] | None:
-        soles = [p for name, p in self._poses.items() if name.startswith(f"{robot}/")]
+        soles = self._soles(robot)
         if not soles:
             return None
         return (sum(s.x_m for s in soles) / len(soles), sum(s.y_m for s in soles) / len(soles))
 
     def _receiver_frame(self, robot: str, ball: tuple[float, float]) -> tuple[float, float] | None:
         """The ball ahead of (+) and to the left of (+) the robot's feet's middle."""
-        soles = [p for name, p in self._poses.items() if name.startswith(f"{robot}/")]
-        feet = self._feet(robot)
+        soles, feet = self._soles(robot), self._feet(robot)
         if feet is None:
             return None
         yaw = math.atan2(

@@ -77,13 +77,20 @@ class TeamTalk:
         """A word of this robot (published) or of its partner (heard); others are ignored."""
         if message.robot == self.robot:
             self.own.append(word(message))
+            at_s = self._slot(message.stamp_s) * self.slot_s + 1e-9
+            for words in (self.own, self.heard):  # no slot before this frame's is judged again
+                _last(words, at_s)
         elif message.robot == self.partner:
             self.heard.append(word(message))
             self.deaf = False
 
+    def _slot(self, stamp_s: float) -> int:
+        """The last slot a frame at ``stamp_s`` is ``lag_s`` past."""
+        return math.floor((stamp_s - self.lag_s) / self.slot_s + 1e-9)
+
     def due(self, stamp_s: float) -> int | None:
         """The slot to judge at a frame of this robot at ``stamp_s``, if one is due."""
-        slot = math.floor((stamp_s - self.lag_s) / self.slot_s + 1e-9)
+        slot = self._slot(stamp_s)
         return slot if slot > self.judged and slot >= 0 else None
 
     def ready(self, stamp_s: float) -> bool:
@@ -105,7 +112,8 @@ class TeamTalk:
 
 
 def _last(words: deque[Word], at_s: float) -> Word | None:
-    """The last word at or before ``at_s``; older ones are dropped (slots only move on)."""
+    """The last word at or before ``at_s``; older ones are dropped (the slots judged only move
+    on, so the memory stays bounded while nothing is judged too)."""
     while len(words) > 1 and words[1].stamp_s <= at_s:
         words.popleft()
     return words[0] if words and words[0].stamp_s <= at_s else None

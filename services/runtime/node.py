@@ -61,16 +61,16 @@ class _Inbox:
         handler: _Handler,
         message: Message,
         lossless: bool,
-        depth: int | None = None,
+        depth: int,
     ) -> bool:
         """Queue ``message``; False when a lossy subscription is full and it was not queued.
 
-        A subscription is full with ``depth`` (else ``backlog``) of its messages waiting. A full
-        lossless subscription waits (polling, so ``stop`` from a signal handler, which cannot
-        notify, still releases it) unless the caller is the consumer thread itself.
+        A subscription is full with ``depth`` of its messages waiting. A full lossless
+        subscription waits (polling, so ``stop`` from a signal handler, which cannot notify,
+        still releases it) unless the caller is the consumer thread itself.
         """
         with self._ready:
-            while self._waiting[subscription] >= (depth or self.backlog):
+            while self._waiting[subscription] >= depth:
                 if not lossless:
                     return False
                 if self._stop.is_set() or threading.get_ident() == self._consumer:

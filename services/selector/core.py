@@ -268,15 +268,15 @@ class ApproachSelector(ModuleRunner[SelectorConfig]):
             self.target_px = targets[np.argmin(np.linalg.norm(targets - r_ball, axis=1))]
         s_ball = self.target_px - r_ball
         s_re = None if r_re is None else self.width_px / 2.0 - r_re[0]
+        in_place = np.linalg.norm(s_ball) <= self.config.arrive_ball_px
         if (
-            r_re is not None
+            in_place
+            and r_re is not None
             and s_re is not None
-            and np.linalg.norm(s_ball) <= self.config.arrive_ball_px
             and (abs(s_re) <= self.config.arrive_receiver_px or self._kick_aims(r_ball, r_re))
         ):
             where = f"s_ball {s_ball.round(1).tolist()} px, s_re {s_re:.1f} px"
             return [self._stop(Outcome.arrived, f"arrived: {where}")]
-        in_place = np.linalg.norm(s_ball) <= self.config.arrive_ball_px
         if in_place and r_re is None and self.config.arrive_within_kick_aim:
             return [self._stop(Outcome.partner_lost, out_of_view("partner"))]
         if self.max_steps and self.steps >= self.max_steps:
