@@ -112,6 +112,11 @@ class ApproachMaps:
     """The ball's babbling positions and flows there, for :meth:`dr_max_at`."""
     metrics: dict[str, float] = field(default_factory=dict)
 
+    @property
+    def learned(self) -> list[str]:
+        """The primitives with forward and inverse nets (one babbled under 8 times has none)."""
+        return [p for p in self.primitives if p in self.forward and p in self.inverse]
+
     # --- normalisation: r to [-1, 1] of the image, Δr by the flow scale --------------------
     def _r(self, r_px: np.ndarray) -> np.ndarray:
         size = np.asarray(self.image_size_px)

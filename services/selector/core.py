@@ -78,6 +78,15 @@ class SelectorConfig(BaseModel):
     som_radius: int = Field(
         default=1, ge=0, description="SOM nodes around the nearest whose primitives are candidates."
     )
+    all_near: bool = Field(
+        default=True,
+        description="Within grid_within_steps every primitive is a candidate, not only g_m's.",
+    )
+    look_ahead: bool = Field(
+        default=False,
+        description="Within grid_within_steps eq. 12 scores where two primitives leave the "
+        "ball and the receiver (the first is run), not where one leaves them.",
+    )
     param_grid: int = Field(
         default=3,
         ge=0,
@@ -144,6 +153,8 @@ def evaluate(
     per_step: bool = False,
     steps_beyond: float = 0.0,
     k_far: float = 0.0,
+    all_near: bool = False,
+    look_ahead: bool = False,
 ) -> tuple[dict[str, np.ndarray], dict[str, float], float]:
     """Eqs. 8–12: per candidate its best parameters a^i (in [0, 1]), V(m_i) there; and n_step.
 
@@ -165,17 +176,27 @@ def evaluate(
     parameters 0: the grid's first row, or g_p^i's answer clamped there) is never scored: it
     moves nothing, yet the forward nets give it a pixel or two of bias, and near the ball that
     pixel won again and again while nothing moved (a primitive left with nothing to score is
-    no candidate)."""
+    no candidate).
+
+    With ``all_near``, within ``grid_within_steps`` every primitive is a candidate: at the
+    kicking position the desired flow is about nil, and the SOM nodes of nil flow hold the small
+    side and back steps, never the turn that brings the receiver round. With ``look_ahead``
+    there, V is the error left after the best second primitive (of the grid) or after this one
+    alone, whichever is less (:func:`two_steps`): a turn that brings the receiver round sweeps
+    the ball out of place by about as many pixels as it gains, which one step cannot tell from
+    standing still, and a side step after it puts the ball back."""
     s_ball = target_px - r_ball
     n_step = max(1.0, maps.steps_to(r_ball, target_px))
     desired = s_ball / n_step
     by_steps = 0.0 < steps_beyond < n_step
-    scored = grid is not None and (n_step <= grid_within_steps or by_steps)
+    near = n_step <= grid_within_steps
+    scored = grid is not None and (near or by_steps)
     extra = grid[grid.any(axis=1)] if grid is not None and scored else np.zeros((0, 2))
     step_px = float(np.linalg.norm(desired))
     params: dict[str, np.ndarray] = {}
     values: dict[str, float] = {}
-    for primitive in maps.candidates(r_ball, desired, som_radius):
+    every = all_near and near
+    for primitive in maps.learned if every else maps.candidates(r_ball, desired, som_radius):
         inverse = np.clip(maps.params_for(primitive, r_ball, desired), 0.0, 1.0)
         tried = np.vstack([inverse, extra])
         tried = tried[tried.any(axis=1)]
@@ -199,10 +220,48 @@ def evaluate(
                 re_error = s_re - n_step * flow_re
                 weight = k / n_step if per_step else k
                 value = value + weight * np.linalg.norm(re_error, axis=1)
+        if look_ahead and near:
+            re_1 = None if r_re is None else r_re + flow_re
+            value = two_steps(maps, r_ball + flow, re_1, target_px, k, extra)
         best = int(np.argmin(value))
         params[primitive] = tried[best]
         values[primitive] = float(value[best])
     return params, values, n_step
+
+
+def two_steps(
+    maps: ApproachMaps,
+    ball_px: np.ndarray,
+    receiver_px: np.ndarray | None,
+    target_px: np.ndarray,
+    k: float,
+    grid: np.ndarray,
+) -> np.ndarray:
+    """Per row of ``ball_px`` (where a first primitive leaves the ball; the receiver likewise,
+    or None out of view), ‖target − ball‖ + k |s_re| there or after the best second primitive
+    at a ``grid`` row, whichever is less."""
+
+    def error(ball: np.ndarray, receiver: np.ndarray | None) -> np.ndarray:
+        value = np.linalg.norm(target_px - ball, axis=-1)
+        if receiver is None:
+            return value
+        return value + k * np.abs(maps.image_size_px[0] / 2.0 - receiver[..., 0])
+
+    best = error(ball_px, receiver_px)
+    count, tried = len(ball_px), len(grid)
+    if not tried:
+        return best
+    at = np.repeat(ball_px, tried, axis=0)
+    params = np.tile(grid, (count, 1))
+    for primitive in maps.learned:
+        ball = (at + maps.predict_flow_px(primitive, at, params)).reshape(count, tried, 2)
+        receiver = None
+        if receiver_px is not None:
+            at_re = np.repeat(receiver_px, tried, axis=0)
+            flow_re = maps.predict_flow_px(primitive, at_re, params)
+            receiver = (at_re + flow_re).reshape(count, tried, 2)
+        best = np.minimum(best, error(ball, receiver).min(axis=1))
+    return best
 
 
 def no_arrival(steps: int) -> str:
@@ -327,6 +386,8 @@ class ApproachSelector(ModuleRunner[SelectorConfig]):
             cfg.receiver_per_step,
             cfg.steps_beyond,
             cfg.k_far,
+            cfg.all_near,
+            cfg.look_ahead,
         )
         if not values:
             why = "search: no primitive in the maps for this flow"

@@ -300,3 +300,51 @@ def test_for_the_pass_the_ball_in_place_with_the_receiver_unseen_ends_partner_lo
     assert isinstance(end, SelectorDecision) and end.outcome == Outcome.partner_lost
     far = finish(started(fake_maps(MATRICES), config), ball=(80.0, 60.0), knee=None)
     assert isinstance(far[-1], PrimitiveCommand), "a ball still to reach: it walks on"
+
+
+class BallOnlySideStep(nn.Module):
+    """A side step to the right that moves what lies in the image's lower half 20 px left per
+    unit of a_1 and leaves the upper half (the distant receiver) in place."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        lower = (x[:, 1:2] > 0.0).float()
+        return torch.cat([-20.0 / SCALE_PX * x[:, 2:3] * lower, 0.0 * x[:, 2:3]], dim=1)
+
+
+def near_maps() -> ApproachMaps:
+    """The turn of ``CURVE`` (everything 20 px right per unit) and the ball-only side step."""
+    maps = fake_maps(CURVE)
+    maps.forward["side_step_right"] = BallOnlySideStep()
+    maps.inverse["side_step_right"] = linear_net(np.zeros((2, 2)), 2)
+    maps.m[..., WALKS.index("side_step_right")] = True
+    return maps
+
+
+def test_near_the_ball_every_learned_primitive_is_a_candidate() -> None:
+    """g_m proposes only the side step for the nil flow asked at the kicking position; near the
+    ball the turn that brings the receiver (20 px left of centre) round is weighed too."""
+    maps = near_maps()
+    maps.m[..., WALKS.index("curve_walk_left")] = False
+    ball, knee, target = np.array(TARGET_PX), np.array([60.0, 30.0]), np.array(TARGET_PX)
+    grid = parameter_grid(3)
+    som_only = evaluate(maps, ball, knee, target, 1.0, 0, grid, 2.0)
+    assert sorted(som_only[1]) == ["side_step_right"]
+    every = evaluate(maps, ball, knee, target, 1.0, 0, grid, 2.0, all_near=True)
+    assert sorted(every[1]) == ["curve_walk_left", "side_step_right"]
+    far = evaluate(maps, np.array([80.0, 40.0]), knee, target, 1.0, 0, grid, 2.0, all_near=True)
+    assert "curve_walk_left" not in far[1]
+
+
+def test_looking_two_primitives_ahead_finds_the_turn_a_side_step_completes() -> None:
+    """Ball in place, receiver 20 px left of centre: the full turn puts the receiver ahead and
+    the ball 20 px out (V = 20), no turn leaves the receiver 20 px off (V = 20); one primitive
+    cannot tell them apart. Two can: the turn then the side step (or the reverse) leave
+    nothing (V = 0), while a side step alone is still 20 off whatever follows but the turn."""
+    maps, grid = near_maps(), parameter_grid(3)
+    ball, knee, target = np.array(TARGET_PX), np.array([60.0, 30.0]), np.array(TARGET_PX)
+    one = evaluate(maps, ball, knee, target, 1.0, 0, grid, 2.0, all_near=True)
+    assert one[1] == pytest.approx({"curve_walk_left": 20.0, "side_step_right": 20.0}, abs=1e-3)
+    two = evaluate(maps, ball, knee, target, 1.0, 0, grid, 2.0, all_near=True, look_ahead=True)
+    assert two[1] == pytest.approx({"curve_walk_left": 0.0, "side_step_right": 0.0}, abs=1e-3)
+    assert two[0]["curve_walk_left"] == pytest.approx([1.0, 0.0])
+    assert two[0]["side_step_right"] == pytest.approx([1.0, 0.0])
