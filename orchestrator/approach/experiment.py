@@ -56,13 +56,6 @@ BABBLE_BEARING_RAD = math.radians(40.0)
 over the trials' whole range and beyond (0.15–1.6 m, ±45°, on a 6 m wide field) spread the
 same 480 primitives thinner where approaches end: hoap1 0.60 (seed 0, 20 trials), and still
 0.70 with the sim's old 0.5 render scale; this range gives 0.90 with the 0.4 render scale."""
-NEAR_BALL_RANGE_M = (0.1, 0.3)
-NEAR_EVERY = 3
-NEAR_PRIMITIVES = 3
-"""Every third babbling episode puts the ball at the feet (0.1–0.3 m ahead, the kicking
-position is 0.13 m) and babbles three primitives from there, so the forward nets learn what a
-step does to a ball at the feet (pushes it, sweeps it aside) where every approach ends; the
-rest of an episode's primitives would mostly take the robot away from it."""
 WALKING = frozenset(
     f"{kind}_{side}"
     for kind in ("forward_walk", "back_step", "curve_walk", "side_step")
@@ -334,8 +327,7 @@ class Rig:
 
 
 def learn(rig: Rig, primitives: int, seed: int, per_episode: int = 8) -> tuple[int, float]:
-    """Calibrate both kicking positions, babble ``primitives`` walking primitives (a share of
-    them from a ball at the feet), train.
+    """Calibrate both kicking positions, babble ``primitives`` walking primitives, train.
 
     Returns the samples the maps were trained on and the learning wall time.
     """
@@ -345,11 +337,8 @@ def learn(rig: Rig, primitives: int, seed: int, per_episode: int = 8) -> tuple[i
         rig.task("calibrate", episode, Placement((KICK_SPOT_X_M, side * FOOT_Y_M), (2.0, 0.0)))
     done, episode = 0, 2
     while done < primitives:
-        near = (episode - 1) % NEAR_EVERY == 0
-        ball_range = NEAR_BALL_RANGE_M if near else BABBLE_BALL_RANGE_M
-        placement = random_placement(rng, ball_range, BABBLE_BEARING_RAD)
-        count = min(NEAR_PRIMITIVES if near else per_episode, primitives - done)
-        report = rig.task("babble", episode, placement, count, seed)
+        placement = random_placement(rng, BABBLE_BALL_RANGE_M, BABBLE_BEARING_RAD)
+        report = rig.task("babble", episode, placement, min(per_episode, primitives - done), seed)
         done += report.actions
         episode += 1
     rig.task("save", episode, seed=seed)
