@@ -3,8 +3,9 @@
 Pure core. A ``kick_watch`` task starts a trace of the ball in the robot's view (the kick's
 self-motion taken out, :class:`KickTrace`); the selector's ``kicked`` decision says which kick
 it made, with the ball's and the pole's image positions before it. Where the trace crossed the
-pole's image row is where that kick sends a ball from there: the kick net learns it (backprop
-after every kick), is stored, and the task's report carries the kick's error in the image.
+pole's image row is where that kick sends a ball from there, and the time it took to get there
+its pace: the kick net learns both (backprop after every kick), is stored, and the task's report
+carries the kick's error in the image and its time.
 
 Every kick also shows the robot how its own sway moves the static scene: the raw flow of each
 frame of the kick, whose per-frame median over the kicks so far is stored as the kicks' static
@@ -93,14 +94,16 @@ class KickLearner:
         values = decision.values
         ball = (values["ball_x_px"], values["ball_y_px"])
         pole = (values["pole_x_px"], values["pole_y_px"])
-        reached = self.trace.crossing(pole[1])
-        if reached is None:
+        reached, rolling_s = self.trace.crossing(pole[1]), self.trace.rolling_s(pole[1])
+        if reached is None or rolling_s is None:
             missed = self._report(request, "the ball never rolled towards the pole", {}, False)
             return [*flows, missed]
         a = self.ranges.unit(decision.params)
-        self.net.learn(KickSample(ball, (float(reached[0]), float(reached[1])), a), request.seed)
+        point = (float(reached[0]), float(reached[1]))
+        self.net.learn(KickSample(ball, point, a, rolling_s), request.seed)
         error = float(abs(reached[0] - pole[0]))
-        metrics = {"error_px": error, "reached_x_px": float(reached[0]), "pole_x_px": pole[0]}
+        metrics = {"error_px": error, "reached_x_px": point[0], "pole_x_px": pole[0]}
+        metrics |= {"rolling_s": rolling_s}
         stored = Stored(KICK_MODEL, self.net.to_bytes(), "pt", dict(self.net.metrics))
         return [*flows, stored, self._report(request, "learned", metrics)]
 

@@ -1,13 +1,15 @@
 """A humanoid's kick net (pass paper §3.2): what it sees before a kick → the kick's parameters.
 
 Direct inverse modelling: after each kick the robot knows where in its view the kicked ball
-went (the image point where its self-motion-compensated trace crossed the pole's image row),
-so the kick it made is the right kick for a pole standing there. The net learns
-(ball, reached point) → parameters from every kick so far and is asked (ball, pole) →
-parameters. Inputs are image fractions and outputs the parameters scaled to [0, 1], so no body
-or camera is special. Why this form and not a forward model inverted by search: the parameter
-sets the swing direction monotonically, so the inverse is a function, and one net evaluation
-per kick is all a selector needs.
+went (the image point where its self-motion-compensated trace crossed the pole's image row)
+and how long it took to get there (its pace), so the kick it made is the right kick for a pole
+standing there and a ball wanted there that soon. The net learns (ball, reached point, time)
+→ parameters from every kick so far and is asked (ball, pole, time wanted) → parameters: the
+direction sets where the ball goes, the swing how soon it gets there (a pass that takes longer
+arrives slower). Inputs are image fractions and seconds, outputs the parameters scaled to
+[0, 1], so no body or camera is special. Why this form and not a forward model inverted by
+search: the direction and the swing each set their outcome monotonically, so the inverse is a
+function, and one net evaluation per kick is all a selector needs.
 """
 
 from __future__ import annotations
@@ -32,6 +34,10 @@ LR = 1e-2
 #: the outcomes it has seen.
 EXPLORE = 0.25
 HALF_LIFE = 4.0
+#: Seconds of roll that the net's time input spans (a kick is watched for 4 s).
+TIME_SCALE_S = 4.0
+#: The net's inputs: the ball's and the reached point's image fractions, the time.
+INPUTS = 5
 
 
 @dataclass(frozen=True)
@@ -66,12 +72,14 @@ class KickRanges:
 
 @dataclass(frozen=True)
 class KickSample:
-    """One kick: the ball before it, where its trace crossed the pole's row, the parameters."""
+    """One kick: the ball before it, where its trace crossed the pole's row and how many seconds
+    after it started rolling (:meth:`KickTrace.rolling_s`), the parameters."""
 
     ball_px: tuple[float, float]
     reached_px: tuple[float, float]
     params: tuple[float, ...]
     """The kick's parameters scaled to [0, 1] of the :class:`KickRanges`."""
+    rolling_s: float
 
 
 @dataclass
@@ -84,18 +92,19 @@ class KickNet:
     net: nn.Module | None = None
     metrics: dict[str, float] = field(default_factory=dict)
 
-    def _x(self, ball_px: np.ndarray, point_px: np.ndarray) -> np.ndarray:
+    def _x(self, ball_px: np.ndarray, point_px: np.ndarray, rolling_s: np.ndarray) -> np.ndarray:
         size = np.asarray(self.image_size_px, dtype=np.float64)
         ball = 2.0 * np.atleast_2d(ball_px) / size - 1.0
         point = 2.0 * np.atleast_2d(point_px) / size - 1.0
-        return np.hstack([ball, point])
+        time = np.asarray(rolling_s, dtype=np.float64).reshape(-1, 1) / TIME_SCALE_S
+        return np.hstack([ball, point, time])
 
-    def params_for(self, ball_px: np.ndarray, pole_px: np.ndarray) -> np.ndarray:
-        """The scaled parameters in [0, 1] that send the ball at the pole (the middle of the
-        range before any kick)."""
+    def params_for(self, ball_px: np.ndarray, pole_px: np.ndarray, rolling_s: float) -> np.ndarray:
+        """The scaled parameters in [0, 1] that send the ball at the pole to get there
+        ``rolling_s`` after it starts (the middle of the range before any kick)."""
         if self.net is None:
             return np.full(len(self.param_names), 0.5)
-        return np.clip(run(self.net, self._x(ball_px, pole_px))[0], 0.0, 1.0)
+        return np.clip(run(self.net, self._x(ball_px, pole_px, rolling_s))[0], 0.0, 1.0)
 
     def aims_at(self, ball_px: np.ndarray, point_px: np.ndarray, margin_rad: float) -> bool:
         """Whether a kick from ``ball_px`` can be aimed at ``point_px``: its image bearing from
@@ -119,13 +128,14 @@ class KickNet:
         self.samples.append(sample)
         ball = np.array([s.ball_px for s in self.samples])
         reached = np.array([s.reached_px for s in self.samples])
+        times = np.array([s.rolling_s for s in self.samples])
         y = np.array([s.params for s in self.samples])
         if self.net is None:
             torch.manual_seed(seed)
-            self.net = mlp(4, len(self.param_names))
-        net = self.net
-        fit(net, self._x(ball, reached), y, STEPS, weight_decay=0.0, lr=LR)
-        error = np.abs(run(net, self._x(ball, reached)) - y).mean()
+            self.net = mlp(INPUTS, len(self.param_names))
+        net, x = self.net, self._x(ball, reached, times)
+        fit(net, x, y, STEPS, weight_decay=0.0, lr=LR)
+        error = np.abs(run(net, x) - y).mean()
         self.metrics = {"kicks": float(len(self.samples)), "train_error": float(error)}
 
     # --- serialisation ------------------------------------------------------------------
@@ -136,6 +146,7 @@ class KickNet:
             "param_names": list(self.param_names),
             "ball_px": _rows([s.ball_px for s in self.samples], 2),
             "reached_px": _rows([s.reached_px for s in self.samples], 2),
+            "rolling_s": _rows([(s.rolling_s,) for s in self.samples], 1),
             "params": _rows([s.params for s in self.samples], len(self.param_names)),
             "net": None if self.net is None else self.net.state_dict(),
             "metrics": dict(self.metrics),
@@ -150,21 +161,29 @@ class KickNet:
             names = [str(n) for n in state["param_names"]]
             width, height = (int(v) for v in state["image_size_px"])
             ball, reached = state["ball_px"].numpy(), state["reached_px"].numpy()
-            params = state["params"].numpy()
+            times, params = state["rolling_s"].numpy(), state["params"].numpy()
             net = None
             if state["net"] is not None:
-                net = mlp(4, len(names))
+                net = mlp(INPUTS, len(names))
                 net.load_state_dict(state["net"])
         except (KeyError, TypeError, RuntimeError, ValueError, EOFError, UnpicklingError) as exc:
             raise ValueError(f"not a kick net: {exc}") from None
         count = len(params)
-        if ball.shape != (count, 2) or reached.shape != (count, 2):
-            raise ValueError(f"kick net: {count} kicks but points of {ball.shape}, {reached.shape}")
+        if ball.shape != (count, 2) or reached.shape != (count, 2) or times.shape != (count, 1):
+            raise ValueError(
+                f"kick net: {count} kicks but points of {ball.shape}, {reached.shape}, "
+                f"times of {times.shape}"
+            )
         if params.shape != (count, len(names)):
             raise ValueError(f"kick net: parameters {params.shape}, names {names}")
         samples = [
-            KickSample((float(b[0]), float(b[1])), (float(r[0]), float(r[1])), tuple(map(float, p)))
-            for b, r, p in zip(ball, reached, params, strict=True)
+            KickSample(
+                (float(b[0]), float(b[1])),
+                (float(r[0]), float(r[1])),
+                tuple(map(float, p)),
+                float(t[0]),
+            )
+            for b, r, p, t in zip(ball, reached, params, times, strict=True)
         ]
         metrics = {str(k): float(v) for k, v in state["metrics"].items()}
         return cls((width, height), names, samples, net, metrics)

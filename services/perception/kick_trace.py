@@ -3,7 +3,9 @@
 The trace starts where the ball is first seen and adds, frame by frame, the ball blob's
 compensated motion: its image motion minus the flow of the static scene that the robot learned
 for the running primitive (the vision subtracts it), so the swing of the robot's own head
-does not bend the trace (pass paper, the discussion of self-motion compensation).
+does not bend the trace (pass paper, the discussion of self-motion compensation). Each point
+keeps its frame's sim time, so the trace also tells how long the ball took to get somewhere:
+the kick's pace as the robot sees it.
 """
 
 from __future__ import annotations
@@ -11,6 +13,9 @@ from __future__ import annotations
 import numpy as np
 
 from schemas.cues import VisionCues
+
+MOVED_PX = 2.0
+"""How far from where it lay the ball must be seen before it counts as rolling."""
 
 
 class KickTrace:
@@ -20,6 +25,7 @@ class KickTrace:
         self.label = label
         self.points: list[np.ndarray] = []
         self.seen: list[np.ndarray] = []
+        self.stamps: list[float] = []
 
     def add(self, cues: VisionCues) -> None:
         """One frame: the ball's own motion extends the trace; a frame without it adds nothing."""
@@ -34,6 +40,7 @@ class KickTrace:
         else:  # seen again after a gap: nothing to add its motion to
             self.points.append(here)
         self.seen.append(here)
+        self.stamps.append(cues.stamp_s)
 
     @property
     def points_px(self) -> np.ndarray:
@@ -44,6 +51,23 @@ class KickTrace:
     def seen_px(self) -> np.ndarray:
         """The ball's image centres as seen, T×2 (the self-motion left in)."""
         return np.array(self.seen).reshape(-1, 2)
+
+    def rolling_s(self, row_px: float) -> float | None:
+        """Sim seconds from the ball's start (its first point ``MOVED_PX`` from where it lay) to
+        the trace's reaching image row ``row_px``; while it never reached the row, the time it
+        was watched rolling (the pace was slower than that); None if it never rolled."""
+        points, stamps = self.points_px, np.asarray(self.stamps)
+        moved = np.flatnonzero(np.linalg.norm(points - points[:1], axis=1) >= MOVED_PX)
+        if not len(moved):
+            return None
+        points, stamps = points[int(moved[0]) - 1 :], stamps[int(moved[0]) - 1 :]
+        side = np.sign(points[:, 1] - row_px)
+        for i in range(1, len(points)):
+            if side[i] == 0 or side[i] != side[i - 1]:
+                a, b = points[i - 1, 1], points[i, 1]
+                f = 0.0 if b == a else (row_px - a) / (b - a)
+                return float(stamps[i - 1] + f * (stamps[i] - stamps[i - 1]) - stamps[0])
+        return float(stamps[-1] - stamps[0])
 
     def crossing(self, row_px: float) -> np.ndarray | None:
         """Where the trace reaches image row ``row_px`` (a pole's base): interpolated between the

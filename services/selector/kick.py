@@ -2,8 +2,10 @@
 
 Pure core, no I/O. On the cues of a short look, the foot on the ball's side of the image's
 middle kicks, with the kick net's parameters for the ball's and the pole's image positions
-(``kick``; ``kick_learn`` adds the net's exploration noise, seeded by the trial;
-``kick_partner`` aims at the partner's knees instead of the pole, as in the pass). Then the
+(``kick``; ``kick_learn`` adds the net's exploration noise to the direction and draws the
+swing at random over its range, seeded by the trial, so the net sees every pace;
+``kick_partner`` aims at the partner's knees instead of the pole, as in the pass). The net is
+asked for the ball to reach the target's image row ``pace_s`` after it starts rolling. Then the
 robot stands and watches while the ball rolls, so the learner sees the whole trace. Baselines
 share the look and the watch: ``kick_zero`` (the swing straight ahead, the middle of every
 other parameter) and ``kick_geometric`` (the swing along the image direction from the ball to
@@ -35,6 +37,8 @@ LEARNED_MODULES = (Module.kick, Module.kick_learn, Module.kick_partner)
 """The modules that kick with the kick net's parameters."""
 DIRECTION_PARAM = "hip_yaw"
 """The kick's parameter that sets the swing direction (the geometric baseline aims it)."""
+PACE_PARAM = "swing"
+"""The kick's parameter that sets how fast the ball leaves (``kick_learn`` draws it)."""
 
 
 class KickConfig(BaseModel):
@@ -43,6 +47,12 @@ class KickConfig(BaseModel):
     look_s: float = Field(default=0.3, gt=0.0, description="The look before the kick.")
     watch_s: float = Field(
         default=4.0, gt=0.0, description="How long the robot watches the kicked ball roll."
+    )
+    pace_s: float = Field(
+        default=2.0,
+        gt=0.0,
+        description="Seconds the kicked ball should take from its start to the target's image "
+        "row: the pace (longer arrives slower).",
     )
 
 
@@ -150,8 +160,11 @@ class KickSelector(ModuleRunner[KickConfig]):
         if self.module in LEARNED_MODULES:
             size = (self.width_px, self.height_px)
             net = self.net if self.net is not None else KickNet(size, self.ranges.names)
-            a = net.params_for(ball, pole)
-            a = net.explore(a, self.rng) if self.module == Module.kick_learn else a
+            a = net.params_for(ball, pole, self.config.pace_s)
+            if self.module == Module.kick_learn:
+                a = net.explore(a, self.rng)
+                if PACE_PARAM in self.ranges.names:
+                    a[self.ranges.names.index(PACE_PARAM)] = self.rng.uniform()
             return self.ranges.values(a, spec)
         a = np.full(len(spec.params), 0.5)
         if DIRECTION_PARAM in names:

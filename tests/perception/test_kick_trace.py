@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from schemas.cues import Blob, VisionCues
 from services.perception.kick_trace import KickTrace
@@ -11,7 +12,10 @@ CENTERS = np.zeros((4, 2))
 
 
 def _cues(
-    center: tuple[float, float], flow: tuple[float, float] | None, own: tuple[float, float] | None
+    center: tuple[float, float],
+    flow: tuple[float, float] | None,
+    own: tuple[float, float] | None,
+    stamp_s: float = 0.0,
 ) -> VisionCues:
     ball = Blob(
         label="ball",
@@ -24,6 +28,7 @@ def _cues(
     zero = np.zeros((4, 2))
     return VisionCues(
         robot="hoap1",
+        stamp_s=stamp_s,
         frame_index=1,
         command_seq=1,
         blobs=[ball],
@@ -56,3 +61,19 @@ def test_the_trace_crosses_the_pole_row_where_the_ball_went() -> None:
     far = trace.crossing(40.0)
     assert far is not None and np.allclose(far, [92.0, 40.0])
     assert trace.crossing(120.0) is None
+
+
+def test_the_trace_times_the_roll_from_the_ball_s_start_to_a_row() -> None:
+    """Still for 0.3 s, then 10 px up the image every 0.1 s: row 75 is 2.5 frames after the
+    last still frame; a row never reached gives the time watched rolling; a still ball none."""
+    trace = KickTrace()
+    for k in range(4):
+        trace.add(_cues((80.0, 100.0), (0.0, 0.0), (0.0, 0.0), 0.1 * k))
+    for k in range(4, 8):
+        trace.add(_cues((0.0, 0.0), (0.0, -10.0), (0.0, -10.0), 0.1 * k))
+    assert trace.rolling_s(75.0) == pytest.approx(0.25)
+    assert trace.rolling_s(20.0) == pytest.approx(0.4)
+    still = KickTrace()
+    for k in range(3):
+        still.add(_cues((80.0, 100.0), (0.0, 0.0), (0.0, 0.0), 0.1 * k))
+    assert still.rolling_s(75.0) is None

@@ -276,7 +276,7 @@ def _kick_net(bearings_rad: list[float]) -> KickNet:
     ball = TARGET_PX
     for b in bearings_rad:
         reached = (ball[0] + 50.0 * math.sin(b), ball[1] - 50.0 * math.cos(b))
-        net.samples.append(KickSample(ball, reached, (0.5, 0.5)))
+        net.samples.append(KickSample(ball, reached, (0.5, 0.5), 2.0))
     return net
 
 

@@ -99,14 +99,32 @@ def test_the_partner_baseline_aims_at_the_partners_knees() -> None:
     assert decision.values["pole_x_px"] == 20.0 and kick.params["hip_yaw"] > 0.1
 
 
+def test_learning_kicks_draw_the_swing_over_its_range_and_aim_with_the_net() -> None:
+    """kick_learn tries every pace (the swing at random, seeded by the trial); kick asks the net
+    (untrained: the middle) for the pace of ``pace_s``."""
+    swings = set()
+    for trial in range(8):
+        selector = KickSelector(_humanoid())
+        [look] = selector.on_request(ModuleRequest(robot="hoap1", module="kick_learn", trial=trial))
+        assert isinstance(look, PrimitiveCommand)
+        _, kick = _done(selector, look, _frame(look.seq, (70.0, 100.0)))
+        assert isinstance(kick, PrimitiveCommand)
+        swings.add(round(kick.params["swing"], 3))
+    assert len(swings) >= 6 and min(swings) < 0.25 and max(swings) > 0.75
+    _, kick, _ = _kick("kick")
+    assert kick.params["swing"] == 0.5
+
+
 def test_a_watched_kick_teaches_the_kick_net() -> None:
-    """The trace's crossing of the pole's row is the sample; the net is stored, its error told."""
+    """The trace's crossing of the pole's row and its time are the sample; the net is stored,
+    its error and time told."""
     learner = KickLearner(_humanoid())
     [ack] = learner.on_task(TaskRequest(robot="hoap1", task="kick_watch", episode=1))
     assert isinstance(ack, TaskReport) and ack.reason == WATCHING and not ack.finished
-    learner.on_cues(_frame(1, (70.0, 100.0)))
+    learner.on_cues(_frame(1, (70.0, 100.0)).model_copy(update={"stamp_s": 0.1}))
     for k in range(2, 8):
-        learner.on_cues(_frame(k, (0.0, 0.0), own=(-4.0, -8.0)))
+        seen = _frame(k, (0.0, 0.0), own=(-4.0, -8.0))
+        learner.on_cues(seen.model_copy(update={"stamp_s": 0.1 * k}))
     _, _, decision = _kick("kick")
     assert learner.on_decision(decision) == [], "the kick's start is no end"
     out = learner.on_decision(
@@ -118,6 +136,8 @@ def test_a_watched_kick_teaches_the_kick_net() -> None:
     assert abs(report.metrics["reached_x_px"] - 50.0) < 1e-6  # 40 px up at 1 px left per 2 px
     assert abs(report.metrics["error_px"] - 10.0) < 1e-6
     assert learner.net.metrics["kicks"] == 1.0
+    assert report.metrics["rolling_s"] == learner.net.samples[0].rolling_s
+    assert abs(report.metrics["rolling_s"] - 0.5) < 1e-6  # row 60 five frames after the start
 
 
 def test_the_kicks_frames_become_the_kicks_static_flow() -> None:

@@ -156,9 +156,11 @@ KICK_RAMP_RAD = (0.25, 0.2)
 KICK_RAISE = 0.04
 """How far the pelvis rises for a kick, in leg lengths: the straighter legs swing the foot
 faster and need less hip roll (measured on hoap1's fastest kicks: 1.80–2.19 m, not 1.71–2.09)."""
-KICK_SLOWEST_M_S = 0.85
+KICK_SLOWEST_M_S = 0.6
 """The slowest kick's foot speed through the ball, the same for every body: the ball leaves at
-about the foot's speed, and on the field's 0.25 m/s² rolling resistance it rolls 1.2–1.45 m."""
+about the foot's speed, and on the field's 0.25 m/s² rolling resistance it rolls 0.6–0.85 m,
+short of a partner 1 m away, so every pace up to one is on offer (no fall in 96 kicks at
+0.6–1.24 m/s, ``benchmarks/kick_physics.py --levels 4 --trials 3 --brief``)."""
 
 
 @dataclass(frozen=True)
