@@ -92,7 +92,9 @@ class KickNet:
     net: nn.Module | None = None
     metrics: dict[str, float] = field(default_factory=dict)
 
-    def _x(self, ball_px: np.ndarray, point_px: np.ndarray, rolling_s: np.ndarray) -> np.ndarray:
+    def _x(
+        self, ball_px: np.ndarray, point_px: np.ndarray, rolling_s: np.ndarray | float
+    ) -> np.ndarray:
         size = np.asarray(self.image_size_px, dtype=np.float64)
         ball = 2.0 * np.atleast_2d(ball_px) / size - 1.0
         point = 2.0 * np.atleast_2d(point_px) / size - 1.0
