@@ -41,10 +41,7 @@ nearest to the ball when the request starts is kept for the whole approach.
 A request first takes a short look (``idle``), so the first decision sees the world as it is
 now, not as the last primitive left it. A missing ball is never guessed: the decision is a
 ``search`` for the behaviour layer; a receiver out of view drops eq. 12's receiver term (and
-the arrival needs it in view), or, with ``track_receiver``, weighs where the forward nets say
-the primitives since it was last seen have moved it: at the ball with the partner just out of
-view, the turn back towards it is then worth something. Receiver blobs where the robot sees
-its own knees are left out.
+the arrival needs it in view). Receiver blobs where the robot sees its own knees are left out.
 Two baselines share the same cues and kicking position: ``approach_random`` (random primitive
 and parameters) and ``approach_proportional`` (a hand-written proportional controller).
 """
@@ -84,11 +81,6 @@ class SelectorConfig(BaseModel):
     all_near: bool = Field(
         default=True,
         description="Within grid_within_steps every primitive is a candidate, not only g_m's.",
-    )
-    track_receiver: bool = Field(
-        default=True,
-        description="While the receiver is out of view, eq. 12 weighs where the forward nets "
-        "say the primitives since it was last seen have moved it (arrival still needs it seen).",
     )
     look_ahead: bool = Field(
         default=False,
@@ -297,9 +289,6 @@ class ApproachSelector(ModuleRunner[SelectorConfig]):
         self.rng = np.random.default_rng(self.seed)
         self.steps = self.max_steps = 0
         """Primitives the running approach has chosen, and how many it may (0: no limit)."""
-        self.receiver_guess: np.ndarray | None = None
-        """Where the receiver is in the image: as last seen, moved by f^i of each primitive
-        chosen since (``track_receiver``)."""
 
     def set_model(self, name: str, model: ApproachMaps | KickNet) -> None:
         if isinstance(model, KickNet):
@@ -311,7 +300,7 @@ class ApproachSelector(ModuleRunner[SelectorConfig]):
     def on_request(self, request: ModuleRequest, latest: VisionCues | None = None) -> list[Out]:
         """Start an approach module (anything else stops); look first, or decide on ``latest``."""
         self.driver.cancel()
-        self.module, self.target_px, self.receiver_guess = None, None, None
+        self.module, self.target_px = None, None
         if request.module not in self.modules:
             return []
         self.module = request.module
@@ -354,11 +343,6 @@ class ApproachSelector(ModuleRunner[SelectorConfig]):
         self.steps += 1
         if self.module == Module.approach:
             re = "none" if s_re is None else f"{s_re:.1f}"
-            if r_re is not None:
-                self.receiver_guess = r_re
-            elif self.config.track_receiver and self.receiver_guess is not None:
-                r_re = self.receiver_guess
-                re = f"{self.width_px / 2.0 - r_re[0]:.1f} (out of view)"
             return self._approach(r_ball, r_re, f"s_ball {s_ball.round(1).tolist()} px, s_re {re}")
         if self.module == Module.approach_random:
             return self._random()
@@ -409,11 +393,6 @@ class ApproachSelector(ModuleRunner[SelectorConfig]):
             why = "search: no primitive in the maps for this flow"
             return [self._stop(Outcome.no_candidate, why)]
         chosen = min(values, key=values.__getitem__)
-        if self.receiver_guess is not None:
-            moved = self.maps.predict_flow_px(chosen, self.receiver_guess, params[chosen])[0]
-            guess = self.receiver_guess + moved
-            width = self.width_px
-            self.receiver_guess = np.array([np.clip(guess[0], -width / 2, 1.5 * width), guess[1]])
         return self._emit(chosen, params[chosen], f"n_step {n_step:.2f}, {where}", values)
 
     def _random(self) -> list[Out]:

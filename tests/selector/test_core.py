@@ -348,32 +348,3 @@ def test_looking_two_primitives_ahead_finds_the_turn_a_side_step_completes() -> 
     assert two[1] == pytest.approx({"curve_walk_left": 0.0, "side_step_right": 0.0}, abs=1e-3)
     assert two[0]["curve_walk_left"] == pytest.approx([1.0, 0.0])
     assert two[0]["side_step_right"] == pytest.approx([1.0, 0.0])
-
-
-def _next(selector: ApproachSelector, command: PrimitiveCommand, ball, knee) -> list:  # type: ignore[no-untyped-def]
-    """The running primitive's end, then its last frame: the next decision."""
-    status = PrimitiveStatus(
-        robot="hoap1", command_seq=command.seq, primitive=command.primitive, state="done"
-    )
-    assert selector.on_status(status) == []
-    return selector.on_cues(cues(ball, knee, command.seq))
-
-
-def test_a_receiver_out_of_view_is_weighed_where_the_chosen_steps_moved_it() -> None:
-    """Seen 20 px left of centre, then lost: the next decision weighs it where the chosen
-    step's forward net moved it (eq. 12 keeps its receiver term) and says so; without tracking
-    the term is dropped."""
-    for track in (True, False):
-        config = SelectorConfig(steps_beyond=0.0, track_receiver=track)
-        maps = fake_maps(MATRICES)
-        selector = started(maps, config)
-        decision, command = finish(selector, ball=(70.0, 60.0), knee=(60.0, 30.0))
-        a = np.array([command.params["p1"], command.params["p2"]])
-        moved = maps.predict_flow_px(decision.chosen, np.array([60.0, 30.0]), a)[0]
-        guess = selector.receiver_guess
-        assert guess is not None and np.allclose(guess, np.array([60.0, 30.0]) + moved)
-        later, _ = _next(selector, command, (70.0, 70.0), None)
-        if track:
-            assert f"s_re {80.0 - 60.0 - moved[0]:.1f} (out of view)" in later.reason
-        else:
-            assert later.reason.endswith("s_re none")
