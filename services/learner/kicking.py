@@ -3,9 +3,9 @@
 Pure core. A ``kick_watch`` task starts a trace of the ball in the robot's view (the kick's
 self-motion taken out, :class:`KickTrace`); the selector's ``kicked`` decision says which kick
 it made, with the ball's and the pole's image positions before it. Where the trace crossed the
-pole's image row is where that kick sends a ball from there, and the time it took to get there
-its pace: the kick net learns both (backprop after every kick), is stored, and the task's report
-carries the kick's error in the image and its time.
+pole's image row is where that kick sends a ball from there, and the time it took to get most
+of the way (:func:`pace_row_px`) its pace: the kick net learns both (backprop after every
+kick), is stored, and the task's report carries the kick's error in the image and its time.
 
 Every kick also shows the robot how its own sway moves the static scene: the raw flow of each
 frame of the kick, whose per-frame median over the kicks so far is stored as the kicks' static
@@ -21,7 +21,7 @@ from schemas.cues import VisionCues
 from schemas.learning import SelectorDecision
 from schemas.modules import Module, Outcome
 from schemas.tasks import Task, TaskReport, TaskRequest
-from services.models.kick_net import KickNet, KickRanges, KickSample
+from services.models.kick_net import KickNet, KickRanges, KickSample, pace_row_px
 from services.models.names import KICK_FLOW_MODEL, KICK_MODEL
 from services.models.static_flow import per_frame_median, static_flow_bytes
 from services.perception.kick_trace import KickTrace
@@ -94,7 +94,8 @@ class KickLearner:
         values = decision.values
         ball = (values["ball_x_px"], values["ball_y_px"])
         pole = (values["pole_x_px"], values["pole_y_px"])
-        reached, rolling_s = self.trace.crossing(pole[1]), self.trace.rolling_s(pole[1])
+        reached = self.trace.crossing(pole[1])
+        rolling_s = self.trace.rolling_s(pace_row_px(ball, pole))
         if reached is None or rolling_s is None:
             missed = self._report(request, "the ball never rolled towards the pole", {}, False)
             return [*flows, missed]

@@ -38,6 +38,17 @@ HALF_LIFE = 4.0
 TIME_SCALE_S = 4.0
 #: The net's inputs: the ball's and the reached point's image fractions, the time.
 INPUTS = 5
+PACE_FRACTION = 0.8
+"""The pace is timed to the image row this far from the ball's row to the target's: short of
+the pole's base row, which a ball stopped by the pole lies below (its centre is nearer and
+lower than the pole's foot), so a kick that hits is timed too."""
+
+
+def pace_row_px(
+    ball_px: Sequence[float] | np.ndarray, point_px: Sequence[float] | np.ndarray
+) -> float:
+    """The image row a kick's pace is timed to, for a ball and a target seen there."""
+    return float(ball_px[1]) - PACE_FRACTION * (float(ball_px[1]) - float(point_px[1]))
 
 
 @dataclass(frozen=True)
@@ -72,8 +83,9 @@ class KickRanges:
 
 @dataclass(frozen=True)
 class KickSample:
-    """One kick: the ball before it, where its trace crossed the pole's row and how many seconds
-    after it started rolling (:meth:`KickTrace.rolling_s`), the parameters."""
+    """One kick: the ball before it, where its trace crossed the pole's row, the parameters, and
+    how many seconds after it started rolling it reached :func:`pace_row_px`
+    (:meth:`KickTrace.rolling_s`)."""
 
     ball_px: tuple[float, float]
     reached_px: tuple[float, float]

@@ -137,7 +137,7 @@ def test_a_watched_kick_teaches_the_kick_net() -> None:
     assert abs(report.metrics["error_px"] - 10.0) < 1e-6
     assert learner.net.metrics["kicks"] == 1.0
     assert report.metrics["rolling_s"] == learner.net.samples[0].rolling_s
-    assert abs(report.metrics["rolling_s"] - 0.5) < 1e-6  # row 60 five frames after the start
+    assert abs(report.metrics["rolling_s"] - 0.4) < 1e-6  # row 68, 0.8 of the way, 4 frames on
 
 
 def test_the_kicks_frames_become_the_kicks_static_flow() -> None:
