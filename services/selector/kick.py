@@ -6,7 +6,8 @@ middle kicks, with the kick net's parameters for the ball's and the pole's image
 swing at random over its range, seeded by the trial, so the net sees every pace;
 ``kick_partner`` aims at the partner's knees instead of the pole, as in the pass). The net is
 asked for the ball to reach the target's image row ``pace_s`` after it starts rolling. Then the
-robot stands and watches while the ball rolls, so the learner sees the whole trace. Baselines
+robot stands and watches while the ball rolls, so the learner sees the whole trace; a pass
+only for a second, since the partner may have it back before the trace would end. Baselines
 share the look and the watch: ``kick_zero`` (the swing straight ahead, the middle of every
 other parameter) and ``kick_geometric`` (the swing along the image direction from the ball to
 the pole's base, no learning; ``kick_partner_geometric`` to the partner's knees).
@@ -47,6 +48,12 @@ class KickConfig(BaseModel):
     look_s: float = Field(default=0.3, gt=0.0, description="The look before the kick.")
     watch_s: float = Field(
         default=4.0, gt=0.0, description="How long the robot watches the kicked ball roll."
+    )
+    pass_watch_s: float = Field(
+        default=1.0,
+        gt=0.0,
+        description="How long it watches a pass (kick_partner) before it turns to receiving: "
+        "the partner may trap the ball and kick it back within 5 s.",
     )
     pace_s: float = Field(
         default=2.0,
@@ -116,7 +123,9 @@ class KickSelector(ModuleRunner[KickConfig]):
             return self._kick(cues)
         if self.phase == "kick":
             self.phase = "watch"
-            return [self.driver.command(LOOK_PRIMITIVE, {"duration": self.config.watch_s})]
+            watch = self.config.pass_watch_s if self.module in PARTNER_MODULES else None
+            duration = watch or self.config.watch_s
+            return [self.driver.command(LOOK_PRIMITIVE, {"duration": duration})]
         kick = self.kick
         assert kick is not None
         self.module = None

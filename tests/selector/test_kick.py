@@ -162,3 +162,17 @@ def test_the_kicks_frames_become_the_kicks_static_flow() -> None:
     [flow] = static_flow_from_bytes(flows[0].payload).values()
     assert flow.shape == (5, 24, 2), "one N×2 per frame of the longest kick"
     np.testing.assert_allclose(flow[:, 0, 0], [0.0, 3.0, 6.0, 10.5, 12.0])  # lacking frames: NaN
+
+
+def test_a_pass_is_watched_for_a_second_a_learning_kick_to_its_end() -> None:
+    """kick_partner turns to receiving after pass_watch_s; the other kicks watch for watch_s."""
+    for module, watch_s in (("kick_partner_geometric", 1.0), ("kick", 4.0)):
+        selector = KickSelector(_humanoid())
+        [look] = selector.on_request(ModuleRequest(robot="hoap1", module=module, trial=1))
+        assert isinstance(look, PrimitiveCommand)
+        seen = frame(look.seq, [blob("ball", (70.0, 100.0)), blob("knee", (20.0, 40.0))])
+        seen.blobs.append(_frame(look.seq, None).blobs[0])
+        _, kick = _done(selector, look, seen)
+        assert isinstance(kick, PrimitiveCommand)
+        [watch] = _done(selector, kick, _frame(kick.seq, (70.0, 90.0)))
+        assert isinstance(watch, PrimitiveCommand) and watch.params["duration"] == watch_s
