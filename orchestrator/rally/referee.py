@@ -26,7 +26,8 @@ STOPPED_M_S = 0.05
 IDLE_S = 60.0
 PASS_WITHIN_S = 30.0
 KICK_CONTACT_S = 1.5
-"""A kicker's touches of the ball this soon after its kick start are the kick itself."""
+"""A kicker's touches of the ball this soon after its kick start, or before the ball has rolled
+``HEADING_AFTER_M``, are the kick itself (a slow swing meets the ball later)."""
 HEADING_AFTER_M = 0.15
 """The kicked ball's heading is measured once it has rolled this far."""
 REACH_M = 2 * NEAR_FOOT_M
@@ -59,6 +60,8 @@ class Pass:
     """Where the ball crossed the receiver's feet line, from the feet's middle (+ left of the
     receiver), or lay short of it."""
     touched_by_kicker: bool = False
+    rolled: bool = False
+    """The ball has rolled ``HEADING_AFTER_M`` from where it lay at the kick: it was kicked."""
     start_xy_m: tuple[float, float] | None = None
     target_xy_m: tuple[float, float] | None = None
     """The receiver's feet's middle at the kick."""
@@ -110,7 +113,9 @@ class Rally:
     def on_touch(self, robot: str, t_s: float) -> None:
         self.last_touch_s = t_s
         open_pass = self._open()
-        if open_pass and robot == open_pass.kicker and t_s - open_pass.kicked_s > KICK_CONTACT_S:
+        if open_pass is None or robot != open_pass.kicker or not open_pass.rolled:
+            return
+        if t_s - open_pass.kicked_s > KICK_CONTACT_S:
             open_pass.touched_by_kicker = True
 
     def on_fall(self, robot: str) -> None:
@@ -149,9 +154,12 @@ class Rally:
 
     def _measure(self, p: Pass, t_s: float, ball: tuple[float, float], speed_m_s: float) -> None:
         """Heading, crossing of the feet line, arrival and rest of the open pass's ball."""
-        if p.start_xy_m is not None and p.target_xy_m is not None and p.heading_error_rad is None:
+        if p.start_xy_m is None:  # no state before the kick: the ball lay where first seen
+            p.start_xy_m = ball
+        if not p.rolled:
             dx, dy = ball[0] - p.start_xy_m[0], ball[1] - p.start_xy_m[1]
-            if math.hypot(dx, dy) >= HEADING_AFTER_M:
+            p.rolled = math.hypot(dx, dy) >= HEADING_AFTER_M
+            if p.rolled and p.target_xy_m is not None:
                 tx, ty = p.target_xy_m[0] - p.start_xy_m[0], p.target_xy_m[1] - p.start_xy_m[1]
                 p.heading_error_rad = _wrap(math.atan2(dy, dx) - math.atan2(ty, tx))
         soles = self._soles(p.receiver)
@@ -171,7 +179,7 @@ class Rally:
             p.fastest_near_receiver_m_s = max(p.fastest_near_receiver_m_s, speed_m_s)
             if p.arrival_m_s is None and t_s - p.kicked_s >= 0.5:
                 p.arrival_m_s = speed_m_s
-        if speed_m_s < STOPPED_M_S and t_s - p.kicked_s >= 1.0 and not p.rest_s:
+        if speed_m_s < STOPPED_M_S and p.rolled and not p.rest_s:
             p.rest_s, p.rest_from_receiver_m = t_s, near
             if p.lateral_m is None and frame is not None:
                 p.lateral_m = frame[1]  # lay short of the feet line

@@ -109,3 +109,20 @@ def test_the_swapped_store_gives_each_robot_the_others_models(tmp_path) -> None:
     out = swapped_store(tmp_path / "store", tmp_path / "swapped")
     assert (out / "hoap1" / "kick_net" / "v0001.pt").read_text() == "hoap2"
     assert (out / "hoap2" / "kick_net" / "v0001.pt").read_text() == "hoap1"
+
+
+def test_a_slow_kick_rests_where_it_stopped_not_where_it_lay_before_the_strike() -> None:
+    """The ball lies still for 1.2 s after the kick starts (a slow swing meets it late) and the
+    kicker's foot touches it then: the kick itself; its rest is where it stopped, at hoap2."""
+    rally = _rally()
+    rally.on_kick("hoap1", 0.0)
+    for k in range(13):
+        rally.on_state(0.1 * k, _poses((-0.35, 0.0)), 0.0)
+    rally.on_touch("hoap1", 1.6)
+    for k in range(21):
+        rally.on_state(
+            1.3 + 0.1 * k, _poses((-0.35 + 0.75 * min(k / 15, 1.0), 0.0)), 0.3 if k < 15 else 0.0
+        )
+    _roll(rally, "hoap2", 4.0, 0.40, -0.38)
+    first = rally.passes[0]
+    assert first.success and first.clean and first.rest_from_receiver_m < 0.1
