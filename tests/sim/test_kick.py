@@ -73,4 +73,5 @@ def test_the_ball_rolls_further_the_faster_the_swing(robot: str) -> None:
     low, high = _swing_range(spec)
     travels = [_kick(spec, {"hip_yaw": 0.0, "swing": s})[0] for s in np.linspace(low, high, 3)]
     assert travels[0] < travels[1] < travels[2], f"{robot}: {np.round(travels, 2)}"
-    assert travels[0] > 1.0 and travels[2] > 1.6, f"{robot}: {np.round(travels, 2)}"
+    # the slowest stops short of a partner 1 m away, the middle passes it, the fastest 1.6 m on
+    assert 0.5 < travels[0] < 1.0 < travels[1] and travels[2] > 1.6, f"{robot}: {travels}"
