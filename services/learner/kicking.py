@@ -104,7 +104,7 @@ class KickLearner:
         self.net.learn(KickSample(ball, point, a, rolling_s), request.seed)
         error = float(abs(reached[0] - pole[0]))
         metrics = {"error_px": error, "reached_x_px": point[0], "pole_x_px": pole[0]}
-        metrics |= {"rolling_s": rolling_s}
+        metrics["rolling_s"] = rolling_s
         stored = Stored(KICK_MODEL, self.net.to_bytes(), "pt", dict(self.net.metrics))
         return [*flows, stored, self._report(request, "learned", metrics)]
 

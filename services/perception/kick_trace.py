@@ -61,13 +61,11 @@ class KickTrace:
         if not len(moved):
             return None
         points, stamps = points[int(moved[0]) - 1 :], stamps[int(moved[0]) - 1 :]
-        side = np.sign(points[:, 1] - row_px)
-        for i in range(1, len(points)):
-            if side[i] == 0 or side[i] != side[i - 1]:
-                a, b = points[i - 1, 1], points[i, 1]
-                f = 0.0 if b == a else (row_px - a) / (b - a)
-                return float(stamps[i - 1] + f * (stamps[i] - stamps[i - 1]) - stamps[0])
-        return float(stamps[-1] - stamps[0])
+        reached = _reaching(points, row_px)
+        if reached is None:
+            return float(stamps[-1] - stamps[0])
+        i, f = reached
+        return float(stamps[i - 1] + f * (stamps[i] - stamps[i - 1]) - stamps[0])
 
     def crossing(self, row_px: float) -> np.ndarray | None:
         """Where the trace reaches image row ``row_px`` (a pole's base): interpolated between the
@@ -76,14 +74,23 @@ class KickTrace:
         points = self.points_px
         if len(points) < 2:
             return None
-        side = np.sign(points[:, 1] - row_px)
-        for i in range(1, len(points)):
-            if side[i] == 0 or side[i] != side[i - 1]:
-                a, b = points[i - 1], points[i]
-                f = 0.0 if b[1] == a[1] else (row_px - a[1]) / (b[1] - a[1])
-                return np.asarray(a + f * (b - a))
+        reached = _reaching(points, row_px)
+        if reached is not None:
+            i, f = reached
+            return np.asarray(points[i - 1] + f * (points[i] - points[i - 1]))
         start, end = points[0], points[-1]
         step = end[1] - start[1]
         if step == 0.0 or np.sign(step) != np.sign(row_px - start[1]):
             return None
         return np.asarray(start + (row_px - start[1]) / step * (end - start))
+
+
+def _reaching(points: np.ndarray, row_px: float) -> tuple[int, float] | None:
+    """The first point ``i`` at or past image row ``row_px`` and how far between points i − 1
+    and i the row lies (0–1); None when the trace never gets there."""
+    side = np.sign(points[:, 1] - row_px)
+    for i in range(1, len(points)):
+        if side[i] == 0 or side[i] != side[i - 1]:
+            a, b = points[i - 1, 1], points[i, 1]
+            return i, 0.0 if b == a else float((row_px - a) / (b - a))
+    return None

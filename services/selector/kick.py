@@ -123,8 +123,8 @@ class KickSelector(ModuleRunner[KickConfig]):
             return self._kick(cues)
         if self.phase == "kick":
             self.phase = "watch"
-            watch = self.config.pass_watch_s if self.module in PARTNER_MODULES else None
-            duration = watch or self.config.watch_s
+            partner = self.module in PARTNER_MODULES
+            duration = self.config.pass_watch_s if partner else self.config.watch_s
             return [self.driver.command(LOOK_PRIMITIVE, {"duration": duration})]
         kick = self.kick
         assert kick is not None
