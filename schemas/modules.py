@@ -44,11 +44,11 @@ class Outcome(StrEnum):
     kicked = "kicked"
     """The kick went off and the robot watched the ball roll."""
     trapped = "trapped"
-    """The trap primitive ran."""
+    """The trap ran and the ball lies still at the robot's feet."""
     unreachable = "unreachable"
     """The trap predictor sees the ball pass beyond the body's reach."""
     ball_never_came = "ball_never_came"
-    """The fixed-line trap waited its longest with the ball never crossing the line."""
+    """The trap waited its longest with the ball never coming (or never crossing the line)."""
     found = "found"
     """The search has its target in view."""
     not_found = "not_found"
@@ -106,7 +106,14 @@ MODULES: dict[Module, ModuleEntry] = {
     Module.kick_partner: ModuleEntry("kick", _KICK_PARTNER),
     Module.kick_partner_geometric: ModuleEntry("kick", _KICK_PARTNER),
     Module.trap: ModuleEntry(
-        "trap", _ends(Outcome.trapped, Outcome.ball_lost, Outcome.unreachable, Outcome.no_model)
+        "trap",
+        _ends(
+            Outcome.trapped,
+            Outcome.ball_lost,
+            Outcome.unreachable,
+            Outcome.ball_never_came,
+            Outcome.no_model,
+        ),
     ),
     Module.trap_fixed_line: ModuleEntry(
         "trap", _ends(Outcome.trapped, Outcome.ball_lost, Outcome.ball_never_came)

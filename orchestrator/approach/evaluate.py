@@ -142,7 +142,7 @@ def run(settings: ApproachSettings, run_dir: Path, local: bool = False) -> dict[
         if maps is None:
             raise ExperimentError(f"the learner stored no {MAPS_MODEL}")
         samples = samples or int(maps.metrics.get("samples", 0))
-        rig.own_px = maps.own_px
+        rig.own = maps.own_body
         rng = np.random.default_rng(seed + 1)
         placements = [random_placement(rng) for _ in range(settings.trials)]
 

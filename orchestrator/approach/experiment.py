@@ -32,7 +32,7 @@ from schemas.learning import ModelAnnouncement, ModuleRequest, SelectorDecision
 from schemas.referee import BodyPose, RefereeEvent, RefereeState
 from schemas.tasks import Task, TaskReport, TaskRequest
 from services.learner.babbling import RECEIVER_LABELS
-from services.perception.cues import ball_px, receiver_px
+from services.perception.cues import OwnBody, ball_px, receiver_px
 from services.perception.kick_trace import KickTrace
 from services.runtime import Node
 from sim.world import load_world
@@ -168,8 +168,8 @@ class Rig:
         self.tracks: list[tuple[Point | None, Point | None]] = []
         self.watch: KickTrace | None = None
         """The ball's trace in the robot's view while the experimenter keeps one."""
-        self.own_px = np.zeros((0, 2))
-        """Where the robot sees its own knees (its maps'), left out of the receiver track."""
+        self.own = OwnBody()
+        """Where the robot sees itself (its maps'), left out of the receiver track."""
         node.subscribe(keys.referee_state(world), RefereeState, self._on_state)
         node.subscribe(keys.referee_event(world), RefereeEvent, self._on_event)
         node.subscribe(keys.task_report(world, robot), TaskReport, self.reports.append)
@@ -218,7 +218,7 @@ class Rig:
             self.watch.add(cues)
         if cues.last_of_command:
             ball = ball_px(cues)
-            receiver = receiver_px(cues, RECEIVER_LABELS, self.height_px, self.own_px)
+            receiver = receiver_px(cues, RECEIVER_LABELS, self.height_px, self.own)
             self.tracks.append((_point(ball), _point(receiver)))
 
     def wait(self, done: Callable[[], bool], what: str) -> None:

@@ -188,10 +188,14 @@ class PassBehavior:
 
     @property
     def going(self) -> bool:
-        """It goes for the ball: approaching it, backing off from it, or searching for the
-        ball it was approaching (ownership stays with it through these)."""
+        """It goes for the ball: approaching it, kicking it, backing off from it, or searching
+        for the ball it was approaching (ownership stays with it through these). A kick's ball
+        lies still at the kicker's feet for seconds before a slow swing meets it, while the
+        kicker's own still clock starts again with the kick: not going, the kicker would lose
+        the ball to a partner that had watched it lie still throughout."""
         searching = self.role in (Role.search, Role.search_partner, Role.back_off)
-        return self.role == Role.approach or (searching and self.resume == Role.approach)
+        at_it = self.role in (Role.approach, Role.kick)
+        return at_it or (searching and self.resume == Role.approach)
 
     def ready(self, cues: VisionCues) -> bool:
         """Whether ``cues`` can be weighed now: the partner has said what the slot due at it

@@ -31,6 +31,7 @@ from services.models.approach_maps import ApproachMaps, Samples, scaled, train_m
 from services.models.names import MAPS_MODEL, STATIC_FLOW_MODEL
 from services.models.static_flow import static_flow_bytes
 from services.perception.cues import (
+    OwnBody,
     ball_px,
     own_body_px,
     receiver_blobs_px,
@@ -226,8 +227,8 @@ class ApproachBabbler:
             "ball": (ball_px(before), ball_px(after)),
             # What this primitive left in place is the robot itself, not the receiver.
             "receiver": (
-                receiver_px(before, labels, height, np.array(stayed)),
-                receiver_px(after, labels, height, np.array(stayed)),
+                receiver_px(before, labels, height, OwnBody(np.array(stayed))),
+                receiver_px(after, labels, height, OwnBody(np.array(stayed))),
             ),
         }
         for name, (r0, r1) in seen.items():

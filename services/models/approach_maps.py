@@ -17,6 +17,7 @@ iterations of a 15×15 map in 0.25 s); only its codebook is kept, so serving it 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -26,6 +27,7 @@ from torch import nn
 
 from schemas.commands import PrimitiveSpec
 from services.models.nets import fit, mlp, run, state_bytes, state_from_bytes
+from services.perception.cues import FEET_MARGIN_PX, OwnBody
 
 SOM_SIDE = 15
 #: Quantile of the experienced ball flow lengths taken as Δr_max: the plain maximum would be one
@@ -111,6 +113,12 @@ class ApproachMaps:
     ball_dr_px: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     """The ball's babbling positions and flows there, for :meth:`dr_max_at`."""
     metrics: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def own_body(self) -> OwnBody:
+        """Where the robot sees itself: its knees, and its legs at and below its feet's row."""
+        rows = self.kick_targets_px[:, 1] if len(self.kick_targets_px) else np.array([math.inf])
+        return OwnBody(self.own_px, float(rows.min()) - FEET_MARGIN_PX)
 
     @property
     def learned(self) -> list[str]:

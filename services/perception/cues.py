@@ -3,7 +3,9 @@ image positions that both its babbling and its approach measure flows between.""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -17,6 +19,9 @@ OWN_PX = 3.0
 #: view after every one, a partner standing still far ahead only in a few episodes.
 OWN_MIN_SHARE = 0.2
 OWN_STATIC_FRACTION = 0.9
+#: A receiver-coloured blob this close above the row of a ball at the robot's foot, or below
+#: it, is the robot's own leg: a partner's knee lies that low in the image only at its feet.
+FEET_MARGIN_PX = 3.0
 PARTNER_LABELS = ("knee",)
 """What the partner is in a humanoid's view in the pass: its knees."""
 
@@ -52,16 +57,31 @@ def _near(point: tuple[float, float], points: np.ndarray, radius_px: float) -> b
     )
 
 
+@dataclass(frozen=True)
+class OwnBody:
+    """Where a robot sees itself, so that its own legs are never taken for the partner: the
+    cells of its knees (:func:`own_body_px`) and the row at and below which any blob is its own
+    leg (just above where it sees a ball at its foot; none while it has no kicking position)."""
+
+    knees_px: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    feet_row_px: float = math.inf
+
+    def has(self, centre_px: tuple[float, float]) -> bool:
+        """Whether a receiver-coloured blob at ``centre_px`` is the robot itself."""
+        knees = np.asarray(self.knees_px).reshape(-1, 2)
+        return centre_px[1] >= self.feet_row_px or _near(centre_px, knees, OWN_PX)
+
+
 def receiver_px(
     cues: VisionCues,
     labels: Sequence[str],
     height_px: float,
-    own_px: np.ndarray | None = None,
+    own: OwnBody | None = None,
 ) -> np.ndarray | None:
     """The receiver's centre: the mean of its blobs (both knees), leaving out the robot's own
-    body (``own_px``: where this robot sees its own knees, learned while babbling)."""
-    own = np.zeros((0, 2)) if own_px is None else np.asarray(own_px).reshape(-1, 2)
-    found = [c for c in receiver_blobs_px(cues, labels, height_px) if not _near(c, own, OWN_PX)]
+    body (``own``: learned while babbling and calibrating)."""
+    own = own or OwnBody()
+    found = [c for c in receiver_blobs_px(cues, labels, height_px) if not own.has(c)]
     return np.mean(np.array(found, dtype=np.float64), axis=0) if found else None
 
 

@@ -48,6 +48,7 @@ and parameters) and ``approach_proportional`` (a hand-written proportional contr
 
 from __future__ import annotations
 
+import math
 from typing import ClassVar
 
 import numpy as np
@@ -58,6 +59,7 @@ from schemas.cues import VisionCues
 from schemas.learning import ModuleRequest, SelectorDecision
 from schemas.modules import Module, Outcome
 from services.models.approach_maps import ApproachMaps, scaled
+from services.models.flow_correction import FlowCorrection
 from services.models.kick_net import KickNet
 from services.models.names import KICK_MODEL, MAPS_MODEL
 from services.perception.cues import ball_px, receiver_px
@@ -81,6 +83,11 @@ class SelectorConfig(BaseModel):
     all_near: bool = Field(
         default=True,
         description="Within grid_within_steps every primitive is a candidate, not only g_m's.",
+    )
+    correct_in_play: bool = Field(
+        default=True,
+        description="Eq. 12 adds to each f^i what the robot saw its approach steps near there "
+        "really do (:class:`FlowCorrection`).",
     )
     look_ahead: bool = Field(
         default=False,
@@ -110,6 +117,12 @@ class SelectorConfig(BaseModel):
     """Of 1 and 2, 2: at 1 the ball's steps outweighed the receiver's and hoap1 reached the ball
     with the partner 17° and 34° off (seed 0's maps, its 20 placements); on 30 placements of
     another seed (7) 1 gave hoap1 0.93 and hoap2 0.90, 2 gave 0.97 and 0.97."""
+    remember_partner: bool = Field(
+        default=True,
+        description="Within grid_within_steps, a partner out of view counts in eq. 12 where it "
+        "was last seen (on any frame), so the robot turns about the ball towards it; arrival "
+        "still needs it seen.",
+    )
     arrive_within_kick_aim: bool = Field(
         default=False,
         description="Arrive with the ball in place and the receiver anywhere the kick net "
@@ -146,25 +159,19 @@ def evaluate(
     r_ball: np.ndarray,
     r_re: np.ndarray | None,
     target_px: np.ndarray,
-    k: float,
-    som_radius: int = 0,
-    grid: np.ndarray | None = None,
-    grid_within_steps: float = 0.0,
-    per_step: bool = False,
-    steps_beyond: float = 0.0,
-    k_far: float = 0.0,
-    all_near: bool = False,
-    look_ahead: bool = False,
+    config: SelectorConfig,
+    correction: FlowCorrection | None = None,
 ) -> tuple[dict[str, np.ndarray], dict[str, float], float]:
     """Eqs. 8–12: per candidate its best parameters a^i (in [0, 1]), V(m_i) there; and n_step.
 
     n_step counts steps through the local Δr_max field (:meth:`ApproachMaps.steps_to`): the
     walk's length, not the far ball's pixel a stride stretched over the whole way. V is scored
     at the inverse net's (clamped) a^i and, once n_step is within ``grid_within_steps``, at
-    every row of ``grid`` too, the lowest kept: near the ball g_p^i answers the last few pixels
-    with a small step, too little turn to bring the receiver round, while f^i can tell a larger
-    one is better. Farther out the grid's standing still or side steps would win on the forward
-    nets' pixel or two of noise (hoap1: 17 of 20 with the grid everywhere, 19 with it near).
+    every row of the parameter grid (``param_grid`` values each) too, the lowest kept: near
+    the ball g_p^i answers the last few pixels with a small step, too little turn to bring the
+    receiver round, while f^i can tell a larger one is better. Farther out the grid's standing
+    still or side steps would win on the forward nets' pixel or two of noise (hoap1: 17 of 20
+    with the grid everywhere, 19 with it near).
     With the receiver out of view (still far to one side, or hidden behind the ball), eq. 12
     keeps only its ball term: the robot walks on to the ball, which turns the receiver in.
 
@@ -184,26 +191,34 @@ def evaluate(
     there, V is the error left after the best second primitive (of the grid) or after this one
     alone, whichever is less (:func:`two_steps`): a turn that brings the receiver round sweeps
     the ball out of place by about as many pixels as it gains, which one step cannot tell from
-    standing still, and a side step after it puts the ball back."""
+    standing still, and a side step after it puts the ball back. With ``correction``, every
+    f^i prediction adds what the robot saw its steps near there really do."""
+
+    def predict(primitive: str, r_px: np.ndarray, a: np.ndarray) -> np.ndarray:
+        flow = maps.predict_flow_px(primitive, r_px, a)
+        return flow if correction is None else flow + correction.of(primitive, r_px, a)
+
+    k, k_far = config.k_receiver, config.k_far
     s_ball = target_px - r_ball
     n_step = max(1.0, maps.steps_to(r_ball, target_px))
     desired = s_ball / n_step
-    by_steps = 0.0 < steps_beyond < n_step
-    near = n_step <= grid_within_steps
-    scored = grid is not None and (near or by_steps)
-    extra = grid[grid.any(axis=1)] if grid is not None and scored else np.zeros((0, 2))
+    by_steps = 0.0 < config.steps_beyond < n_step
+    near = n_step <= config.grid_within_steps
+    grid = parameter_grid(config.param_grid)
+    extra = grid[grid.any(axis=1)] if near or by_steps else np.zeros((0, 2))
     step_px = float(np.linalg.norm(desired))
     params: dict[str, np.ndarray] = {}
     values: dict[str, float] = {}
-    every = all_near and near
-    for primitive in maps.learned if every else maps.candidates(r_ball, desired, som_radius):
+    every = config.all_near and near
+    candidates = maps.learned if every else maps.candidates(r_ball, desired, config.som_radius)
+    for primitive in candidates:
         inverse = np.clip(maps.params_for(primitive, r_ball, desired), 0.0, 1.0)
         tried = np.vstack([inverse, extra])
         tried = tried[tried.any(axis=1)]
         if not len(tried):
             continue
         at = np.repeat(np.atleast_2d(r_ball), len(tried), axis=0)
-        flow = maps.predict_flow_px(primitive, at, tried)
+        flow = predict(primitive, at, tried)
         if by_steps:
             left = np.array([maps.steps_to(r_ball + f, target_px) for f in flow])
             value = step_px * (1.0 + left - n_step)
@@ -212,15 +227,15 @@ def evaluate(
         if r_re is not None:
             s_re = np.array([maps.image_size_px[0] / 2.0 - r_re[0], 0.0])
             at_re = np.repeat(np.atleast_2d(r_re), len(tried), axis=0)
-            flow_re = maps.predict_flow_px(primitive, at_re, tried)
+            flow_re = predict(primitive, at_re, tried)
             if by_steps:
                 grown = np.abs(s_re[0] - flow_re[:, 0]) - abs(s_re[0])
                 value = value + k_far * step_px * grown / maps.dr_max_px
             else:
                 re_error = s_re - n_step * flow_re
-                weight = k / n_step if per_step else k
+                weight = k / n_step if config.receiver_per_step else k
                 value = value + weight * np.linalg.norm(re_error, axis=1)
-        if look_ahead and near:
+        if config.look_ahead and near:
             re_1 = None if r_re is None else r_re + flow_re
             value = two_steps(maps, r_ball + flow, re_1, target_px, k, extra)
         best = int(np.argmin(value))
@@ -289,21 +304,42 @@ class ApproachSelector(ModuleRunner[SelectorConfig]):
         self.rng = np.random.default_rng(self.seed)
         self.steps = self.max_steps = 0
         """Primitives the running approach has chosen, and how many it may (0: no limit)."""
+        self.partner_px: np.ndarray | None = None
+        """Where the partner was last seen, whichever module ran (:meth:`seen`)..."""
+        self.partner_s = self.frame_s = -math.inf
+        """... and when; the newest frame's time."""
+        self.decided_s = -math.inf
+        """The time of the frame the running primitive was chosen on (or the request came)."""
+        self.correction = FlowCorrection()
+        self.last: tuple[str, np.ndarray, np.ndarray, np.ndarray | None] | None = None
+        """The running approach's last primitive: its name, a, and where the ball and the
+        receiver were when it was chosen."""
 
     def set_model(self, name: str, model: ApproachMaps | KickNet) -> None:
         if isinstance(model, KickNet):
             self.kick_net = model
         else:
             self.maps = model
+            self.correction.clear()
 
     # --- inputs -------------------------------------------------------------------------
+    def seen(self, cues: VisionCues) -> None:
+        """Any frame of the robot's: where the partner was last seen."""
+        if self.maps is not None:
+            seen = receiver_px(
+                cues, self.config.receiver_labels, self.height_px, self.maps.own_body
+            )
+            if seen is not None:
+                self.partner_px, self.partner_s = seen, cues.stamp_s
+        self.frame_s = cues.stamp_s
+
     def on_request(self, request: ModuleRequest, latest: VisionCues | None = None) -> list[Out]:
         """Start an approach module (anything else stops); look first, or decide on ``latest``."""
         self.driver.cancel()
         self.module, self.target_px = None, None
         if request.module not in self.modules:
             return []
-        self.module = request.module
+        self.module, self.last, self.decided_s = request.module, None, self.frame_s
         self.steps, self.max_steps = 0, request.max_steps
         self.rng = np.random.default_rng([self.seed, request.trial])
         if self.config.look_first or latest is None:
@@ -319,7 +355,10 @@ class ApproachSelector(ModuleRunner[SelectorConfig]):
         r_ball = ball_px(cues)
         if self.maps is None or len(self.maps.kick_targets_px) == 0:
             return [self._stop(Outcome.no_model, "no maps: learn first")]
-        r_re = receiver_px(cues, self.config.receiver_labels, self.height_px, self.maps.own_px)
+        seen_re = receiver_px(cues, self.config.receiver_labels, self.height_px, self.maps.own_body)
+        self._learn(r_ball, seen_re)
+        r_re = seen_re if seen_re is not None else self._glimpsed()
+        self.decided_s = cues.stamp_s
         if r_ball is None:
             return [self._stop(Outcome.ball_lost, out_of_view("ball"))]
         if self.target_px is None:
@@ -342,11 +381,53 @@ class ApproachSelector(ModuleRunner[SelectorConfig]):
             return [self._stop(Outcome.no_arrival, no_arrival(self.max_steps))]
         self.steps += 1
         if self.module == Module.approach:
-            re = "none" if s_re is None else f"{s_re:.1f}"
-            return self._approach(r_ball, r_re, f"s_ball {s_ball.round(1).tolist()} px, s_re {re}")
+            weighed = r_re if r_re is not None else self._remembered(r_ball)
+            if weighed is None:
+                re = "none"
+            else:
+                how = (
+                    ""
+                    if seen_re is not None
+                    else " (glimpsed)"
+                    if r_re is not None
+                    else " (remembered)"
+                )
+                re = f"{self.width_px / 2.0 - weighed[0]:.1f}{how}"
+            where = f"s_ball {s_ball.round(1).tolist()} px, s_re {re}"
+            return self._approach(r_ball, weighed, where, seen_re)
         if self.module == Module.approach_random:
             return self._random()
         return self._proportional(s_ball, s_re)
+
+    def _learn(self, r_ball: np.ndarray | None, r_re: np.ndarray | None) -> None:
+        """What the last primitive did to the ball and the receiver, less what f^i said, to the
+        correction (``correct_in_play``)."""
+        last, maps, self.last = self.last, self.maps, None
+        if last is None or maps is None or not self.config.correct_in_play:
+            return
+        primitive, a, *before = last
+        for now, then in zip((r_ball, r_re), before, strict=True):
+            if now is not None and then is not None:
+                predicted = maps.predict_flow_px(primitive, then, a)[0]
+                self.correction.add(primitive, then, a, now - then - predicted)
+
+    def _glimpsed(self) -> np.ndarray | None:
+        """The partner seen on a frame of the running primitive though not on its last: its
+        knees come and go at the edge of what the camera resolves, so a frame or two without
+        them is no turn of the robot's (``remember_partner``)."""
+        glimpsed = self.config.remember_partner and self.partner_s > self.decided_s
+        return self.partner_px if glimpsed else None
+
+    def _remembered(self, r_ball: np.ndarray) -> np.ndarray | None:
+        """The partner out of view, near the ball (``remember_partner``): where it was last
+        seen; else None. Its side is what counts: a turn towards it brings it back in view."""
+        seen, maps = self.partner_px, self.maps
+        if not self.config.remember_partner or seen is None or maps is None:
+            return None
+        assert self.target_px is not None
+        if maps.steps_to(r_ball, self.target_px) > self.config.grid_within_steps:
+            return None
+        return seen
 
     def _kick_aims(self, r_ball: np.ndarray, r_re: np.ndarray) -> bool:
         """The receiver lies where the kick net learned to aim (``arrive_within_kick_aim``)."""
@@ -370,29 +451,20 @@ class ApproachSelector(ModuleRunner[SelectorConfig]):
         )
         return [decision, self.driver.command(primitive, params)]
 
-    def _approach(self, r_ball: np.ndarray, r_re: np.ndarray | None, where: str) -> list[Out]:
+    def _approach(
+        self, r_ball: np.ndarray, r_re: np.ndarray | None, where: str, seen_re: np.ndarray | None
+    ) -> list[Out]:
+        """Eq. 12's choice with the receiver at ``r_re`` (seen, ``seen_re``, or remembered)."""
         assert self.maps is not None and self.target_px is not None
-        cfg = self.config
-        grid = parameter_grid(cfg.param_grid)
+        correction = self.correction if self.config.correct_in_play else None
         params, values, n_step = evaluate(
-            self.maps,
-            r_ball,
-            r_re,
-            self.target_px,
-            cfg.k_receiver,
-            cfg.som_radius,
-            grid,
-            cfg.grid_within_steps,
-            cfg.receiver_per_step,
-            cfg.steps_beyond,
-            cfg.k_far,
-            cfg.all_near,
-            cfg.look_ahead,
+            self.maps, r_ball, r_re, self.target_px, self.config, correction
         )
         if not values:
             why = "search: no primitive in the maps for this flow"
             return [self._stop(Outcome.no_candidate, why)]
         chosen = min(values, key=values.__getitem__)
+        self.last = (chosen, params[chosen], r_ball, seen_re)
         return self._emit(chosen, params[chosen], f"n_step {n_step:.2f}, {where}", values)
 
     def _random(self) -> list[Out]:

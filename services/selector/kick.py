@@ -28,7 +28,7 @@ from schemas.modules import Module, Outcome
 from services.models.approach_maps import ApproachMaps, scaled
 from services.models.kick_net import KickNet, KickRanges
 from services.models.names import KICK_MODEL, MAPS_MODEL
-from services.perception.cues import PARTNER_LABELS, ball_px, receiver_px
+from services.perception.cues import PARTNER_LABELS, OwnBody, ball_px, receiver_px
 from services.runtime.model_follow import Codecs
 from services.selector.module import LOOK_PRIMITIVE, ModuleRunner, Out, out_of_view
 
@@ -98,12 +98,12 @@ class KickSelector(ModuleRunner[KickConfig]):
         self.phase = ""
         self.rng = np.random.default_rng(self.seed)
         self.kick: SelectorDecision | None = None
-        self.own_px = np.zeros((0, 2))
-        """Where the robot sees its own knees (its approach maps'), not the partner's."""
+        self.own = OwnBody()
+        """Where the robot sees itself (its approach maps'), not the partner."""
 
     def set_model(self, name: str, model: ApproachMaps | KickNet) -> None:
         if isinstance(model, ApproachMaps):
-            self.own_px = model.own_px
+            self.own = model.own_body
         else:
             self.net = model
 
@@ -134,7 +134,7 @@ class KickSelector(ModuleRunner[KickConfig]):
     def _target(self, cues: VisionCues) -> np.ndarray | None:
         """What the kick aims at: the partner's knees for ``kick_partner``, else the pole."""
         if self.module in PARTNER_MODULES:
-            return receiver_px(cues, PARTNER_LABELS, self.height_px, self.own_px)
+            return receiver_px(cues, PARTNER_LABELS, self.height_px, self.own)
         return pole_base_px(cues)
 
     def _kick(self, cues: VisionCues) -> list[Out]:

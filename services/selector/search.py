@@ -6,7 +6,7 @@ Pure core, no I/O. A ball lost at the robot's feet lies below its camera's view,
 search first steps back; then either search turns in place (a curve step with no stride)
 towards the side its target was last seen on, looking after every step, until the target is
 seen (``found``) or ``max_turns`` turns have gone by (``search: not found``). The partner is
-its knees, the robot's own left out (``own_px``, from its approach maps).
+its knees, the robot's own legs left out (``own``, from its approach maps).
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from schemas.learning import ModuleRequest
 from schemas.modules import Module, Outcome
 from services.models.approach_maps import ApproachMaps
 from services.models.names import MAPS_MODEL
-from services.perception.cues import PARTNER_LABELS, ball_px, receiver_px
+from services.perception.cues import PARTNER_LABELS, OwnBody, ball_px, receiver_px
 from services.runtime.model_follow import Codecs
 from services.selector.module import LOOK_PRIMITIVE, ModuleRunner, Out
 
@@ -51,16 +51,16 @@ class SearchSelector(ModuleRunner[SearchConfig]):
         self.moves = 0
         self.side = dict.fromkeys(TARGETS, "left")
         """The side each target was last seen on: its search turns that way."""
-        self.own_px = np.zeros((0, 2))
-        """Where the robot sees its own knees (its approach maps')."""
+        self.own = OwnBody()
+        """Where the robot sees itself (its approach maps')."""
 
     def set_model(self, name: str, model: ApproachMaps) -> None:
-        self.own_px = model.own_px
+        self.own = model.own_body
 
     def _target(self, module: Module, cues: VisionCues) -> np.ndarray | None:
         if module == Module.search:
             return ball_px(cues)
-        return receiver_px(cues, PARTNER_LABELS, self.height_px, self.own_px)
+        return receiver_px(cues, PARTNER_LABELS, self.height_px, self.own)
 
     def seen(self, cues: VisionCues) -> None:
         """Any frame of the robot's: where the ball and the partner were last seen."""

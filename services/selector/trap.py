@@ -3,17 +3,23 @@
 Pure core, no I/O. The robot stands and looks in ``period_s`` steps (the paper's 0.3 s); at
 the end of each look the ball's image position and motion now and one look earlier go to the
 trap predictor, whose arrival u and time left choose ``trap_left``/``trap_right`` and the reach
-(:class:`TrapDecision`); the trap starts once waiting one more look would be late. Every
-prediction is logged (reason ``predict``) so the experimenter can score it. A ball predicted
-beyond what the body reaches ends the module with ``unreachable`` (no flailing). The baseline
+(:class:`TrapDecision`); the trap starts once waiting one more look would be late. Only a
+ball coming towards the robot (its image row growing by ``coming_px`` a look) is predicted: one
+lying still or rolling away is watched, and one that has not come for ``wait_s`` ends the
+module with ``ball_never_came``. Every prediction is logged (reason ``predict``) so the
+experimenter can score it. A ball predicted beyond what the body reaches ends the module with
+``unreachable`` (no flailing). After the trap the robot holds and looks until the ball lies
+still: ``trapped`` when it lies no farther up the image than where it was trapped (it came
+in and stayed), ``unreachable`` when it lies still beyond (it bounced off). The baseline
 ``trap_fixed_line`` traps with the foot on the ball's side, at no reach, once the ball's image
-crosses a fixed row.
+crosses a fixed row, and holds the same way.
 """
 
 from __future__ import annotations
 
 from typing import ClassVar
 
+import numpy as np
 from pydantic import BaseModel, Field
 
 from schemas.commands import RobotDescription
@@ -44,6 +50,15 @@ class TrapConfig(BaseModel):
         description="Time the trap primitive takes to get the foot out (weight shift, swing).",
     )
     wait_s: float = Field(default=8.0, gt=0.0, description="Longest wait for a ball to come.")
+    coming_px: float = Field(
+        default=0.5, ge=0.0, description="Growth of the ball's image row over a look: coming."
+    )
+    still_px: float = Field(
+        default=1.0, gt=0.0, description="Motion of the ball over a look below which it is still."
+    )
+    hold_s: float = Field(
+        default=3.0, gt=0.0, description="Longest hold after the trap for the ball to lie still."
+    )
     unreachable_looks: int = Field(
         default=2, ge=1, description="Predictions in a row beyond reach that end the module."
     )
@@ -68,6 +83,8 @@ class TrapSelector(ModuleRunner[TrapConfig]):
         self.waited_s = 0.0
         self.unreachable = 0
         self.before: BallSighting | None = None
+        self.trapped_v_px = 0.0
+        """The ball's image row when the trap started."""
 
     def set_model(self, name: str, model: TrapPredictor) -> None:
         self.predictor = model
@@ -90,12 +107,15 @@ class TrapSelector(ModuleRunner[TrapConfig]):
         return self.driver.command(LOOK_PRIMITIVE, {"duration": self.config.period_s})
 
     def next(self, cues: VisionCues) -> list[Out]:
-        """After a look: predict and trap, look again, or end; after the trap: ``trapped``."""
-        if self.phase == "trap":
-            return [self._stop(Outcome.trapped, "trapped")]
-        self.waited_s += self.config.period_s
+        """After a look: predict and trap, look again, or end; after the trap: hold."""
         now = BallSighting.from_cues(cues, self.frame_s)
         before, self.before = self.before, now
+        if self.phase == "trap":
+            self.phase, self.waited_s = "hold", 0.0
+            return [self._look()]
+        self.waited_s += self.config.period_s
+        if self.phase == "hold":
+            return self._hold(now, before)
         if now is None:
             if self.waited_s >= self.config.wait_s:
                 return [self._stop(Outcome.ball_lost, out_of_view("ball"))]
@@ -104,7 +124,24 @@ class TrapSelector(ModuleRunner[TrapConfig]):
             return self._fixed_line(now)
         if before is None:
             return [self._look()]
+        if now.v_px - before.v_px < self.config.coming_px:
+            if self.waited_s >= self.config.wait_s:
+                return [self._stop(Outcome.ball_never_came, "the ball never came")]
+            return [self._look()]
         return self._predicted(now, before, cues.stamp_s)
+
+    def _hold(self, now: BallSighting | None, before: BallSighting | None) -> list[Out]:
+        """After the trap, until the ball lies still: where it lies ends the module."""
+        if now is None:
+            return [self._stop(Outcome.ball_lost, out_of_view("ball"))]
+        moved = (
+            np.inf if before is None else np.hypot(now.u_px - before.u_px, now.v_px - before.v_px)
+        )
+        if moved > self.config.still_px and self.waited_s < self.config.hold_s:
+            return [self._look()]
+        if now.v_px >= self.trapped_v_px:
+            return [self._stop(Outcome.trapped, "trapped: the ball lies still at the feet")]
+        return [self._stop(Outcome.unreachable, "the ball lies still beyond the feet")]
 
     def _predicted(self, now: BallSighting, before: BallSighting, t_s: float) -> list[Out]:
         predictor = self.predictor
@@ -122,7 +159,7 @@ class TrapSelector(ModuleRunner[TrapConfig]):
         self.unreachable = 0
         if not choice.start_now:
             return [logged, self._look()]
-        return [logged, *self._trap(choice.primitive, choice.reach_m, logged.values)]
+        return [logged, *self._trap(choice.primitive, choice.reach_m, logged.values, now)]
 
     def _fixed_line(self, now: BallSighting) -> list[Out]:
         if now.v_px < self.config.line_share * self.height_px:
@@ -130,10 +167,12 @@ class TrapSelector(ModuleRunner[TrapConfig]):
                 return [self._stop(Outcome.ball_never_came, "search: the ball never came")]
             return [self._look()]
         foot = LEFT if now.u_px < self.width_px / 2.0 else RIGHT
-        return self._trap(foot, 0.0, {"u_px": now.u_px, "v_px": now.v_px})
+        return self._trap(foot, 0.0, {"u_px": now.u_px, "v_px": now.v_px}, now)
 
-    def _trap(self, primitive: str, reach_m: float, values: dict[str, float]) -> list[Out]:
-        self.phase = "trap"
+    def _trap(
+        self, primitive: str, reach_m: float, values: dict[str, float], ball: BallSighting
+    ) -> list[Out]:
+        self.phase, self.trapped_v_px = "trap", ball.v_px
         decision = SelectorDecision(
             robot=self.robot,
             module=self.module or self.family,

@@ -169,3 +169,17 @@ def test_a_robot_backing_off_from_its_ball_keeps_it() -> None:
         said += robot.on_cues(frame(1, [], t / 10, last=False))
     assert robot.owner == "hoap1" and robot.role == Role.back_off
     assert all(o.going for o in said if isinstance(o, TeamMessage))
+
+
+def test_a_kicker_keeps_its_ball_while_it_kicks() -> None:
+    """hoap1 arrived and kicks; its own still clock starts again with the kick, but a partner
+    that has seen the ball lie still all along, however cheap, does not take it."""
+    robot = PassBehavior("hoap1", 120, BehaviorConfig(partner="hoap2"))
+    robot.start()
+    robot.on_decision(_decision("hoap1", LEARNED[Role.approach], Outcome.arrived))
+    assert robot.role == Role.kick and robot.going
+    for t in range(1, 12):
+        word = TeamMessage(robot="hoap2", stamp_s=t / 10, role=Role.receive, ball_cost_steps=0.0)
+        robot.on_team(word)
+        robot.on_cues(frame(1, [], t / 10, last=False))
+    assert robot.owner == "hoap1" and robot.role == Role.kick

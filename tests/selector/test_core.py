@@ -54,6 +54,22 @@ MATRICES = {
 }
 
 
+def bare(k: float = 1.0, grid: int = 0, within: float = 1.0, **choices: object) -> SelectorConfig:
+    """Eq. 12 as the paper writes it, with receiver weight ``k``, the parameter ``grid`` weighed
+    within ``within`` steps, and ``choices`` of the selector's own on top."""
+    plain = {
+        "k_receiver": k,
+        "som_radius": 0,
+        "param_grid": grid,
+        "grid_within_steps": within,
+        "receiver_per_step": False,
+        "steps_beyond": 0.0,
+        "k_far": 0.0,
+        "all_near": False,
+    }
+    return SelectorConfig.model_validate(plain | choices)
+
+
 def started(maps: ApproachMaps, config: SelectorConfig | None = None) -> ApproachSelector:
     """A selector past its look; eq. 12 in pixels unless ``config`` says otherwise (the tests'
     balls are 4 steps out, where the default counts steps)."""
@@ -87,7 +103,7 @@ def test_picks_the_primitive_whose_forward_model_fits_eq_12_best() -> None:
     )
     assert command.params == pytest.approx({"p1": 0.0, "p2": 1.0}, abs=1e-5)
     _, _, n_step = evaluate(
-        maps, np.array([80.0, 60.0]), np.array([80.0, 30.0]), np.array(TARGET_PX), 0.1
+        maps, np.array([80.0, 60.0]), np.array([80.0, 30.0]), np.array(TARGET_PX), bare(k=0.1)
     )
     assert n_step == pytest.approx(4.0)
 
@@ -201,12 +217,12 @@ def test_near_the_ball_eq_12_also_weighs_a_grid_of_parameters() -> None:
 def test_far_from_the_ball_the_grid_is_not_weighed() -> None:
     """n_step = 4 > 2: the receiver term's 4× drift would make standing still the best."""
     maps, ball, knee = fake_maps(CURVE), np.array([80.0, 60.0]), np.array([60.0, 30.0])
-    target, grid = np.array(TARGET_PX), parameter_grid(3)
-    with_grid = evaluate(maps, ball, knee, target, 2.0, 0, grid, grid_within_steps=2.0)
-    without = evaluate(maps, ball, knee, target, 2.0)
+    target = np.array(TARGET_PX)
+    with_grid = evaluate(maps, ball, knee, target, bare(k=2.0, grid=3, within=2.0))
+    without = evaluate(maps, ball, knee, target, bare(k=2.0))
     assert with_grid[1] == pytest.approx(without[1])
     assert with_grid[0]["curve_walk_left"] == pytest.approx([0.0, 1.0], abs=1e-5)
-    assert evaluate(maps, ball, knee, target, 2.0, 0, grid, grid_within_steps=4.0)[1] != (
+    assert evaluate(maps, ball, knee, target, bare(k=2.0, grid=3, within=4.0))[1] != (
         pytest.approx(without[1])
     )
 
@@ -216,7 +232,7 @@ def test_n_step_divides_by_the_flow_a_step_gave_near_the_ball() -> None:
     maps = fake_maps(MATRICES)
     maps.ball_r_px = np.random.default_rng(0).normal((80.0, 60.0), 3.0, (30, 2))
     maps.ball_dr_px = np.tile([0.0, 2.0], (30, 1))
-    _, _, n_step = evaluate(maps, np.array([80.0, 60.0]), None, np.array(TARGET_PX), 1.0)
+    _, _, n_step = evaluate(maps, np.array([80.0, 60.0]), None, np.array(TARGET_PX), bare())
     assert n_step == pytest.approx(20.0)
 
 
@@ -235,10 +251,11 @@ def test_far_out_eq_12_counts_steps_and_turns_toward_ball_and_receiver() -> None
     is then ‖(20, 58)‖ / 10 = 6.1 steps out, 1 + 6.1 − 7.2 = −0.1 step, and the receiver's
     20 px of misalignment (2 steps of Δr_max) are gone: V = 10 · (−0.1 − 2) at k_far = 1."""
     maps, ball, knee = fake_maps(CURVE), np.array([40.0, 40.0]), np.array([60.0, 30.0])
-    target, grid = np.array(TARGET_PX), parameter_grid(3)
-    pixels = evaluate(maps, ball, knee, target, 1.0, 0, grid, 2.0, per_step=True)
+    target = np.array(TARGET_PX)
+    pixels = evaluate(maps, ball, knee, target, bare(grid=3, within=2.0, receiver_per_step=True))
     assert pixels[0]["curve_walk_left"] == pytest.approx([20.0 / 72.11, 1.0], abs=1e-3)
-    steps = evaluate(maps, ball, knee, target, 1.0, 0, grid, 2.0, True, steps_beyond=2.0, k_far=1.0)
+    config = bare(grid=3, within=2.0, receiver_per_step=True, steps_beyond=2.0, k_far=1.0)
+    steps = evaluate(maps, ball, knee, target, config)
     assert steps[0]["curve_walk_left"] == pytest.approx([1.0, 1.0])
     n_step, after = np.hypot(40.0, 60.0) / 10.0, np.hypot(20.0, 58.0) / 10.0
     assert steps[1]["curve_walk_left"] == pytest.approx(10.0 * (1.0 + after - n_step - 2.0))
@@ -254,7 +271,7 @@ def test_a_step_on_the_spot_is_never_scored() -> None:
         biased.bias.copy_(torch.tensor([0.0, 2.0 / SCALE_PX]))
     maps.forward["curve_walk_left"] = biased
     ball, target = np.array([80.0, 98.0]), np.array(TARGET_PX)
-    params, values, _ = evaluate(maps, ball, None, target, 1.0, 0, parameter_grid(3), 2.0)
+    params, values, _ = evaluate(maps, ball, None, target, bare(grid=3, within=2.0))
     assert params["curve_walk_left"] == pytest.approx([0.0, 0.5])
     assert values["curve_walk_left"] == pytest.approx(1.0, abs=1e-4)
 
@@ -264,9 +281,9 @@ def test_g_p_clamped_to_a_step_on_the_spot_is_no_candidate() -> None:
     answer clamps to (0, 0), a step on the spot, and with no grid nothing else is scored."""
     maps = fake_maps(MATRICES)
     ball, target = np.array([80.0, 104.0]), np.array(TARGET_PX)
-    params, values, _ = evaluate(maps, ball, None, target, 1.0)
+    params, values, _ = evaluate(maps, ball, None, target, bare())
     assert "forward_walk_left" not in values and "side_step_left" not in values
-    params, values, _ = evaluate(maps, ball, None, target, 1.0, 0, parameter_grid(3), 2.0)
+    params, values, _ = evaluate(maps, ball, None, target, bare(grid=3, within=2.0))
     assert all(p.any() for p in params.values()) and set(values) == set(MATRICES)
 
 
@@ -326,12 +343,12 @@ def test_near_the_ball_every_learned_primitive_is_a_candidate() -> None:
     maps = near_maps()
     maps.m[..., WALKS.index("curve_walk_left")] = False
     ball, knee, target = np.array(TARGET_PX), np.array([60.0, 30.0]), np.array(TARGET_PX)
-    grid = parameter_grid(3)
-    som_only = evaluate(maps, ball, knee, target, 1.0, 0, grid, 2.0)
+    som_only = evaluate(maps, ball, knee, target, bare(grid=3, within=2.0))
     assert sorted(som_only[1]) == ["side_step_right"]
-    every = evaluate(maps, ball, knee, target, 1.0, 0, grid, 2.0, all_near=True)
+    every = evaluate(maps, ball, knee, target, bare(grid=3, within=2.0, all_near=True))
     assert sorted(every[1]) == ["curve_walk_left", "side_step_right"]
-    far = evaluate(maps, np.array([80.0, 40.0]), knee, target, 1.0, 0, grid, 2.0, all_near=True)
+    far_ball = np.array([80.0, 40.0])
+    far = evaluate(maps, far_ball, knee, target, bare(grid=3, within=2.0, all_near=True))
     assert "curve_walk_left" not in far[1]
 
 
@@ -340,11 +357,62 @@ def test_looking_two_primitives_ahead_finds_the_turn_a_side_step_completes() -> 
     the ball 20 px out (V = 20), no turn leaves the receiver 20 px off (V = 20); one primitive
     cannot tell them apart. Two can: the turn then the side step (or the reverse) leave
     nothing (V = 0), while a side step alone is still 20 off whatever follows but the turn."""
-    maps, grid = near_maps(), parameter_grid(3)
+    maps = near_maps()
     ball, knee, target = np.array(TARGET_PX), np.array([60.0, 30.0]), np.array(TARGET_PX)
-    one = evaluate(maps, ball, knee, target, 1.0, 0, grid, 2.0, all_near=True)
+    one = evaluate(maps, ball, knee, target, bare(grid=3, within=2.0, all_near=True))
     assert one[1] == pytest.approx({"curve_walk_left": 20.0, "side_step_right": 20.0}, abs=1e-3)
-    two = evaluate(maps, ball, knee, target, 1.0, 0, grid, 2.0, all_near=True, look_ahead=True)
+    config = bare(grid=3, within=2.0, all_near=True, look_ahead=True)
+    two = evaluate(maps, ball, knee, target, config)
     assert two[1] == pytest.approx({"curve_walk_left": 0.0, "side_step_right": 0.0}, abs=1e-3)
     assert two[0]["curve_walk_left"] == pytest.approx([1.0, 0.0])
     assert two[0]["side_step_right"] == pytest.approx([1.0, 0.0])
+
+
+def test_near_the_ball_a_partner_out_of_view_counts_where_it_was_last_seen() -> None:
+    """Seen on an earlier frame at the left of the image, then out of view with the ball almost
+    in place: eq. 12 weighs it there (so the turn towards it pays); far from the ball, or with
+    the memory off, only the ball term counts."""
+    ball = (TARGET_PX[0] + 5.0, TARGET_PX[1])
+
+    def decided(config: SelectorConfig, at: tuple[float, float], knee: tuple[float, float] | None):  # type: ignore[no-untyped-def]
+        selector = ApproachSelector(description(), config)
+        selector.set_model(MAPS_MODEL, near_maps())
+        selector.seen(cues(None, (20.0, 30.0)))  # before the approach was asked for
+        selector.on_request(ModuleRequest(robot="hoap1", module="approach"))
+        return finish(selector, ball=at, knee=knee)[0]
+
+    config = SelectorConfig(steps_beyond=0.0)
+    remembered = decided(config, ball, None)
+    assert remembered.reason.endswith("s_re 60.0 (remembered)")
+    assert remembered.values == pytest.approx(decided(config, ball, (20.0, 30.0)).values)
+    assert remembered.chosen == "curve_walk_left"
+    forgot = decided(config.model_copy(update={"remember_partner": False}), ball, None)
+    assert forgot.reason.endswith("s_re none") and forgot.chosen == "side_step_right"
+    far = decided(config, (80.0, 40.0), None)
+    assert far.reason.endswith("s_re none")
+
+
+@pytest.mark.parametrize("in_play", [True, False])
+def test_a_step_that_keeps_not_doing_what_its_net_says_loses_its_place(in_play: bool) -> None:
+    """The forward walk is predicted to bring the ball 10 px in (V = 1 against the side step's
+    9.1, as above) but leaves it where it was, again and again: corrected in play, by the third
+    time the side step wins; without, the robot walks on the spot for ever."""
+    config = SelectorConfig(k_receiver=0.1, steps_beyond=0.0, correct_in_play=in_play)
+    selector = started(fake_maps(MATRICES), config)
+    chosen = [finish(selector, ball=(80.0, 60.0), knee=(80.0, 30.0))[0].chosen for _ in range(5)]
+    if in_play:
+        assert chosen[:3] == ["forward_walk_left"] * 3 and chosen[3] == "side_step_left"
+    else:
+        assert chosen == ["forward_walk_left"] * 5
+
+
+def test_a_partner_glimpsed_during_the_primitive_counts_as_seen() -> None:
+    """Its knees on a frame of the running primitive but not on its last: it is where it was
+    glimpsed, for eq. 12 and for the arrival."""
+    selector = started(near_maps())
+    selector.seen(cues(None, (81.0, 30.0)))
+    [arrived] = finish(selector, ball=TARGET_PX, knee=None)
+    assert arrived.outcome == Outcome.arrived
+    off = started(near_maps(), SelectorConfig(steps_beyond=0.0, remember_partner=False))
+    off.seen(cues(None, (81.0, 30.0)))
+    assert finish(off, ball=TARGET_PX, knee=None)[0].reason.endswith("s_re none")

@@ -7,6 +7,7 @@ import numpy as np
 
 from schemas.commands import PrimitiveCommand, PrimitiveStatus
 from schemas.learning import ModuleRequest, SelectorDecision
+from services.perception.cues import OwnBody
 from services.selector.module import Out
 from services.selector.search import SearchConfig, SearchSelector
 from tests.learner.approach_fakes import blob, description, frame
@@ -56,7 +57,7 @@ def test_the_search_gives_up_after_its_turns() -> None:
 
 def test_the_partner_search_turns_at_once_and_ignores_the_robots_own_knees() -> None:
     search = SearchSelector(description())
-    search.own_px = np.array([[40.0, 100.0]])
+    search.own = OwnBody(np.array([[40.0, 100.0]]))
     [look] = search.on_request(ModuleRequest(robot="hoap1", module="search_partner", trial=1))
     [turn] = _after(search, look, None, knee=(40.0, 100.0))  # its own knee: not the partner
     assert isinstance(turn, PrimitiveCommand) and turn.primitive == "curve_walk_left"

@@ -60,8 +60,33 @@ def test_a_ball_due_left_soon_is_trapped_with_the_left_foot_reaching_out() -> No
     assert isinstance(command, PrimitiveCommand) and command.primitive == "trap_left"
     assert abs(command.params["reach"] - 0.05) < 1e-9
     assert isinstance(decision, SelectorDecision) and decision.chosen == "trap_left"
-    [end] = _done(selector, command, (60.0, 85.0))
-    assert isinstance(end, SelectorDecision) and end.reason == "trapped"
+    [hold] = _done(selector, command, (60.0, 85.0))
+    assert isinstance(hold, PrimitiveCommand) and hold.primitive == "idle"
+    [end] = _done(selector, hold, (60.0, 85.4))
+    assert isinstance(end, SelectorDecision) and end.outcome == "trapped"
+
+
+def test_the_trap_ends_trapped_only_for_a_ball_seen_still_where_it_was_trapped() -> None:
+    """Deflected: still rolling after the trap, then lying still up the image (it bounced
+    off): not trapped."""
+    selector = TrapSelector(_humanoid())
+    selector.set_model(TRAP_MODEL, _predicting(u_px=60.0, time_left_s=0.5))
+    command = _run(selector, "trap", [(60.0, 40.0), (60.0, 50.0)])[-1]
+    for ball in [(60.0, 45.0), (60.0, 38.0)]:
+        [command] = _done(selector, command, ball)
+        assert isinstance(command, PrimitiveCommand) and command.primitive == "idle"
+    [end] = _done(selector, command, (60.0, 38.5))
+    assert isinstance(end, SelectorDecision) and end.outcome == "unreachable"
+
+
+def test_a_ball_that_is_not_coming_is_never_trapped() -> None:
+    """Lying still (or rolling away) with the predictor saying it is due: watched, no trap,
+    and after wait_s the module ends ``ball_never_came``."""
+    selector = TrapSelector(_humanoid())
+    selector.set_model(TRAP_MODEL, _predicting(u_px=60.0, time_left_s=0.5))
+    out = _run(selector, "trap", [(60.0, 50.0)] * 30)
+    assert not any(isinstance(o, PrimitiveCommand) and o.primitive != "idle" for o in out)
+    assert isinstance(out[-1], SelectorDecision) and out[-1].outcome == "ball_never_came"
 
 
 def test_a_ball_due_right_later_is_watched_before_the_right_trap() -> None:
