@@ -485,22 +485,30 @@ class SimCore:
         return out
 
 
-def robot_placements(world: WorldSpec, robots: list[str]) -> WorldSpec:
+def robot_placements(world: WorldSpec, robots: list[str], in_order: bool = False) -> WorldSpec:
     """The world with its robots replaced by ``robots`` (``name=spec`` or a spec name/path).
 
-    A robot named in the world keeps its placement; others are lined up along y at x = 0.
+    A robot named in the world keeps its placement (unless ``in_order``); the others take the
+    world's unclaimed placements in order, then line up along y at x = 0.
     """
     if not robots:
         return world
-    known = {p.name: p for p in world.robots}
+    entries = [_entry(robot) for robot in robots]
+    known = {} if in_order else {p.name: p for p in world.robots}
+    claimed = {name for name, _ in entries if name in known}
+    free = [p for p in world.robots if p.name not in claimed]
     placed = []
-    for i, entry in enumerate(robots):
-        name, _, spec = entry.partition("=")
-        if not spec:
-            spec = name
-            name = spec_mod.resolve(spec).stem
+    for i, (name, spec) in enumerate(entries):
         if name in known:
             placed.append(known[name].model_copy(update={"spec": spec}))
+        elif free:
+            placed.append(free.pop(0).model_copy(update={"name": name, "spec": spec}))
         else:
             placed.append(PlacementSpec(name=name, spec=spec, xy_m=(0.0, 0.6 * i)))
     return world.model_copy(update={"robots": tuple(placed)})
+
+
+def _entry(robot: str) -> tuple[str, str]:
+    """A robot's name and spec from ``name=spec`` or a spec name/path (named as its file)."""
+    name, _, spec = robot.partition("=")
+    return (name, spec) if spec else (spec_mod.resolve(name).stem, name)

@@ -48,6 +48,11 @@ class SimSettings(ServiceSettings):
         description="More robots from spec files (--robot-spec PATH, repeatable); added to "
         "robots, and like them they replace the layout's robots.",
     )
+    in_order: bool = Field(
+        default=False,
+        description="The robots take the layout's placements in the order given, whatever "
+        "their names (else a robot the layout names keeps its own).",
+    )
     seed: int = Field(default=0, ge=0, description="One seed gives one run (texture, layout).")
     realtime: bool = Field(default=False, description="Pace sim time to the wall clock.")
     gui: bool = Field(default=False, description="Open a pybullet window.")
@@ -76,7 +81,7 @@ def build_core(
 ) -> SimCore:
     """The core the settings describe."""
     robots = [*settings.robots, *settings.robot_spec]
-    world = robot_placements(load_world(settings.layout), robots)
+    world = robot_placements(load_world(settings.layout), robots, settings.in_order)
     return SimCore(
         world,
         seed=settings.seed,
