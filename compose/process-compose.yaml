@@ -95,9 +95,10 @@ processes:
       timeout_seconds: 5
       failure_threshold: 120
   # --- the approach (the pass paper §3.1): one humanoid and a post for the partner on world "pass" --
+  # VM_APPROACH_SPEC: the robot's spec file, where it is not sim/robots/<VM_APPROACH_ROBOT>.toml.
   sim-approach:
     description: pybullet sim of one humanoid's layout (approach, or kick for the kick and the trap)
-    command: python -m sim --world pass --layout "${VM_APPROACH_LAYOUT:-approach}" --robots "${VM_APPROACH_ROBOT:-hoap1}=${VM_APPROACH_ROBOT:-hoap1}" --seed "${VM_SIM_SEED:-0}"
+    command: python -m sim --world pass --layout "${VM_APPROACH_LAYOUT:-approach}" --robots "${VM_APPROACH_ROBOT:-hoap1}=${VM_APPROACH_SPEC:-}" --seed "${VM_SIM_SEED:-0}"
     availability:
       restart: on_failure
       backoff_seconds: 1
@@ -142,9 +143,11 @@ processes:
       sim-approach:
         condition: process_healthy
   # --- the face-to-face pass (the pass paper §2): both humanoids on world "rally", one brain each ------
+  # Written for the pair hoap1,hoap2 by orchestrator/rally/graph.py (`run pass --robots A,B` writes
+  # its own pair's into its run folder): the sim, then each robot's brain from one template.
   sim-pass:
     description: pybullet sim of the pass layout (hoap1 and hoap2 face to face, the ball between)
-    command: python -m sim --world rally --layout pass --seed "${VM_SIM_SEED:-0}" --overview-hz "${VM_PASS_OVERVIEW_HZ:-5}"
+    command: python -m sim --world rally --layout pass --robots hoap1=hoap1 --robots hoap2=hoap2 --in-order --seed "${VM_SIM_SEED:-0}" --overview-hz "${VM_PASS_OVERVIEW_HZ:-5}"
     availability:
       restart: on_failure
       backoff_seconds: 1
@@ -190,7 +193,7 @@ processes:
         condition: process_healthy
   behavior-hoap1:
     description: the module state machine of hoap1 in the pass
-    command: python -m services.behavior --world rally --robot hoap1 --partner hoap2 --modules "${VM_PASS_MODULES:-learned}" --store-dir "${VM_PASS_STORE_DIR:-runs/pass/models}"
+    command: python -m services.behavior --world rally --robot hoap1 --store-dir "${VM_PASS_STORE_DIR:-runs/pass/models}" --partner hoap2 --first-kicker hoap1 --modules "${VM_PASS_MODULES:-learned}"
     availability:
       restart: on_failure
       backoff_seconds: 1
@@ -230,7 +233,7 @@ processes:
         condition: process_healthy
   behavior-hoap2:
     description: the module state machine of hoap2 in the pass
-    command: python -m services.behavior --world rally --robot hoap2 --partner hoap1 --modules "${VM_PASS_MODULES:-learned}" --store-dir "${VM_PASS_STORE_DIR:-runs/pass/models}"
+    command: python -m services.behavior --world rally --robot hoap2 --store-dir "${VM_PASS_STORE_DIR:-runs/pass/models}" --partner hoap1 --first-kicker hoap1 --modules "${VM_PASS_MODULES:-learned}"
     availability:
       restart: on_failure
       backoff_seconds: 1

@@ -509,6 +509,7 @@ def robot_placements(world: WorldSpec, robots: list[str], in_order: bool = False
 
 
 def _entry(robot: str) -> tuple[str, str]:
-    """A robot's name and spec from ``name=spec`` or a spec name/path (named as its file)."""
+    """A robot's name and spec from ``name=spec``, or from a spec name/path alone (also as
+    ``spec=``), named as its file."""
     name, _, spec = robot.partition("=")
     return (name, spec) if spec else (spec_mod.resolve(name).stem, name)

@@ -110,18 +110,19 @@ def rig_on_graph(
     local: bool,
     layout: str = "approach",
     store_dir: Path | None = None,
+    spec: str = "",
 ) -> Iterator[tuple[Rig, RobotDescription]]:
     """The experimenter's rig on the zenoh graph (or the in-process one) of one humanoid on
-    ``layout``, and the humanoid's description; the models go to ``store_dir`` (default
-    ``run_dir/models``)."""
+    ``layout`` (its ``spec`` where it is not ``sim/robots/<robot>.toml``), and the humanoid's
+    description; the models go to ``store_dir`` (default ``run_dir/models``)."""
     store_dir = store_dir or run_dir / "models"
     if local:
-        with in_process(robot, seed, store_dir, layout) as graph:
+        with in_process(robot, seed, store_dir, layout, spec) as graph:
             description = graph.core.description(robot)
             height = description.camera.height_px
             yield Rig(graph.orchestrator, WORLD, robot, graph.pump, height), description
         return
-    env = variables(robot, seed, store_dir, layout)
+    env = variables(robot, seed, store_dir, layout, spec)
     with zenoh_graph(DEFAULT_COMPOSE, run_dir, WORLD, robot, PROCESSES, env) as node:
         description = node.robot_description()
         height = description.camera.height_px

@@ -28,11 +28,15 @@ PROCESSES = {
 }
 
 
-def variables(robot: str, seed: int, store_dir: Path, layout: str = "approach") -> dict[str, str]:
-    """The compose variables of one run: the humanoid, the sim's seed and layout, the store."""
+def variables(
+    robot: str, seed: int, store_dir: Path, layout: str = "approach", spec: str = ""
+) -> dict[str, str]:
+    """The compose variables of one run: the humanoid (and its spec where it is not
+    ``sim/robots/<robot>.toml``), the sim's seed and layout, the store."""
     return {
         "VM_SIM_SEED": str(seed),
         "VM_APPROACH_ROBOT": robot,
+        "VM_APPROACH_SPEC": spec,
         "VM_APPROACH_STORE_DIR": str(store_dir),
         "VM_APPROACH_LAYOUT": layout,
     }
@@ -48,9 +52,11 @@ class ApproachGraph(InProcessGraph):
         store_dir: Path,
         layout: str = "approach",
         compose_file: Path = DEFAULT_COMPOSE,
+        spec: str = "",
     ) -> None:
         torch.set_num_threads(1)
-        project, env = compose.load(compose_file), variables(robot, seed, store_dir, layout)
+        project = compose.load(compose_file)
+        env = variables(robot, seed, store_dir, layout, spec)
 
         def settings(service: str, settings_cls: type[compose.S]) -> compose.S:
             return compose.service_settings(project, PROCESSES[service], settings_cls, env)
@@ -68,9 +74,9 @@ class ApproachGraph(InProcessGraph):
 
 @contextlib.contextmanager
 def in_process(
-    robot: str, seed: int, store_dir: Path, layout: str = "approach"
+    robot: str, seed: int, store_dir: Path, layout: str = "approach", spec: str = ""
 ) -> Iterator[ApproachGraph]:
-    graph = ApproachGraph(robot, seed, store_dir, layout)
+    graph = ApproachGraph(robot, seed, store_dir, layout, spec=spec)
     try:
         yield graph
     finally:

@@ -9,8 +9,17 @@ from typing import Annotated
 import typer
 
 from orchestrator.options import AsJson, Seed
+from orchestrator.rally import pair
 from schemas.modules import ModuleSet
 from services.runtime.errors import UserError
+
+Robots = Annotated[
+    str,
+    typer.Option(
+        help="The two robots, comma-separated: spec names in sim/robots/ or spec files; "
+        "the first kicks first."
+    ),
+]
 
 
 def register(run_app: typer.Typer, eval_app: typer.Typer) -> None:
@@ -36,8 +45,10 @@ def register(run_app: typer.Typer, eval_app: typer.Typer) -> None:
             Path | None,
             typer.Option(help="Rally on an earlier eval's models (DIR/s<seed>/models)."),
         ] = None,
+        robots: Robots = pair.DEFAULT,
     ) -> None:
         """Both humanoids learn from scratch and rally, on every seed; one JSON object last."""
+        bodies = pair.parse(robots)
         try:
             chosen = [int(s) for s in seeds.split(",") if s.strip()]
         except ValueError:
@@ -50,7 +61,7 @@ def register(run_app: typer.Typer, eval_app: typer.Typer) -> None:
 
         budget = {"babble": 500, "kicks": 30, "rolls": 40}
         comparisons = ("swapped_maps",) * swap + ("hand_set",) * baseline
-        found = run(chosen, round_trips, max_sim_s, budget, out_dir, comparisons, learned)
+        found = run(chosen, round_trips, max_sim_s, budget, out_dir, comparisons, learned, bodies)
         typer.echo(json.dumps(found))
 
     @run_app.command("pass")
@@ -71,15 +82,19 @@ def register(run_app: typer.Typer, eval_app: typer.Typer) -> None:
         modules: Annotated[
             ModuleSet, typer.Option(help="The learned modules, or the hand-set baseline.")
         ] = ModuleSet.learned,
+        robots: Robots = pair.DEFAULT,
         as_json: AsJson = False,
     ) -> None:
         """Both humanoids learn from scratch at once, then pass the ball to each other."""
+        bodies = pair.parse(robots)
         if models is not None and not models.is_dir():
             raise UserError(f"--models {models}: no such model store (a folder)")
         from orchestrator.rally.run import run_pass, where
 
         budget = {"babble": babble, "kicks": kicks, "rolls": rolls}
-        path, result = run_pass(seed, models, round_trips, max_sim_s, budget, run_dir, modules)
+        path, result = run_pass(
+            seed, models, round_trips, max_sim_s, budget, run_dir, modules, bodies
+        )
         if not as_json:
             typer.echo(where(path))
         typer.echo(json.dumps(result["rally"]))

@@ -1,9 +1,10 @@
 """The face-to-face pass (pass paper §2, Fig. 15): two humanoids, each with its own brain (vision,
 learner, selector, behavior), in one sim; the experimenter only says "play" and referees.
 
-The graph is the compose file's pass processes on world ``rally`` over a private zenoh router.
-Each brain loads its robot's stored models; the experimenter sends each behavior a ``pass``
-task and then only watches: the referee (:mod:`orchestrator.rally.referee`) counts passes and
+The graph is the compose file's pass processes, written for the pair
+(:mod:`orchestrator.rally.graph`), on world ``rally`` over a private zenoh router. Each brain
+loads its robot's stored models; the experimenter sends each behavior a ``pass`` task and then
+only watches: the referee (:mod:`orchestrator.rally.referee`) counts passes and
 round trips from ground truth, and each robot's behavior states give the modules' timeline.
 """
 
@@ -15,7 +16,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from orchestrator.paths import DEFAULT_COMPOSE
+from orchestrator.rally import graph
+from orchestrator.rally.pair import DEFAULT_PAIR, Pair, names
 from orchestrator.rally.referee import Rally
 from orchestrator.rally.views import Views
 from orchestrator.trap.experiment import sole_size_m
@@ -32,10 +34,6 @@ from services.runtime.node import Subscription
 from sim.world import load_world
 
 WORLD = "rally"
-ROBOTS = ("hoap1", "hoap2")
-BRAINS = ("vision", "learner", "selector", "behavior")
-PROCESSES = {"sim": "sim-pass"} | {f"{s}/{r}": f"{s}-{r}" for r in ROBOTS for s in BRAINS}
-"""Liveliness name → compose process of the pass graph."""
 VIDEO_ROUND_TRIPS = 3
 """The video shows the rally up to this many round trips (and the overview's sim time)."""
 SHOT_DEPTH = 4
@@ -70,8 +68,8 @@ class ShotFeed:
     """Both robots' camera frames and cues, subscribed (lossy and shallow) only while a shot is
     due: the experimenter decodes a few frames for the report, not every frame of the rally."""
 
-    def __init__(self, node: Node, views: Views) -> None:
-        self.node, self.views = node, views
+    def __init__(self, node: Node, views: Views, robots: tuple[str, str]) -> None:
+        self.node, self.views, self.robots = node, views, robots
         self.open: list[Subscription] = []
 
     def sync(self) -> None:
@@ -79,7 +77,7 @@ class ShotFeed:
         wanted = self.views.wants_frames()
         if wanted and not self.open:
             node, views = self.node, self.views
-            for robot in ROBOTS:
+            for robot in self.robots:
                 camera, cues = keys.camera(WORLD, robot), keys.cues(WORLD, robot)
                 self.open += [
                     node.subscribe(camera, CameraImage, views.on_camera, False, depth=SHOT_DEPTH),
@@ -96,12 +94,14 @@ def play(
     round_trips: int,
     max_sim_s: float,
     tick: Callable[[Play], object] = lambda _: None,
+    pair: Pair = DEFAULT_PAIR,
 ) -> Play:
-    """Start both behaviors and referee until the rally ends, ``round_trips`` are made, or
-    ``max_sim_s`` of sim time pass; ``tick`` sees the play after every spin (progress)."""
+    """Start both behaviors of ``pair`` and referee until the rally ends, ``round_trips`` are
+    made, or ``max_sim_s`` of sim time pass; ``tick`` sees the play after every spin."""
     layout = load_world("pass")
-    sole = {r: sole_size_m(r) for r in ROBOTS}
-    result = Play(Rally(ROBOTS, layout.field.size_m, sole))
+    sole = {body.name: sole_size_m(body.spec) for body in pair}
+    robots = names(pair)
+    result = Play(Rally(robots, layout.field.size_m, sole))
     rally = result.rally
 
     def on_state(state: RefereeState) -> None:
@@ -129,9 +129,9 @@ def play(
     node.subscribe(keys.referee_state(WORLD), RefereeState, on_state)
     node.subscribe(keys.referee_event(WORLD), RefereeEvent, on_event)
     overview = node.subscribe(keys.overview(WORLD), OverviewImage, result.views.on_overview)
-    shots = ShotFeed(node, result.views)
+    shots = ShotFeed(node, result.views, robots)
     tasks = {}
-    for robot in ROBOTS:
+    for robot in robots:
         node.subscribe(keys.decision(WORLD, robot), SelectorDecision, on_decision)
         node.subscribe(keys.behavior_state(WORLD, robot), BehaviorState, on_behavior)
         tasks[robot] = node.publisher(keys.task(WORLD, robot), TaskRequest)
@@ -164,8 +164,12 @@ def rally_on_graph(
     max_sim_s: float,
     tick: Callable[[Play], object] = lambda _: None,
     modules: ModuleSet = ModuleSet.learned,
+    pair: Pair = DEFAULT_PAIR,
 ) -> Play:
-    """The pass graph with ``store_dir``'s models and ``modules``, and one rally on it."""
+    """The pass graph of ``pair`` with ``store_dir``'s models and ``modules``, and one rally on
+    it; the graph's compose file goes to ``run_dir``."""
     env = variables(seed, store_dir, modules)
-    with zenoh_graph(DEFAULT_COMPOSE, run_dir, WORLD, ROBOTS[0], PROCESSES, env) as node:
-        return play(node, round_trips, max_sim_s, tick)
+    compose_file = graph.write(pair, run_dir)
+    processes = graph.processes(pair)
+    with zenoh_graph(compose_file, run_dir, WORLD, pair[0].name, processes, env) as node:
+        return play(node, round_trips, max_sim_s, tick, pair)

@@ -57,19 +57,20 @@ def learn_humanoid(
     rolls: int = 40,
     local: bool = False,
     phase_file: Path | None = None,
+    spec: str = "",
 ) -> dict[str, object]:
-    """Approach maps, kick net and trap predictor of ``robot`` into ``store_dir``; what each
-    took. The graphs' logs go to ``run_dir``; the running phase to ``phase_file``."""
+    """Approach maps, kick net and trap predictor of ``robot`` (its ``spec`` where it is not
+    ``sim/robots/<robot>.toml``) into ``store_dir``; what each took. The graphs' logs go to
+    ``run_dir``; the running phase to ``phase_file``."""
     started = time.monotonic()
     with PhaseFile(phase_file) as progress:
         task = progress.add_task(f"{robot} babbling", total=None)
-        with rig_on_graph(robot, seed, run_dir / "approach", local, "approach", store_dir) as (
-            rig,
-            _,
-        ):
+        with rig_on_graph(
+            robot, seed, run_dir / "approach", local, "approach", store_dir, spec
+        ) as (rig, _):
             samples, approach_s = learn(rig, babble, seed)
         progress.remove_task(task)
-        with rig_on_graph(robot, seed, run_dir / "kick", local, "kick", store_dir) as (
+        with rig_on_graph(robot, seed, run_dir / "kick", local, "kick", store_dir, spec) as (
             rig,
             description,
         ):
@@ -97,6 +98,7 @@ def main() -> None:
 
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--robot", required=True)
+    parser.add_argument("--spec", default="", help="Its spec, if not sim/robots/ROBOT.toml.")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--store-dir", type=Path, required=True)
     parser.add_argument("--run-dir", type=Path, required=True)
@@ -114,6 +116,7 @@ def main() -> None:
         args.kicks,
         args.rolls,
         phase_file=args.phase_file,
+        spec=args.spec,
     )
     print(json.dumps(result))
 

@@ -15,25 +15,25 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from orchestrator.rally import media
-from orchestrator.rally.experiment import ROBOTS, Play
+from orchestrator.rally.experiment import Play
 from orchestrator.rally.referee import NEAR_FOOT_M
 from schemas.modules import timeline_row, timeline_rows
 from sim.world import load_world
 
 
 def top_view(play: Play, path: Path) -> None:
-    """The ball's and both robots' paths over the whole rally on the field, the robots' starts,
-    where each kicked ball came to rest."""
-    layout = load_world("pass")
-    sx, sy = layout.field.size_m
+    """The ball's and both robots' paths (their feet's middle) over the whole rally on the
+    field, where each robot started, where each kicked ball came to rest."""
+    sx, sy = load_world("pass").field.size_m
     fig, ax = plt.subplots(figsize=(7, 5))
     xy = np.array([(x, y) for _, x, y in play.rally.path]).reshape(-1, 2)
     if len(xy):
         ax.plot(xy[:, 0], xy[:, 1], "-", color="tab:orange", lw=0.8, label="ball")
-    for i, placed in enumerate(layout.robots):
-        ax.plot(*placed.xy_m, "s", color=f"C{i}", ms=10, label=placed.name)
-        walked = np.array(play.rally.robot_paths.get(placed.name, [])).reshape(-1, 2)
-        ax.plot(walked[:, 0], walked[:, 1], "-", color=f"C{i}", lw=0.6, alpha=0.7)
+    for i, robot in enumerate(play.rally.robots):
+        walked = np.array(play.rally.robot_paths.get(robot, [])).reshape(-1, 2)
+        ax.plot(walked[:, 0], walked[:, 1], "-", color=f"C{i}", lw=0.6, alpha=0.7, label=robot)
+        if len(walked):
+            ax.plot(*walked[0], "s", color=f"C{i}", ms=10)
     for p in play.rally.passes:
         if p.rest_s:
             at = next(((x, y) for t, x, y in play.rally.path if t >= p.rest_s), None)
@@ -55,8 +55,9 @@ def timeline(play: Play, path: Path) -> None:
     """Each robot's module over sim time, from its behavior states: one row per kind of module
     in the vocabulary (approach, kick, trap, search, back off), whichever module set plays."""
     rows = {name: i for i, name in enumerate(timeline_rows())}
-    fig, axes = plt.subplots(len(ROBOTS), 1, figsize=(9, 4.5), sharex=True)
-    for ax, robot in zip(axes, ROBOTS, strict=True):
+    robots = play.rally.robots
+    fig, axes = plt.subplots(len(robots), 1, figsize=(9, 4.5), sharex=True)
+    for ax, robot in zip(axes, robots, strict=True):
         states = [s for s in play.timeline if s.robot == robot]
         times = [s.stamp_s for s in states] + [play.sim_s]
         for s, t_end in zip(states, times[1:], strict=True):
@@ -75,7 +76,7 @@ def in_play(play: Play, path: Path) -> None:
     """Left: where each kicked ball came to rest from the receiver's sole, pass by pass. Right:
     each robot's trap predictions (time left until the ball reaches its feet) and its traps."""
     fig, (kicks, traps) = plt.subplots(1, 2, figsize=(10, 3.6))
-    for robot, colour in zip(ROBOTS, ("tab:blue", "tab:orange"), strict=True):
+    for robot, colour in zip(play.rally.robots, ("tab:blue", "tab:orange"), strict=True):
         judged = [(i, p) for i, p in enumerate(play.rally.passes) if p.kicker == robot]
         rested = [
             (i, p.rest_from_receiver_m) for i, p in judged if np.isfinite(p.rest_from_receiver_m)
@@ -114,7 +115,7 @@ def figures(run_dir: Path, play: Play) -> list[str]:
     in_play(play, run_dir / "rally_in_play.png")
     made = ["rally_top_view.png", "rally_timeline.png", "rally_in_play.png"]
     written = [
-        media.camera_shots(play.views, ROBOTS, run_dir / "rally_cameras.png"),
+        media.camera_shots(play.views, play.rally.robots, run_dir / "rally_cameras.png"),
         media.video(play.views.overview, run_dir / "rally.mp4"),
         media.strip(play.views.overview, run_dir / "rally_strip.png"),
     ]

@@ -15,8 +15,9 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from orchestrator.rally import report
-from orchestrator.rally.experiment import ROBOTS, Play, rally_on_graph
+from orchestrator.rally.experiment import Play, rally_on_graph
 from orchestrator.rally.learn import read_phase
+from orchestrator.rally.pair import DEFAULT_PAIR, Pair
 from schemas.modules import ModuleSet
 from services.runtime.errors import UserError
 
@@ -24,14 +25,16 @@ console = Console(stderr=True)
 
 
 def learn_both(
-    seed: int, store_dir: Path, run_dir: Path, budget: dict[str, int]
+    seed: int, store_dir: Path, run_dir: Path, budget: dict[str, int], pair: Pair = DEFAULT_PAIR
 ) -> list[dict[str, object]]:
     """Each robot's learning (``python -m orchestrator.rally.learn``) in its own process, both
     at once; their JSON results. Their output goes to ``run_dir/learn-<robot>.log``."""
     procs = {}
-    for robot in ROBOTS:
+    for body in pair:
+        robot = body.name
         log = (run_dir / f"learn-{robot}.log").open("w")
         command = [sys.executable, "-m", "orchestrator.rally.learn", "--robot", robot]
+        command += ["--spec", body.spec]
         command += ["--seed", str(seed), "--store-dir", str(store_dir)]
         command += ["--run-dir", str(run_dir / f"learn-{robot}")]
         command += [f"--{k}={v}" for k, v in budget.items()]
@@ -40,7 +43,7 @@ def learn_both(
     with Progress(
         TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn(), console=console
     ) as progress:
-        bars = {robot: progress.add_task(f"{robot} starting", total=None) for robot in ROBOTS}
+        bars = {robot: progress.add_task(f"{robot} starting", total=None) for robot in procs}
         while any(p.poll() is None for p, _ in procs.values()):
             for robot, bar in bars.items():
                 phase = read_phase(run_dir / f"learn-{robot}.phase")
@@ -66,9 +69,10 @@ def run_pass(
     budget: dict[str, int],
     run_dir: Path | None = None,
     modules: ModuleSet = ModuleSet.learned,
+    pair: Pair = DEFAULT_PAIR,
 ) -> tuple[Path, dict[str, Any]]:
-    """Learn (unless ``models``), play with ``modules`` (the learned ones or the ``hand_set``
-    baseline), report; the report's path and its JSON."""
+    """Learn (unless ``models``), play ``pair`` with ``modules`` (the learned ones or the
+    ``hand_set`` baseline), report; the report's path and its JSON."""
     folder = run_dir or Path("runs") / f"pass-{datetime.now():%Y%m%d-%H%M%S}-s{seed}"
     folder.mkdir(parents=True, exist_ok=True)
     learned: list[dict[str, object]] = []
@@ -76,7 +80,7 @@ def run_pass(
     if store is None:
         store = folder / "models"
         console.print(f"learning: both robots from scratch, logs in {folder}/learn-*.log")
-        learned = learn_both(seed, store, folder, budget)
+        learned = learn_both(seed, store, folder, budget, pair)
     console.print(f"rally: two brains on one sim, models from {store}")
     with Progress(
         TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn(), console=console
@@ -92,7 +96,7 @@ def run_pass(
                 f"{sum(p.success for p in rally.passes)} passes, {play.sim_s:.0f} sim s",
             )
 
-        play = rally_on_graph(seed, store, folder, round_trips, max_sim_s, tick, modules)
+        play = rally_on_graph(seed, store, folder, round_trips, max_sim_s, tick, modules, pair)
     path = report.write(folder, play, learned, seed)
     return path, json.loads((folder / "report.json").read_text())
 

@@ -36,6 +36,7 @@ def _cases(tmp: Path) -> dict[str, tuple[list[str], str]]:
             [*CLI, "eval", "pass", "--learned", missing, "--out-dir", str(tmp / "eval")],
             "no models of both robots",
         ),
+        "not two robots": ([*CLI, "run", "pass", "--robots", "hoap1"], "give two robot specs"),
         "run dir is a file": (
             [*CLI, "eval", "approach", "--run-dir", str(tmp / "a-file")],
             "is a file",

@@ -5,32 +5,35 @@ With small models a pass is not certain; what must hold is the hand-over: the fi
 approaches and kicks at its partner, and the partner, receiving, puts out a trap and then goes
 for the ball. With the models `run pass` learns, one round trip with each host in its own
 Linux network namespace is the one-host round trip, decision for decision (lockstep: the same
-seed gives the same run however the services are deployed)."""
+seed gives the same run however the services are deployed). Any two bodies play: the pair
+reversed, and a spec copied under a new name, with no code of theirs."""
 
 from __future__ import annotations
 
+import json
 import os
+import shutil
+import subprocess
 from contextlib import ExitStack
 from pathlib import Path
 
 import pytest
 
-from orchestrator.rally.experiment import PROCESSES, ROBOTS, WORLD, Play, play, rally_on_graph
+from orchestrator.paths import REPO
+from orchestrator.rally import graph
+from orchestrator.rally.experiment import WORLD, Play, play, rally_on_graph
 from orchestrator.rally.experiment import variables as rally_variables
 from orchestrator.rally.learn import learn_humanoid
+from orchestrator.rally.pair import DEFAULT_PAIR, Body, Pair, names
 from orchestrator.rally.run import learn_both
 from orchestrator.zenoh_graph import attached, free_port
 from tests import netns
-from tests.processes import hosts_file, visuomotor_up
+from tests.processes import VISUOMOTOR, hosts_file, visuomotor_up
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(1800)]
-SPLIT = {
-    "sim": ["sim-pass"],
-    **{
-        robot: [f"{s}-{robot}" for s in ("vision", "learner", "selector", "behavior")]
-        for robot in ROBOTS
-    },
-}
+ROBOTS = names(DEFAULT_PAIR)
+PROCESSES = graph.processes(DEFAULT_PAIR)
+SPLIT = {"sim": ["sim-pass"], **{r: [f"{s}-{r}" for s in graph.BRAINS] for r in ROBOTS}}
 
 
 @pytest.fixture(scope="module")
@@ -50,11 +53,12 @@ def full_store(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return tmp / "models"
 
 
-def _handed_over(found: Play) -> None:
-    assert found.rally.passes and found.rally.passes[0].kicker == "hoap1", found.rally.ended_by
-    trapped = [d for d in found.decisions if d.robot == "hoap2" and d.reason == "trap"]
+def _handed_over(found: Play, robots: tuple[str, str] = ROBOTS) -> None:
+    first, second = robots
+    assert found.rally.passes and found.rally.passes[0].kicker == first, found.rally.ended_by
+    trapped = [d for d in found.decisions if d.robot == second and d.reason == "trap"]
     assert trapped, "the receiver put out a trap"
-    went = [s for s in found.timeline if s.robot == "hoap2" and s.module == "approach"]
+    went = [s for s in found.timeline if s.robot == second and s.module == "approach"]
     assert went and went[0].stamp_s > trapped[0].stamp_s, "then went for the ball"
     assert found.rally.falls == 0
 
@@ -102,3 +106,30 @@ def test_a_round_trip_with_each_host_in_its_own_namespace_is_the_one_host_run(
     for robot in ROBOTS:
         mine = [d for d in three.decisions if d.robot == robot]
         assert mine == [d for d in one.decisions if d.robot == robot], robot
+
+
+def test_the_pair_reversed_runs_hoap2_kicking_first(store: Path, tmp_path: Path) -> None:
+    """`run pass --robots hoap2,hoap1`: hoap2 starts by the ball and kicks first."""
+    command = [VISUOMOTOR, "run", "pass", "--robots", "hoap2,hoap1", "--models", str(store)]
+    command += ["--seed", "1", "--round-trips", "1", "--max-sim-s", "40", "--json"]
+    command += ["--run-dir", str(tmp_path / "run")]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=1200, check=True)
+    rally = json.loads(done.stdout.strip().splitlines()[-1])
+    report = json.loads((tmp_path / "run" / "report.json").read_text())
+    assert report["passes"] and report["passes"][0]["kicker"] == "hoap2", rally["ended_by"]
+    assert report["passes"][0]["receiver"] == "hoap1"
+    assert rally["falls"] == 0
+
+
+def test_a_spec_copied_under_a_new_name_learns_and_plays(store: Path, tmp_path: Path) -> None:
+    """hoap1's spec as ``hoap3`` in a file of its own learns and plays the first kicker."""
+    spec = tmp_path / "hoap3.toml"
+    text = (REPO / "sim" / "robots" / "hoap1.toml").read_text()
+    spec.write_text(text.replace('name = "hoap1"', 'name = "hoap3"', 1))
+    models = tmp_path / "models"
+    shutil.copytree(store / "hoap2", models / "hoap2")
+    new = Body("hoap3", str(spec))
+    learn_humanoid("hoap3", 1, models, tmp_path / "hoap3", 150, 6, 8, spec=new.spec)
+    pair: Pair = (new, DEFAULT_PAIR[1])
+    found = rally_on_graph(1, models, tmp_path / "rally", 1, 40.0, pair=pair)
+    _handed_over(found, names(pair))

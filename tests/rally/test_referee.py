@@ -106,7 +106,7 @@ def test_the_swapped_store_gives_each_robot_the_others_models(tmp_path) -> None:
     for robot in ("hoap1", "hoap2"):
         (tmp_path / "store" / robot / "kick_net").mkdir(parents=True)
         (tmp_path / "store" / robot / "kick_net" / "v0001.pt").write_text(robot)
-    out = swapped_store(tmp_path / "store", tmp_path / "swapped")
+    out = swapped_store(tmp_path / "store", tmp_path / "swapped", ("hoap1", "hoap2"))
     assert (out / "hoap1" / "kick_net" / "v0001.pt").read_text() == "hoap2"
     assert (out / "hoap2" / "kick_net" / "v0001.pt").read_text() == "hoap1"
 

@@ -27,9 +27,8 @@ def test_a_new_name_takes_the_placement_no_robot_has_claimed() -> None:
         "hoap3": ("hoap1", *SECOND),
         "hoap1": ("hoap1", *FIRST),
     }
-    assert _poses(robot_placements(load_world("approach"), ["hoap2=hoap2"])) == {
-        "hoap2": ("hoap2", (-2.5, 0.0), 0.0)
-    }
+    approach = load_world("approach")  # its placement is named "robot"
+    assert _poses(robot_placements(approach, ["hoap2="])) == {"hoap2": ("hoap2", (-2.5, 0.0), 0.0)}
 
 
 def test_robots_past_the_layouts_placements_line_up_along_y() -> None:
