@@ -28,7 +28,7 @@ def top_view(play: Play, path: Path) -> None:
     fig, ax = plt.subplots(figsize=(7, 5))
     xy = np.array([(x, y) for _, x, y in play.rally.path]).reshape(-1, 2)
     if len(xy):
-        ax.plot(xy[:, 0], xy[:, 1], "-", color="tab:orange", lw=0.8, label="ball")
+        ax.plot(xy[:, 0], xy[:, 1], "-", color="tab:gray", lw=0.8, label="ball")
     for i, robot in enumerate(play.rally.robots):
         walked = np.array(play.rally.robot_paths.get(robot, [])).reshape(-1, 2)
         ax.plot(walked[:, 0], walked[:, 1], "-", color=f"C{i}", lw=0.6, alpha=0.7, label=robot)
