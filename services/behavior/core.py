@@ -86,6 +86,12 @@ class BehaviorConfig(BaseModel):
         description="A slot is judged this long after it: more than a camera period, so the "
         "partner has a frame past it whatever the sim was waiting on.",
     )
+    team_switch_steps: float = Field(
+        default=2.0,
+        ge=0.0,
+        description="A ball a robot is going for goes to its partner when the partner sees it "
+        "this many steps nearer.",
+    )
     retries: int = Field(default=3, ge=0, description="Approaches again after a lost ball.")
     approach_max_steps: int = Field(
         default=20, ge=1, description="Steps of one approach before it backs off and retries."
@@ -118,8 +124,9 @@ class PassBehavior:
         """The role a running search or back-off resumes once it ends well."""
         self.asked_s = 0.0
         self.still = _Still()
+        cfg = self.config
         self.team = TeamTalk(
-            robot, self.config.partner, self.config.team_slot_s, self.config.team_lag_s
+            robot, cfg.partner, cfg.team_slot_s, cfg.team_lag_s, cfg.team_switch_steps
         )
         self.maps: ApproachMaps | None = None
         """The robot's approach maps: its cost to reach a ball."""

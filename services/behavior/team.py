@@ -39,17 +39,20 @@ def word(message: TeamMessage) -> Word:
     return Word(message.stamp_s, message.role, message.ball_cost_steps, message.going)
 
 
-def owner(words: dict[str, Word | None], first: str) -> str | None:
-    """The robot that goes: one already going beats one that only sees a still ball; among
-    equals the lower cost (none: infinite), ties to ``first``; None when nobody claims. A
-    robot going for a ball says its cost to the ball wherever it sees it, one that claims says
-    it only once the ball has lain still in its view."""
+def owner(words: dict[str, Word | None], first: str, switch_steps: float) -> str | None:
+    """The robot that goes: one already going beats one that only sees a still ball, unless
+    it sees the ball too and the other's cost is lower by more than ``switch_steps`` (a
+    receiver whose trap left the ball by its feet sees it lie still a second after a far
+    partner did); among equals the lower cost (none: infinite), ties to ``first``; None when
+    nobody claims. A robot going for a ball says its cost to the ball wherever it sees it, one
+    that claims says it only once the ball has lain still in its view."""
 
-    def rank(item: tuple[str, Word | None]) -> tuple[int, float, int]:
+    def cost(said: Word) -> float:
+        return math.inf if said.cost_steps is None else said.cost_steps
+
+    def rank(item: tuple[str, Word]) -> tuple[int, float, int]:
         name, said = item
-        assert said is not None
-        cost = math.inf if said.cost_steps is None else said.cost_steps
-        return (0 if said.going else 1, cost, 0 if name == first else 1)
+        return (0 if said.going else 1, cost(said), 0 if name == first else 1)
 
     claims = [
         (name, said)
@@ -57,15 +60,23 @@ def owner(words: dict[str, Word | None], first: str) -> str | None:
         if said is not None
         and (said.going or (said.role in CLAIMING and said.cost_steps is not None))
     ]
-    return min(claims, key=rank)[0] if claims else None
+    if not claims:
+        return None
+    keeper = min(claims, key=rank)
+    cheapest = min(claims, key=lambda item: (cost(item[1]), rank(item)))
+    if cost(cheapest[1]) + switch_steps < cost(keeper[1]) < math.inf:
+        return cheapest[0]
+    return keeper[0]
 
 
 class TeamTalk:
     """One robot's side of the talk: its own words, its partner's, and the slots judged."""
 
-    def __init__(self, robot: str, partner: str, slot_s: float, lag_s: float) -> None:
+    def __init__(
+        self, robot: str, partner: str, slot_s: float, lag_s: float, switch_steps: float
+    ) -> None:
         self.robot, self.partner = robot, partner
-        self.slot_s, self.lag_s = slot_s, lag_s
+        self.slot_s, self.lag_s, self.switch_steps = slot_s, lag_s, switch_steps
         self.own: deque[Word] = deque()
         self.heard: deque[Word] = deque()
         self.judged = -1
@@ -108,7 +119,7 @@ class TeamTalk:
         self.judged = slot
         at_s = slot * self.slot_s + 1e-9
         words = {self.robot: _last(self.own, at_s), self.partner: _last(self.heard, at_s)}
-        return owner(words, first)
+        return owner(words, first, self.switch_steps)
 
 
 def _last(words: deque[Word], at_s: float) -> Word | None:

@@ -26,7 +26,8 @@ from schemas.commands import RobotDescription
 from schemas.cues import VisionCues
 from schemas.learning import ModuleRequest, SelectorDecision
 from schemas.modules import Module, Outcome
-from services.models.names import TRAP_MODEL
+from services.models.approach_maps import ApproachMaps
+from services.models.names import MAPS_MODEL, TRAP_MODEL
 from services.models.trap_predictor import (
     LEFT,
     RIGHT,
@@ -36,6 +37,7 @@ from services.models.trap_predictor import (
     TrapObservation,
     TrapPredictor,
 )
+from services.perception.cues import PARTNER_LABELS, OwnBody, receiver_px
 from services.runtime.model_follow import Codecs
 from services.selector.module import LOOK_PRIMITIVE, ModuleRunner, Out, out_of_view
 
@@ -59,6 +61,14 @@ class TrapConfig(BaseModel):
     hold_s: float = Field(
         default=3.0, gt=0.0, description="Longest hold after the trap for the ball to lie still."
     )
+    home: bool = Field(
+        default=True,
+        description="While the ball does not come, step back whenever the partner's knees lie "
+        "more than home_px lower in the image than at the first sight of them.",
+    )
+    home_px: float = Field(
+        default=2.0, gt=0.0, description="How much nearer than at the start the partner may be."
+    )
     unreachable_looks: int = Field(
         default=2, ge=1, description="Predictions in a row beyond reach that end the module."
     )
@@ -74,7 +84,10 @@ class TrapSelector(ModuleRunner[TrapConfig]):
     family = Module.trap
     section = "trap"
     settings = TrapConfig
-    follows: ClassVar[Codecs] = {TRAP_MODEL: TrapPredictor.from_bytes}
+    follows: ClassVar[Codecs] = {
+        TRAP_MODEL: TrapPredictor.from_bytes,
+        MAPS_MODEL: ApproachMaps.from_bytes,
+    }
 
     def setup(self, description: RobotDescription) -> None:
         self.frame_s = description.camera.period_s
@@ -85,9 +98,17 @@ class TrapSelector(ModuleRunner[TrapConfig]):
         self.before: BallSighting | None = None
         self.trapped_v_px = 0.0
         """The ball's image row when the trap started."""
+        self.own = OwnBody()
+        """Where the robot sees itself (its approach maps'), not the partner."""
+        self.home_v_px: float | None = None
+        """The partner's knees' image row at their first sight: the distance to keep."""
+        self.home_steps = 0
 
-    def set_model(self, name: str, model: TrapPredictor) -> None:
-        self.predictor = model
+    def set_model(self, name: str, model: TrapPredictor | ApproachMaps) -> None:
+        if isinstance(model, ApproachMaps):
+            self.own = model.own_body
+        else:
+            self.predictor = model
 
     def on_request(self, request: ModuleRequest, latest: VisionCues | None = None) -> list[Out]:
         """Start a trap module (anything else stops): the first look."""
@@ -127,8 +148,32 @@ class TrapSelector(ModuleRunner[TrapConfig]):
         if now.v_px - before.v_px < self.config.coming_px:
             if self.waited_s >= self.config.wait_s:
                 return [self._stop(Outcome.ball_never_came, "the ball never came")]
-            return [self._look()]
+            return self._home(cues) or [self._look()]
         return self._predicted(now, before, cues.stamp_s)
+
+    def _home(self, cues: VisionCues) -> list[Out]:
+        """A back step while the partner stands nearer than at its first sight (``home``):
+        each fetched ball brings the robots closer, and a pass kicked from a few tenths of a
+        metre cannot be trapped."""
+        partner = receiver_px(cues, PARTNER_LABELS, self.height_px, self.own)
+        if not self.config.home or partner is None:
+            return []
+        if self.home_v_px is None:
+            self.home_v_px = float(partner[1])
+        nearer = float(partner[1]) - self.home_v_px
+        if nearer <= self.config.home_px:
+            return []
+        self.home_steps += 1
+        side = "left" if self.home_steps % 2 else "right"
+        decision = SelectorDecision(
+            robot=self.robot,
+            module=self.module or self.family,
+            values={"partner_v_px": float(partner[1]), "home_v_px": self.home_v_px},
+            chosen=f"back_step_{side}",
+            params={"back": 1.0, "drift": 0.0},
+            reason=f"home: the partner {nearer:.1f} px nearer than at the start",
+        )
+        return [decision, self.driver.command(decision.chosen, decision.params)]
 
     def _hold(self, now: BallSighting | None, before: BallSighting | None) -> list[Out]:
         """After the trap, until the ball lies still: where it lies ends the module."""

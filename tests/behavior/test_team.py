@@ -15,6 +15,8 @@ from tests.learner.approach_fakes import blob, frame
 from tests.selector.test_core import MATRICES, fake_maps
 
 LEARNED = MODULE_SETS[ModuleSet.learned]
+SWITCH = 2.0
+"""Steps nearer by which a partner takes a ball a robot is going for."""
 
 
 def _w(role: Role | None, cost: float | None) -> Word:
@@ -24,15 +26,30 @@ def _w(role: Role | None, cost: float | None) -> Word:
 
 def test_one_owner_from_two_costs_ties_to_the_first_kicker_and_silence_counts_as_none() -> None:
     receive = Role.receive
-    assert owner({"a": _w(receive, 3.0), "b": _w(receive, 2.0)}, "a") == "b"
-    assert owner({"a": _w(receive, 2.0), "b": _w(receive, 2.0)}, "b") == "b"
-    assert owner({"a": _w(receive, 5.0), "b": _w(receive, None)}, "b") == "a", "b sees no ball"
-    assert owner({"a": _w(receive, 5.0), "b": None}, "b") == "a", "b said nothing"
-    assert owner({"a": _w(receive, None), "b": _w(Role.search, 1.0)}, "a") is None
-    assert owner({"a": _w(Role.approach, None), "b": _w(receive, 0.5)}, "b") == "a", "a goes"
-    assert owner({"a": _w(Role.kick, 4.0), "b": _w(Role.approach, 1.0)}, "a") == "b"
+    assert owner({"a": _w(receive, 3.0), "b": _w(receive, 2.0)}, "a", SWITCH) == "b"
+    assert owner({"a": _w(receive, 2.0), "b": _w(receive, 2.0)}, "b", SWITCH) == "b"
+    assert owner({"a": _w(receive, 5.0), "b": _w(receive, None)}, "b", SWITCH) == "a", (
+        "b sees no ball"
+    )
+    assert owner({"a": _w(receive, 5.0), "b": None}, "b", SWITCH) == "a", "b said nothing"
+    assert owner({"a": _w(receive, None), "b": _w(Role.search, 1.0)}, "a", SWITCH) is None
+    assert owner({"a": _w(Role.approach, None), "b": _w(receive, 0.5)}, "b", SWITCH) == "a", (
+        "a goes"
+    )
+    assert owner({"a": _w(Role.kick, 4.0), "b": _w(Role.approach, 1.0)}, "a", SWITCH) == "b"
     backing_off = Word(0.0, Role.back_off, None, going=True)
-    assert owner({"a": backing_off, "b": _w(receive, 0.5)}, "b") == "a", "a keeps it"
+    assert owner({"a": backing_off, "b": _w(receive, 0.5)}, "b", SWITCH) == "a", "a keeps it"
+
+
+def test_a_ball_goes_to_a_partner_that_sees_it_much_nearer() -> None:
+    """A robot going for a ball keeps it against a partner a step or two nearer, not against
+    one more than ``switch_steps`` nearer (a trap that left the ball by the receiver's feet)."""
+    going, receive = Role.approach, Role.receive
+    assert owner({"a": _w(going, 6.9), "b": _w(receive, 3.3)}, "a", SWITCH) == "b"
+    assert owner({"a": _w(going, 4.9), "b": _w(receive, 3.3)}, "a", SWITCH) == "a"
+    assert owner({"a": _w(going, 6.9), "b": _w(receive, None)}, "a", SWITCH) == "a"
+    assert owner({"a": _w(going, 6.9), "b": _w(Role.search, 1.0)}, "b", SWITCH) == "a"
+    assert owner({"a": _w(going, 9.0), "b": _w(going, 3.0)}, "a", SWITCH) == "b"
 
 
 def _message(robot: str, stamp_s: float, cost: float | None) -> TeamMessage:
@@ -47,7 +64,7 @@ def test_both_sides_judge_the_same_owner_whatever_arrives_when() -> None:
     cost = {"a": lambda t: 2.0 + 0.4 * t, "b": lambda t: 4.0 - 0.4 * t}  # cross at 2.5 s
     pair = {"a": "b", "b": "a"}
     for delays in ({"a": a, "b": b} for a, b in itertools.product((0, 2, 7), (0, 3, 5))):
-        talks = {me: TeamTalk(me, other, 0.5, 0.25) for me, other in pair.items()}
+        talks = {me: TeamTalk(me, other, 0.5, 0.25, SWITCH) for me, other in pair.items()}
         held: dict[str, deque[float]] = {"a": deque(), "b": deque()}
         coming: dict[str, deque[tuple[int, TeamMessage]]] = {"a": deque(), "b": deque()}
         judged: dict[str, dict[int, str | None]] = {"a": {}, "b": {}}
@@ -69,7 +86,7 @@ def test_both_sides_judge_the_same_owner_whatever_arrives_when() -> None:
 
 
 def test_a_frame_waits_for_a_word_of_the_partner_past_the_slot() -> None:
-    talk = TeamTalk("a", "b", 0.5, 0.25)
+    talk = TeamTalk("a", "b", 0.5, 0.25, SWITCH)
     assert talk.due(0.2) is None and talk.ready(0.2), "no slot is due before 0.25 s"
     assert not talk.ready(0.8), "slot 1 (0.5 s) is due at 0.75 s: no word heard yet"
     talk.said(_message("b", 0.0, None))

@@ -123,3 +123,28 @@ def test_a_trap_without_a_predictor_or_for_another_module_is_refused() -> None:
     assert isinstance(stop, SelectorDecision) and "no trap predictor" in stop.reason
     assert selector.on_request(ModuleRequest(robot="hoap1", module="kick", trial=0)) == []
     assert selector.module is None
+
+
+def _frame(seq: int, ball: tuple[float, float], knee_v_px: float) -> VisionCues:
+    """A still ball and the partner's knee at row ``knee_v_px``."""
+    return frame(seq, [blob("ball", ball, flow_px=(0.0, 0.0)), blob("knee", (80.0, knee_v_px))])
+
+
+def test_a_receiver_steps_back_while_its_partner_stands_nearer_than_at_the_start() -> None:
+    """The partner first seen at row 30; with the ball lying still and the partner's knees
+    4 px lower, the look is followed by a back step; back where it was, by looks."""
+    selector = TrapSelector(_humanoid())
+    selector.set_model(TRAP_MODEL, _predicting(u_px=60.0, time_left_s=3.0))
+    [command] = selector.on_request(ModuleRequest(robot="hoap1", module="trap", trial=0))
+    chosen = []
+    for knee_v_px in (30.0, 30.0, 34.0, 31.0):
+        assert isinstance(command, PrimitiveCommand)
+        selector.on_cues(_frame(command.seq, (60.0, 40.0), knee_v_px))
+        status = PrimitiveStatus(
+            robot="hoap1", command_seq=command.seq, primitive=command.primitive, state="done"
+        )
+        command = selector.on_status(status)[-1]
+        assert isinstance(command, PrimitiveCommand)
+        chosen.append(command.primitive)
+    assert chosen[0] == chosen[1] == chosen[3] == "idle"
+    assert chosen[2].startswith("back_step_")
