@@ -246,6 +246,8 @@ class PassBehavior:
             return []
         goes = self.owner = self.team.judge(now, self.config.first_kicker)
         if goes == self.robot and self.role == Role.receive and self.cost_steps is not None:
+            if self.team.partner_going:  # handed over at this slot: it turns back first
+                return []
             return self._ask(Role.approach, "the ball lies still and is mine", now)
         if goes == self.config.partner and self.going:
             return self._ask(Role.receive, "the partner goes for the ball", now)

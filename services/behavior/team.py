@@ -83,6 +83,8 @@ class TeamTalk:
         """The last slot judged."""
         self.deaf = False
         """The partner went silent: slots are judged on this robot's word alone."""
+        self.partner_going = False
+        """Whether the partner's word at the last slot judged said it goes for the ball."""
 
     def said(self, message: TeamMessage) -> None:
         """A word of this robot (published) or of its partner (heard); others are ignored."""
@@ -119,6 +121,8 @@ class TeamTalk:
         self.judged = slot
         at_s = slot * self.slot_s + 1e-9
         words = {self.robot: _last(self.own, at_s), self.partner: _last(self.heard, at_s)}
+        heard = words[self.partner]
+        self.partner_going = heard is not None and heard.going
         return owner(words, first, self.switch_steps)
 
 

@@ -132,6 +132,32 @@ def test_a_ball_the_partner_reaches_cheaper_is_left_to_it() -> None:
     assert robot.role == Role.receive
 
 
+def test_a_ball_handed_over_is_taken_only_once_the_partner_has_turned_back() -> None:
+    """hoap1 goes for the ball from far off; hoap2 sees it lie still much nearer and owns it,
+    but goes only at the first slot whose word of hoap1's no longer says it goes: the two are
+    never both at the ball."""
+    robot = PassBehavior("hoap2", 120, BehaviorConfig(partner="hoap1"))
+    robot.set_maps(fake_maps(MATRICES))
+    robot.start()
+    asked: list[float] = []
+    for t in range(1, 80):
+        stamp = t / 10
+        going = stamp < 5.0
+        role = Role.approach if going else Role.receive
+        word = TeamMessage(
+            robot="hoap1", stamp_s=stamp, role=role, going=going, ball_cost_steps=50.0
+        )
+        robot.on_team(word)
+        cues = frame(1, [blob("ball", (80.0, 90.0))], stamp, last=False, robot="hoap2")
+        outs = robot.on_cues(cues)
+        asked += [stamp for o in outs if isinstance(o, ModuleRequest)]
+        if stamp < 5.0:
+            assert robot.role == Role.receive, stamp
+        if stamp == 4.0:
+            assert robot.owner == "hoap2", "it owns the ball, still receiving"
+    assert len(asked) == 1 and 5.0 < asked[0] <= 5.8, asked
+
+
 def test_a_robot_going_for_a_ball_its_partner_goes_for_too_turns_back_unless_first() -> None:
     for first, turns_back in (("hoap1", True), ("hoap2", False)):
         robot = PassBehavior("hoap2", 120, BehaviorConfig(partner="hoap1", first_kicker=first))
