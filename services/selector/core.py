@@ -381,18 +381,10 @@ class ApproachSelector(ModuleRunner[SelectorConfig]):
             return [self._stop(Outcome.no_arrival, no_arrival(self.max_steps))]
         self.steps += 1
         if self.module == Module.approach:
-            weighed = r_re if r_re is not None else self._remembered(r_ball)
+            weighed, how = r_re, "" if seen_re is not None else " (glimpsed)"
             if weighed is None:
-                re = "none"
-            else:
-                how = (
-                    ""
-                    if seen_re is not None
-                    else " (glimpsed)"
-                    if r_re is not None
-                    else " (remembered)"
-                )
-                re = f"{self.width_px / 2.0 - weighed[0]:.1f}{how}"
+                weighed, how = self._remembered(r_ball), " (remembered)"
+            re = "none" if weighed is None else f"{self.width_px / 2.0 - weighed[0]:.1f}{how}"
             where = f"s_ball {s_ball.round(1).tolist()} px, s_re {re}"
             return self._approach(r_ball, weighed, where, seen_re)
         if self.module == Module.approach_random:

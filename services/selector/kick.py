@@ -28,7 +28,7 @@ from schemas.modules import Module, Outcome
 from services.models.approach_maps import ApproachMaps, scaled
 from services.models.kick_net import KickNet, KickRanges
 from services.models.names import KICK_MODEL, MAPS_MODEL
-from services.perception.cues import PARTNER_LABELS, OwnBody, ball_px, receiver_px
+from services.perception.cues import ball_px
 from services.runtime.model_follow import Codecs
 from services.selector.module import LOOK_PRIMITIVE, ModuleRunner, Out, out_of_view
 
@@ -98,8 +98,6 @@ class KickSelector(ModuleRunner[KickConfig]):
         self.phase = ""
         self.rng = np.random.default_rng(self.seed)
         self.kick: SelectorDecision | None = None
-        self.own = OwnBody()
-        """Where the robot sees itself (its approach maps'), not the partner."""
 
     def set_model(self, name: str, model: ApproachMaps | KickNet) -> None:
         if isinstance(model, ApproachMaps):
@@ -134,7 +132,7 @@ class KickSelector(ModuleRunner[KickConfig]):
     def _target(self, cues: VisionCues) -> np.ndarray | None:
         """What the kick aims at: the partner's knees for ``kick_partner``, else the pole."""
         if self.module in PARTNER_MODULES:
-            return receiver_px(cues, PARTNER_LABELS, self.height_px, self.own)
+            return self.partner_in(cues)
         return pole_base_px(cues)
 
     def _kick(self, cues: VisionCues) -> list[Out]:

@@ -7,12 +7,14 @@ from __future__ import annotations
 import logging
 from typing import Any, ClassVar, Generic, TypeVar, cast
 
+import numpy as np
 from pydantic import BaseModel
 
 from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription
 from schemas.cues import VisionCues
 from schemas.learning import ModuleRequest, SelectorDecision
 from schemas.modules import MODULES, Module, Outcome
+from services.perception.cues import PARTNER_LABELS, OwnBody, receiver_px
 from services.runtime.action_driver import ActionDriver, Finished
 from services.runtime.model_follow import Codecs
 
@@ -58,6 +60,9 @@ class ModuleRunner(Generic[C]):
         self.driver = driver or ActionDriver(description.robot)
         self.seed = seed
         self.module: Module | None = None
+        self.own = OwnBody()
+        """Where the robot sees itself (its approach maps' :attr:`ApproachMaps.own_body`, for a
+        runner that follows them), so its own legs are never taken for the partner."""
         self.setup(description)
 
     def setup(self, description: RobotDescription) -> None:
@@ -70,6 +75,10 @@ class ModuleRunner(Generic[C]):
         """Start the requested module when it is this runner's; any other request stops it.
         ``latest``: the last frame of the last command, for a runner that decides at once."""
         raise NotImplementedError
+
+    def partner_in(self, cues: VisionCues) -> np.ndarray | None:
+        """The partner in the pass: its knees' centre, the robot's own legs left out."""
+        return receiver_px(cues, PARTNER_LABELS, self.height_px, self.own)
 
     def seen(self, cues: VisionCues) -> None:
         """Any frame of the robot's, whichever module runs."""

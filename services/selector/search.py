@@ -22,7 +22,7 @@ from schemas.learning import ModuleRequest
 from schemas.modules import Module, Outcome
 from services.models.approach_maps import ApproachMaps
 from services.models.names import MAPS_MODEL
-from services.perception.cues import PARTNER_LABELS, OwnBody, ball_px, receiver_px
+from services.perception.cues import ball_px
 from services.runtime.model_follow import Codecs
 from services.selector.module import LOOK_PRIMITIVE, ModuleRunner, Out
 
@@ -51,8 +51,6 @@ class SearchSelector(ModuleRunner[SearchConfig]):
         self.moves = 0
         self.side = dict.fromkeys(TARGETS, "left")
         """The side each target was last seen on: its search turns that way."""
-        self.own = OwnBody()
-        """Where the robot sees itself (its approach maps')."""
 
     def set_model(self, name: str, model: ApproachMaps) -> None:
         self.own = model.own_body
@@ -60,7 +58,7 @@ class SearchSelector(ModuleRunner[SearchConfig]):
     def _target(self, module: Module, cues: VisionCues) -> np.ndarray | None:
         if module == Module.search:
             return ball_px(cues)
-        return receiver_px(cues, PARTNER_LABELS, self.height_px, self.own)
+        return self.partner_in(cues)
 
     def seen(self, cues: VisionCues) -> None:
         """Any frame of the robot's: where the ball and the partner were last seen."""

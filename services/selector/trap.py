@@ -37,7 +37,6 @@ from services.models.trap_predictor import (
     TrapObservation,
     TrapPredictor,
 )
-from services.perception.cues import PARTNER_LABELS, OwnBody, receiver_px
 from services.runtime.model_follow import Codecs
 from services.selector.module import LOOK_PRIMITIVE, ModuleRunner, Out, out_of_view
 
@@ -98,8 +97,6 @@ class TrapSelector(ModuleRunner[TrapConfig]):
         self.before: BallSighting | None = None
         self.trapped_v_px = 0.0
         """The ball's image row when the trap started."""
-        self.own = OwnBody()
-        """Where the robot sees itself (its approach maps'), not the partner."""
         self.home_v_px: float | None = None
         """The partner's knees' image row at their first sight: the distance to keep."""
         self.home_steps = 0
@@ -155,7 +152,7 @@ class TrapSelector(ModuleRunner[TrapConfig]):
         """A back step while the partner stands nearer than at its first sight (``home``):
         each fetched ball brings the robots closer, and a pass kicked from a few tenths of a
         metre cannot be trapped."""
-        partner = receiver_px(cues, PARTNER_LABELS, self.height_px, self.own)
+        partner = self.partner_in(cues)
         if not self.config.home or partner is None:
             return []
         if self.home_v_px is None:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import itertools
 from collections import deque
+from collections.abc import Callable
 
 from schemas.learning import ModuleRequest, SelectorDecision, TeamMessage
 from schemas.modules import MODULE_SETS, ModuleSet, Outcome, Role
@@ -99,22 +100,35 @@ def test_a_frame_waits_for_a_word_of_the_partner_past_the_slot() -> None:
     assert not talk.deaf, "it speaks again"
 
 
-def _receiver(partner_cost: float | None) -> tuple[PassBehavior, list[Out]]:
-    """hoap2 receiving with a ball lying still in view for 5 s, its partner receiving too and
-    telling ``partner_cost`` on every frame just before hoap2's own."""
+def _receiving(
+    partner: Callable[[float], TeamMessage], seconds: float = 6.0
+) -> tuple[PassBehavior, list[Out], dict[float, tuple[Role | None, str | None]]]:
+    """hoap2 receiving with a ball lying still in view, its partner telling ``partner(t)`` on
+    every frame just before hoap2's own; its outputs, and its role and owner after each frame."""
     robot = PassBehavior("hoap2", 120, BehaviorConfig(partner="hoap1"))
     robot.set_maps(fake_maps(MATRICES))
     robot.start()
     outs: list[Out] = []
-    for t in range(1, 60):
+    after: dict[float, tuple[Role | None, str | None]] = {}
+    for t in range(1, round(seconds * 10)):
         stamp = t / 10
-        word = TeamMessage(
-            robot="hoap1", stamp_s=stamp, role=Role.receive, ball_cost_steps=partner_cost
-        )
-        robot.on_team(word)
+        robot.on_team(partner(stamp))
         cues = frame(1, [blob("ball", (80.0, 90.0))], stamp, last=False, robot="hoap2")
         assert robot.ready(cues)
         outs += robot.on_cues(cues)
+        after[stamp] = (robot.role, robot.owner)
+    return robot, outs, after
+
+
+def _receiver(partner_cost: float | None) -> tuple[PassBehavior, list[Out]]:
+    """:func:`_receiving` for 6 s with the partner receiving too, telling ``partner_cost``."""
+
+    def word(stamp: float) -> TeamMessage:
+        return TeamMessage(
+            robot="hoap1", stamp_s=stamp, role=Role.receive, ball_cost_steps=partner_cost
+        )
+
+    robot, outs, _ = _receiving(word)
     return robot, outs
 
 
@@ -133,29 +147,23 @@ def test_a_ball_the_partner_reaches_cheaper_is_left_to_it() -> None:
 
 
 def test_a_ball_handed_over_is_taken_only_once_the_partner_has_turned_back() -> None:
-    """hoap1 goes for the ball from far off; hoap2 sees it lie still much nearer and owns it,
-    but goes only at the first slot whose word of hoap1's no longer says it goes: the two are
-    never both at the ball."""
-    robot = PassBehavior("hoap2", 120, BehaviorConfig(partner="hoap1"))
-    robot.set_maps(fake_maps(MATRICES))
-    robot.start()
-    asked: list[float] = []
-    for t in range(1, 80):
-        stamp = t / 10
+    """hoap1 goes for the ball from far off until 5 s; hoap2 sees it lie still much nearer and
+    owns it, but goes only at the first slot whose word of hoap1's no longer says it goes: the
+    two are never both at the ball."""
+
+    def word(stamp: float) -> TeamMessage:
         going = stamp < 5.0
         role = Role.approach if going else Role.receive
-        word = TeamMessage(
+        return TeamMessage(
             robot="hoap1", stamp_s=stamp, role=role, going=going, ball_cost_steps=50.0
         )
-        robot.on_team(word)
-        cues = frame(1, [blob("ball", (80.0, 90.0))], stamp, last=False, robot="hoap2")
-        outs = robot.on_cues(cues)
-        asked += [stamp for o in outs if isinstance(o, ModuleRequest)]
-        if stamp < 5.0:
-            assert robot.role == Role.receive, stamp
-        if stamp == 4.0:
-            assert robot.owner == "hoap2", "it owns the ball, still receiving"
-    assert len(asked) == 1 and 5.0 < asked[0] <= 5.8, asked
+
+    _, outs, after = _receiving(word, seconds=8.0)
+    assert all(role == Role.receive for t, (role, _) in after.items() if t < 5.0)
+    assert after[4.0] == (Role.receive, "hoap2"), "it owns the ball, still receiving"
+    went = [t for t, (role, _) in after.items() if role == Role.approach]
+    assert went and 5.0 < went[0] <= 5.8, went
+    assert len([o for o in outs if isinstance(o, ModuleRequest)]) == 1
 
 
 def test_a_robot_going_for_a_ball_its_partner_goes_for_too_turns_back_unless_first() -> None:
