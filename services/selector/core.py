@@ -144,6 +144,15 @@ class SelectorConfig(BaseModel):
     proportional_far_px: float = Field(
         default=20.0, gt=0.0, description="Baseline: s_ball,y beyond which it walks and turns."
     )
+    proportional_near_gain_per_px: float = Field(
+        default=0.25,
+        gt=0.0,
+        description="Baseline, within proportional_far_px: parameter fraction per pixel (a full "
+        "side step moves a ball at the feet about 4 px).",
+    )
+    proportional_least: float = Field(
+        default=0.2, ge=0.0, le=1.0, description="Baseline, near the ball: the smallest step."
+    )
 
 
 def parameter_grid(values_per_param: int, count: int = 2) -> np.ndarray:
@@ -465,26 +474,41 @@ class ApproachSelector(ModuleRunner[SelectorConfig]):
         return self._emit(name, self.rng.uniform(0.0, 1.0, len(self.specs[name].params)), "random")
 
     def _proportional(self, s_ball: np.ndarray, s_re: float | None) -> list[Out]:
-        """Hand-written: turn toward a far ball, then centre it sideways, then turn the
-        receiver ahead, else walk on.
+        """Hand-written: turn toward a far ball; near it, centre it sideways, turn the receiver
+        ahead, step back from a ball too close, else walk on.
 
         Image x grows to the right and y downwards: s_ball,y > 0 means the ball must come
         closer (walk forward); s_ball,x > 0 that it must move right (step or turn left);
-        s_re > 0 that the receiver must move right (turn left).
+        s_re > 0 that the receiver must move right (turn left). Near the ball a step moves
+        it a few pixels at most, so there the gain is ``proportional_near_gain_per_px`` and no
+        step is smaller than ``proportional_least``: a step too small to move the ball would
+        be asked for again and again.
         """
-        gain, cfg = self.config.proportional_gain_per_px, self.config
-        forward = float(np.clip(gain * s_ball[1], 0.0, 1.0))
+        cfg = self.config
+        where = f"s_ball {s_ball.round(1).tolist()} px"
         toward_ball = "left" if s_ball[0] > 0 else "right"
         if s_ball[1] > cfg.proportional_far_px:
-            turn = gain * abs(s_ball[0])
-            return self._emit(f"curve_walk_{toward_ball}", _pair(1.0, turn), "far")
-        if abs(s_ball[0]) > 2.0 * cfg.arrive_ball_px:
-            side = gain * abs(s_ball[0])
-            return self._emit(f"side_step_{toward_ball}", _pair(side, forward), "side")
+            turn = cfg.proportional_gain_per_px * abs(s_ball[0])
+            return self._emit(f"curve_walk_{toward_ball}", _pair(1.0, turn), f"far: {where}")
+
+        def near(error_px: float) -> float:
+            return max(cfg.proportional_least, cfg.proportional_near_gain_per_px * error_px)
+
+        tolerance_px = cfg.arrive_ball_px / 2.0
+        forward = near(s_ball[1]) if s_ball[1] > tolerance_px else 0.0
+        if abs(s_ball[0]) > tolerance_px:
+            side = near(abs(s_ball[0]))
+            return self._emit(f"side_step_{toward_ball}", _pair(side, forward), f"side: {where}")
         if s_re is not None and abs(s_re) > cfg.arrive_receiver_px:
-            side = "left" if s_re > 0 else "right"
-            return self._emit(f"curve_walk_{side}", _pair(forward, gain * abs(s_re)), "turn")
-        return self._emit(f"forward_walk_{toward_ball}", _pair(forward, 0.0), "forward")
+            toward_re = "left" if s_re > 0 else "right"
+            turn = cfg.proportional_gain_per_px * abs(s_re)
+            return self._emit(f"curve_walk_{toward_re}", _pair(forward, turn), f"turn: {where}")
+        if s_ball[1] < -tolerance_px:
+            back = near(-s_ball[1])
+            return self._emit(f"back_step_{toward_ball}", _pair(back, 0.0), f"back: {where}")
+        return self._emit(
+            f"forward_walk_{toward_ball}", _pair(near(s_ball[1]), 0.0), f"forward: {where}"
+        )
 
 
 def _pair(first: float, second: float) -> np.ndarray:

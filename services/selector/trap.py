@@ -11,8 +11,8 @@ experimenter can score it. A ball predicted beyond what the body reaches ends th
 ``unreachable`` (no flailing). After the trap the robot holds and looks until the ball lies
 still: ``trapped`` when it lies no farther up the image than where it was trapped (it came
 in and stayed), ``unreachable`` when it lies still beyond (it bounced off). The baseline
-``trap_fixed_line`` traps with the foot on the ball's side, at no reach, once the ball's image
-crosses a fixed row, and holds the same way.
+``trap_fixed_line`` traps with the foot on the ball's side, at no reach, once a coming ball's
+image crosses a fixed row, and holds the same way.
 """
 
 from __future__ import annotations
@@ -38,6 +38,7 @@ from services.models.trap_predictor import (
     TrapPredictor,
 )
 from services.runtime.model_follow import Codecs
+from services.selector.home import Home
 from services.selector.module import LOOK_PRIMITIVE, ModuleRunner, Out, out_of_view
 
 
@@ -68,6 +69,11 @@ class TrapConfig(BaseModel):
     home_px: float = Field(
         default=2.0, gt=0.0, description="How much nearer than at the start the partner may be."
     )
+    home_own_steps: bool = Field(
+        default=True,
+        description="Step back only as far as the robot's own steps brought it nearer, by its "
+        "forward nets (services/selector/home.py); off: whenever the partner is nearer.",
+    )
     unreachable_looks: int = Field(
         default=2, ge=1, description="Predictions in a row beyond reach that end the module."
     )
@@ -97,13 +103,14 @@ class TrapSelector(ModuleRunner[TrapConfig]):
         self.before: BallSighting | None = None
         self.trapped_v_px = 0.0
         """The ball's image row when the trap started."""
-        self.home_v_px: float | None = None
-        """The partner's knees' image row at their first sight: the distance to keep."""
+        self.home = Home(self.config.home_px)
         self.home_steps = 0
+        self.maps: ApproachMaps | None = None
+        self.primitives = description.primitives
 
     def set_model(self, name: str, model: TrapPredictor | ApproachMaps) -> None:
         if isinstance(model, ApproachMaps):
-            self.own = model.own_body
+            self.own, self.maps = model.own_body, model
         else:
             self.predictor = model
 
@@ -138,34 +145,42 @@ class TrapSelector(ModuleRunner[TrapConfig]):
             if self.waited_s >= self.config.wait_s:
                 return [self._stop(Outcome.ball_lost, out_of_view("ball"))]
             return [self._look()]
-        if self.module == Module.trap_fixed_line:
-            return self._fixed_line(now)
         if before is None:
             return [self._look()]
         if now.v_px - before.v_px < self.config.coming_px:
             if self.waited_s >= self.config.wait_s:
                 return [self._stop(Outcome.ball_never_came, "the ball never came")]
             return self._home(cues) or [self._look()]
+        if self.module == Module.trap_fixed_line:
+            return self._fixed_line(now)
         return self._predicted(now, before, cues.stamp_s)
 
+    def seen(self, cues: VisionCues) -> None:
+        """Any frame of the robot's: the last of a command adds its steps to the home's tally."""
+        last, maps = self.driver.last, self.maps
+        ended = cues.last_of_command and last is not None and last.seq == cues.command_seq
+        if ended and last is not None and maps is not None:
+            self.home.moved(last, maps, self.primitives)
+
     def _home(self, cues: VisionCues) -> list[Out]:
-        """A back step while the partner stands nearer than at its first sight (``home``):
-        each fetched ball brings the robots closer, and a pass kicked from a few tenths of a
-        metre cannot be trapped."""
+        """A back step while the partner stands nearer than at home and the robot's own steps
+        brought it there (``home``, :class:`Home`)."""
         partner = self.partner_in(cues)
-        if not self.config.home or partner is None:
+        own_steps = self.config.home_own_steps and self.module != Module.trap_fixed_line
+        if not self.config.home or partner is None or not self.home.back_due(partner, own_steps):
             return []
-        if self.home_v_px is None:
-            self.home_v_px = float(partner[1])
-        nearer = float(partner[1]) - self.home_v_px
-        if nearer <= self.config.home_px:
-            return []
+        nearer = self.home.nearer_px(partner)
+        assert self.home.at is not None
         self.home_steps += 1
         side = "left" if self.home_steps % 2 else "right"
         decision = SelectorDecision(
             robot=self.robot,
             module=self.module or self.family,
-            values={"partner_v_px": float(partner[1]), "home_v_px": self.home_v_px},
+            values={
+                "partner_v_px": float(partner[1]),
+                "home_v_px": float(self.home.at[1]),
+                "advance_px": self.home.advance_px,
+            },
             chosen=f"back_step_{side}",
             params={"back": 1.0, "drift": 0.0},
             reason=f"home: the partner {nearer:.1f} px nearer than at the start",
@@ -205,8 +220,6 @@ class TrapSelector(ModuleRunner[TrapConfig]):
 
     def _fixed_line(self, now: BallSighting) -> list[Out]:
         if now.v_px < self.config.line_share * self.height_px:
-            if self.waited_s >= self.config.wait_s:
-                return [self._stop(Outcome.ball_never_came, "search: the ball never came")]
             return [self._look()]
         foot = LEFT if now.u_px < self.width_px / 2.0 else RIGHT
         return self._trap(foot, 0.0, {"u_px": now.u_px, "v_px": now.v_px}, now)

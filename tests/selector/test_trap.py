@@ -3,6 +3,8 @@ ball out of reach; the fixed-line baseline; bad requests refused."""
 
 from __future__ import annotations
 
+import pytest
+
 from schemas.commands import PrimitiveCommand, PrimitiveStatus
 from schemas.cues import VisionCues
 from schemas.learning import ModuleRequest, SelectorDecision
@@ -10,7 +12,7 @@ from services.models.names import TRAP_MODEL
 from services.models.nets import mlp
 from services.models.trap_predictor import Prediction, ReachCalibration, TrapPredictor
 from services.selector.module import Out
-from services.selector.trap import TrapSelector
+from services.selector.trap import TrapConfig, TrapSelector
 from tests.learner.approach_fakes import blob, frame
 from tests.learner.test_trapping import _humanoid
 
@@ -79,12 +81,13 @@ def test_the_trap_ends_trapped_only_for_a_ball_seen_still_where_it_was_trapped()
     assert isinstance(end, SelectorDecision) and end.outcome == "unreachable"
 
 
-def test_a_ball_that_is_not_coming_is_never_trapped() -> None:
-    """Lying still (or rolling away) with the predictor saying it is due: watched, no trap,
-    and after wait_s the module ends ``ball_never_came``."""
+@pytest.mark.parametrize("module", ["trap", "trap_fixed_line"])
+def test_a_ball_that_is_not_coming_is_never_trapped(module: str) -> None:
+    """Lying still (or rolling away) with the predictor saying it is due, or past the fixed
+    line: watched, no trap, and after wait_s the module ends ``ball_never_came``."""
     selector = TrapSelector(_humanoid())
     selector.set_model(TRAP_MODEL, _predicting(u_px=60.0, time_left_s=0.5))
-    out = _run(selector, "trap", [(60.0, 50.0)] * 30)
+    out = _run(selector, module, [(60.0, 100.0)] * 30)
     assert not any(isinstance(o, PrimitiveCommand) and o.primitive != "idle" for o in out)
     assert isinstance(out[-1], SelectorDecision) and out[-1].outcome == "ball_never_came"
 
@@ -132,8 +135,9 @@ def _frame(seq: int, ball: tuple[float, float], knee_v_px: float) -> VisionCues:
 
 def test_a_receiver_steps_back_while_its_partner_stands_nearer_than_at_the_start() -> None:
     """The partner first seen at row 30; with the ball lying still and the partner's knees
-    4 px lower, the look is followed by a back step; back where it was, by looks."""
-    selector = TrapSelector(_humanoid())
+    4 px lower, the look is followed by a back step; back where it was, by looks (the rule
+    without the robot's own steps: whoever moved)."""
+    selector = TrapSelector(_humanoid(), TrapConfig(home_own_steps=False))
     selector.set_model(TRAP_MODEL, _predicting(u_px=60.0, time_left_s=3.0))
     [command] = selector.on_request(ModuleRequest(robot="hoap1", module="trap", trial=0))
     chosen = []
