@@ -7,11 +7,8 @@ the partner's knees lie more than ``home_px`` lower than at home. Which robot st
 decides where the pair goes: if the one whose balls come to it backed off whenever the one who
 fetches came near, the pair would walk across the field into a wall. So a robot steps back
 only as far as its own steps brought it nearer: each of its own primitives adds the row flow
-its forward nets predict where it last saw the partner (the robot's own efference copy, no
-ground truth), corrected in play by what its earlier steps were seen to do to the partner's
-image there: far up the image, where the partner stands, babbling left the nets few samples,
-and uncorrected they counted a fetch's strides at half what they did. A back step takes its
-own off again.
+its forward nets predict for a floor point where the partner stood at home (the robot's own
+efference copy, no ground truth); a back step takes it off again.
 """
 
 from __future__ import annotations
@@ -22,20 +19,13 @@ import numpy as np
 
 from schemas.commands import PrimitiveCommand, PrimitiveSpec
 from services.models.approach_maps import ApproachMaps
-from services.models.flow_correction import FlowCorrection
 
 
 class Home:
     """The partner's knees at home and how far the robot's own steps have brought it nearer."""
 
-    def __init__(self, home_px: float, correct: bool = True) -> None:
-        """``correct``: each step's predicted flow corrected in play (:class:`FlowCorrection`)."""
+    def __init__(self, home_px: float) -> None:
         self.home_px = home_px
-        self.correct = correct
-        self.correction = FlowCorrection()
-        """The forward nets' error at the partner, seen over the robot's own steps."""
-        self.last_px: np.ndarray | None = None
-        """The partner's knees on the last frame of the robot's last command (None: unseen)."""
         self.at: np.ndarray | None = None
         """The partner's knees' image position at the first sight of them."""
         self.advance_px = 0.0
@@ -57,30 +47,17 @@ class Home:
         return min(nearer, mine) > self.home_px
 
     def moved(
-        self,
-        command: PrimitiveCommand,
-        maps: ApproachMaps,
-        specs: Sequence[PrimitiveSpec],
-        partner_px: np.ndarray | None = None,
+        self, command: PrimitiveCommand, maps: ApproachMaps, specs: Sequence[PrimitiveSpec]
     ) -> None:
-        """A primitive of the robot's ended, the partner's knees at ``partner_px`` on its last
-        frame (None: out of view): add the row flow its forward net predicts where the partner
-        was seen last (at home if not since), corrected (``correct``) by what the robot's
-        earlier steps were seen to do there (each command once; primitives without a net add
-        nothing)."""
+        """A primitive of the robot's ended: add the row flow its forward net predicts at the
+        partner's home point (each command once; primitives without a net add nothing)."""
         if self.at is None or command.seq <= self._counted:
             return
         self._counted = command.seq
-        before, self.last_px = self.last_px, partner_px
         spec = next((s for s in specs if s.name == command.primitive), None)
         if spec is None or command.primitive not in maps.learned:
             return
         a = np.array(
             [(command.params[p.name] - p.min) / max(p.max - p.min, 1e-9) for p in spec.params]
         )
-        at = before if before is not None else self.at
-        predicted = maps.predict_flow_px(command.primitive, at, a)[0]
-        correction = self.correction.of(command.primitive, at, a)[0] if self.correct else 0.0
-        self.advance_px += float((predicted + correction)[1])
-        if before is not None and partner_px is not None:
-            self.correction.add(command.primitive, before, a, partner_px - before - predicted)
+        self.advance_px += float(maps.predict_flow_px(command.primitive, self.at, a)[0, 1])

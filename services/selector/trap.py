@@ -74,11 +74,6 @@ class TrapConfig(BaseModel):
         description="Step back only as far as the robot's own steps brought it nearer, by its "
         "forward nets (services/selector/home.py); off: whenever the partner is nearer.",
     )
-    home_correct: bool = Field(
-        default=True,
-        description="Correct the home tally's predicted flows by what the robot's own steps "
-        "were seen to do to the partner's image (FlowCorrection).",
-    )
     unreachable_looks: int = Field(
         default=2, ge=1, description="Predictions in a row beyond reach that end the module."
     )
@@ -108,7 +103,7 @@ class TrapSelector(ModuleRunner[TrapConfig]):
         self.before: BallSighting | None = None
         self.trapped_v_px = 0.0
         """The ball's image row when the trap started."""
-        self.home = Home(self.config.home_px, self.config.home_correct)
+        self.home = Home(self.config.home_px)
         self.home_steps = 0
         self.maps: ApproachMaps | None = None
         self.primitives = description.primitives
@@ -116,7 +111,6 @@ class TrapSelector(ModuleRunner[TrapConfig]):
     def set_model(self, name: str, model: TrapPredictor | ApproachMaps) -> None:
         if isinstance(model, ApproachMaps):
             self.own, self.maps = model.own_body, model
-            self.home.correction.clear()  # new nets: the old errors were theirs
         else:
             self.predictor = model
 
@@ -166,7 +160,7 @@ class TrapSelector(ModuleRunner[TrapConfig]):
         last, maps = self.driver.last, self.maps
         ended = cues.last_of_command and last is not None and last.seq == cues.command_seq
         if ended and last is not None and maps is not None:
-            self.home.moved(last, maps, self.primitives, self.partner_in(cues))
+            self.home.moved(last, maps, self.primitives)
 
     def _home(self, cues: VisionCues) -> list[Out]:
         """A back step while the partner stands nearer than at home and the robot's own steps

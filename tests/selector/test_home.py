@@ -58,18 +58,3 @@ def test_without_own_steps_any_nearer_partner_sends_the_robot_back() -> None:
     home = Home(2.0)
     home.nearer_px(np.array([80.0, 30.0]))
     assert home.back_due(np.array([80.0, 33.0]), own_steps=False)
-
-
-def test_the_tally_learns_what_the_steps_were_seen_to_do_to_the_partner() -> None:
-    """The nets say 1.5 px a stride; the partner is seen 3 px lower after each: corrected,
-    the later strides count nearly 3 px, uncorrected 1.5."""
-    tallies = []
-    for correct in (True, False):
-        home = Home(2.0, correct=correct)
-        home.nearer_px(np.array([80.0, 30.0]))
-        for seq in range(1, 9):
-            home.moved(_walk(seq), MAPS, [WALK], np.array([80.0, 30.0 + 3.0 * seq]))
-        tallies.append(home.advance_px)
-    corrected, raw = tallies
-    assert raw == 8 * 1.5
-    assert 8 * 1.5 + 6 * 1.0 < corrected < 8 * 3.0
