@@ -18,12 +18,11 @@ import math
 
 import numpy as np
 
+from orchestrator.approach.experiment import KICK_SPOT_X_M
 from sim import spec as spec_mod
 from sim.conformance import Bench
 from sim.core import CONTROL_DT_S
 
-KICK_SPOT_X_M = 0.13
-"""Ball centre ahead of the root at the kicking position (as in ``kick_physics.py``)."""
 GAPS_M = (0.06, 0.07, 0.073, 0.075, 0.09, 0.2, 1.0)
 STAND_AFTER_S = 1.5
 

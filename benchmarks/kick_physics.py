@@ -27,12 +27,11 @@ from typing import Any
 import numpy as np
 import pybullet as pb
 
+from orchestrator.approach.experiment import KICK_SPOT_X_M
 from sim import spec as spec_mod
 from sim.conformance import Bench
 from sim.core import CONTROL_DT_S, PHYSICS_DT_S
 
-KICK_SPOT_X_M = 0.13
-"""Ball centre ahead of the root at the kicking position (orchestrator/approach/experiment.py)."""
 OFFSET_M = 0.02
 """Largest random offset of the ball from the kicking position, along each axis."""
 MARKS_M = (1.0, 1.5)

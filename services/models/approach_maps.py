@@ -58,6 +58,11 @@ def scaled(spec: PrimitiveSpec, a: np.ndarray) -> dict[str, float]:
     return {p.name: float(p.min + u * (p.max - p.min)) for p, u in zip(spec.params, a, strict=True)}
 
 
+def unscaled(spec: PrimitiveSpec, params: dict[str, float]) -> np.ndarray:
+    """A command's parameters back to [0, 1] of their ranges (the inverse of :func:`scaled`)."""
+    return np.array([(params[p.name] - p.min) / max(p.max - p.min, 1e-9) for p in spec.params])
+
+
 @dataclass
 class Samples:
     """Babbling samples as arrays: one row per (object, primitive run)."""

@@ -13,12 +13,12 @@ efference copy, no ground truth); a back step takes it off again.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping
 
 import numpy as np
 
 from schemas.commands import PrimitiveCommand, PrimitiveSpec
-from services.models.approach_maps import ApproachMaps
+from services.models.approach_maps import ApproachMaps, unscaled
 
 
 class Home:
@@ -47,17 +47,15 @@ class Home:
         return min(nearer, mine) > self.home_px
 
     def moved(
-        self, command: PrimitiveCommand, maps: ApproachMaps, specs: Sequence[PrimitiveSpec]
+        self, command: PrimitiveCommand, maps: ApproachMaps, specs: Mapping[str, PrimitiveSpec]
     ) -> None:
         """A primitive of the robot's ended: add the row flow its forward net predicts at the
         partner's home point (each command once; primitives without a net add nothing)."""
         if self.at is None or command.seq <= self._counted:
             return
         self._counted = command.seq
-        spec = next((s for s in specs if s.name == command.primitive), None)
+        spec = specs.get(command.primitive)
         if spec is None or command.primitive not in maps.learned:
             return
-        a = np.array(
-            [(command.params[p.name] - p.min) / max(p.max - p.min, 1e-9) for p in spec.params]
-        )
+        a = unscaled(spec, command.params)
         self.advance_px += float(maps.predict_flow_px(command.primitive, self.at, a)[0, 1])

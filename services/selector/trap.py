@@ -63,8 +63,8 @@ class TrapConfig(BaseModel):
     )
     home: bool = Field(
         default=True,
-        description="While the ball does not come, step back whenever the partner's knees lie "
-        "more than home_px lower in the image than at the first sight of them.",
+        description="While the ball does not come, step back while the partner's knees lie more "
+        "than home_px lower in the image than at the first sight of them (home_own_steps).",
     )
     home_px: float = Field(
         default=2.0, gt=0.0, description="How much nearer than at the start the partner may be."
@@ -106,7 +106,7 @@ class TrapSelector(ModuleRunner[TrapConfig]):
         self.home = Home(self.config.home_px)
         self.home_steps = 0
         self.maps: ApproachMaps | None = None
-        self.primitives = description.primitives
+        self.specs = {p.name: p for p in description.primitives}
 
     def set_model(self, name: str, model: TrapPredictor | ApproachMaps) -> None:
         if isinstance(model, ApproachMaps):
@@ -160,7 +160,7 @@ class TrapSelector(ModuleRunner[TrapConfig]):
         last, maps = self.driver.last, self.maps
         ended = cues.last_of_command and last is not None and last.seq == cues.command_seq
         if ended and last is not None and maps is not None:
-            self.home.moved(last, maps, self.primitives)
+            self.home.moved(last, maps, self.specs)
 
     def _home(self, cues: VisionCues) -> list[Out]:
         """A back step while the partner stands nearer than at home and the robot's own steps

@@ -36,7 +36,7 @@ def test_the_robot_that_walked_nearer_steps_back_and_the_one_that_stood_does_not
     for home in (walker, stander):
         assert not home.back_due(np.array([80.0, 30.0]))  # home: the first sight
     for seq in (1, 2):
-        walker.moved(_walk(seq), MAPS, [WALK])
+        walker.moved(_walk(seq), MAPS, {WALK.name: WALK})
     assert walker.advance_px == 3.0
     nearer = np.array([80.0, 34.0])
     assert walker.back_due(nearer)
@@ -47,10 +47,10 @@ def test_the_robot_that_walked_nearer_steps_back_and_the_one_that_stood_does_not
 def test_each_command_counts_once_and_one_without_a_net_adds_nothing() -> None:
     home = Home(2.0)
     walk = _walk(1, stride=0.5)
-    home.moved(walk, MAPS, [WALK])  # before the first sight: nothing to count against
+    home.moved(walk, MAPS, {WALK.name: WALK})  # before the first sight: nothing to count against
     home.nearer_px(np.array([80.0, 30.0]))
     for command in (_walk(2, 0.5), _walk(2, 0.5), _walk(3, primitive="idle")):
-        home.moved(command, MAPS, [WALK])
+        home.moved(command, MAPS, {WALK.name: WALK})
     assert home.advance_px == 0.75
 
 
