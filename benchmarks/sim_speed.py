@@ -1,16 +1,23 @@
-"""Sim throughput in lockstep over zenoh, cameras at 10 Hz.
+"""Sim throughput in lockstep over zenoh, cameras at 10 Hz, against the same world stepped bare.
 
 ``sketch``: the mobile robot taking random actions. ``pass``: both humanoids walking random
 primitives at once (random parameters in range; a stand-in brain that drifts more than 0.3 m
 from its start walks back, steering by the referee's ground truth, which no real brain reads).
-Zenoh peer sessions on loopback (no router): the sim service in a thread, and stand-in brains
-that answer every ``done`` with the next command. ``--secure`` runs the sketch twice, the sim
-and the brain as clients of a plain router and then of a secure one (mutual TLS, access
-control; identities ``sim`` and ``qlearner-mobile``), and prints ``secure_over_plain`` (the ratio
-of sim seconds per wall second). Prints one JSON object last::
+Zenoh peer sessions on loopback (no router): the sim service in a thread, and one stand-in brain
+per robot in its own thread that reads its camera frames, as a real one does, and answers every
+``done`` with the next command.
+
+``--bare`` first steps the same world (bodies, physics settings, firmware, the camera renders on
+the same schedule) in this thread with no bus, no lockstep and no messages, then runs the
+service, and prints both and ``service_over_bare`` (the ratio of sim seconds per wall second).
+``--profile`` times the parts of the sim's thread and prints milliseconds per sim second.
+``--secure`` runs the sketch twice, the sim and the brain as clients of a plain router and then
+of a secure one (mutual TLS, access control; identities ``sim`` and ``qlearner-mobile``), and
+prints ``secure_over_plain``. Prints one JSON object last::
 
     .venv/bin/python benchmarks/sim_speed.py --scenario sketch --actions 300
-    .venv/bin/python benchmarks/sim_speed.py --scenario pass --actions 200
+    .venv/bin/python benchmarks/sim_speed.py --scenario pass --actions 200 --bare
+    .venv/bin/python benchmarks/sim_speed.py --scenario pass --actions 100 --profile
     .venv/bin/python benchmarks/sim_speed.py --secure --actions 300
 """
 
@@ -19,22 +26,37 @@ from __future__ import annotations
 import argparse
 import json
 import socket
+import subprocess
+import sys
 import threading
 import time
-from collections.abc import Callable
+from collections import defaultdict
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from functools import partial
+from pathlib import Path
+from typing import Any
 
 import numpy as np
+import pybullet as pb
 import zenoh
 
 from schemas import keys
-from schemas.commands import PrimitiveCommand, PrimitiveStatus, RobotDescription
+from schemas.codec import encode
+from schemas.commands import PrimitiveCommand, PrimitiveSpec, PrimitiveStatus, RobotDescription
+from schemas.referee import RefereeState
 from schemas.sensors import CameraImage
 from services.runtime import Node, ZenohBus
-from services.runtime.zenoh_config import peer_config
-from sim.core import SimCore
+from services.runtime import node as node_module
+from services.runtime.zenoh_config import peer_config, peer_json
+from sim import body as body_module
+from sim.core import CONTROL_DT_S, SimCore
 from sim.service import SimService, SimSettings, build_core
 
 HOME_RADIUS_M = 0.3
+ENDED = ("done", "timeout", "fallen", "refused")
+
+Command = tuple[str, dict[str, float]]
 
 
 def _free_port() -> int:
@@ -43,213 +65,332 @@ def _free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def run(
-    scenario: str,
-    actions: int,
-    seed: int,
-    configs: tuple[zenoh.Config, zenoh.Config] | None = None,
-) -> dict[str, object]:
-    """Drive ``actions`` random actions through the bus and measure (``configs``: the sim's
-    and the brain's zenoh configs; default two peers)."""
-    settings = SimSettings(world="bench", layout=scenario, seed=seed)
-    core = build_core(settings)
-    robot = next(name for name, r in core.robots.items() if r.spec.kind == "mobile")
-    if configs is None:
-        endpoint = f"tcp/127.0.0.1:{_free_port()}"
-        configs = (peer_config([endpoint], []), peer_config([], [endpoint]))
-    sim_node = Node(ZenohBus(configs[0]), "sim", "all", settings.world)
-    brain = Node(ZenohBus(configs[1]), "qlearner", robot, settings.world)
-    service = SimService(sim_node, core)
-    thread = threading.Thread(target=service.run, daemon=True)
-    try:
-        description = brain.wait_for(keys.description(settings.world, robot), RobotDescription)
-        names = [p.name for p in description.primitives]
-        rng = np.random.default_rng(seed)
-        cmd = brain.publisher(keys.cmd(settings.world, robot), PrimitiveCommand)
-        frames = [0]
-        done = threading.Event()
-        sent = [0]
+Pose = Callable[[], tuple[float, float, float]]
+"""A robot's true x, y and yaw."""
 
-        def send() -> None:
-            sent[0] += 1
-            name = names[int(rng.integers(len(names)))]
-            cmd.put(PrimitiveCommand(seq=sent[0], robot=robot, primitive=name))
 
-        def on_status(status: PrimitiveStatus) -> None:
-            if status.state in ("done", "timeout", "fallen", "refused"):
-                if sent[0] >= actions:
-                    done.set()
-                else:
-                    send()
+class _Random:
+    """A stand-in mobile brain: a random primitive each time, at its default parameters."""
 
-        brain.subscribe(keys.primitive_status(settings.world, robot), PrimitiveStatus, on_status)
-        brain.subscribe(
-            keys.camera(settings.world, robot),
-            CameraImage,
-            lambda _image: frames.__setitem__(0, frames[0] + 1),
-        )
-        time.sleep(0.5)  # let the subscriptions meet
-        thread.start()
-        wall_start = time.perf_counter()
-        sim_start, steps_start = core.sim_time_s, core.physics_steps
-        send()
-        while not done.is_set():
-            brain.spin_once(timeout_s=0.5)
-        wall_s = time.perf_counter() - wall_start
-        sim_s = core.sim_time_s - sim_start
-        render_ms = np.array(core.render_s) * 1000.0
-        return {
-            "scenario": scenario,
-            "sim_s_per_wall_s": round(sim_s / wall_s, 2),
-            "render_ms": {
-                "mean": round(float(render_ms.mean()), 2),
-                "p50": round(float(np.percentile(render_ms, 50)), 2),
-                "p95": round(float(np.percentile(render_ms, 95)), 2),
-                "count": int(render_ms.size),
-            },
-            "physics_steps_per_s": round((core.physics_steps - steps_start) / wall_s),
-            "actions": sent[0],
-            "frames_received": frames[0],
-            "sim_s": round(sim_s, 3),
-            "wall_s": round(wall_s, 3),
-        }
-    finally:
-        sim_node.stop()
-        thread.join(timeout=5.0)
-        brain.close()
-        sim_node.close()
-        core.close()
+    def __init__(self, primitives: list[PrimitiveSpec], rng: np.random.Generator) -> None:
+        self.names = [p.name for p in primitives]
+        self.rng = rng
+
+    def next(self) -> Command:
+        return self.names[int(self.rng.integers(len(self.names)))], {}
 
 
 class _Walker:
-    """A stand-in humanoid brain: random approach primitives, back home when it strays."""
+    """A stand-in humanoid brain: ``stand``, then random approach primitives, back home when it
+    strays (by its true pose, which only a benchmark may read)."""
 
-    def __init__(self, core: SimCore, brain: Node, world: str, robot: str, seed: int) -> None:
-        self.core, self.robot = core, robot
-        self.body = core.robots[robot].body
-        self.home_xy_m = self.body.base_pose()[0][:2].copy()
-        description = brain.wait_for(keys.description(world, robot), RobotDescription)
-        self.approach = [p for p in description.primitives if p.module == "approach"]
-        self.rng = np.random.default_rng(seed)
-        self.cmd = brain.publisher(keys.cmd(world, robot), PrimitiveCommand)
-        self.sent = 0
-        self.falls = 0
+    def __init__(self, primitives: list[PrimitiveSpec], rng: np.random.Generator, pose: Pose):
+        self.approach = {p.name: p for p in primitives if p.module == "approach"}
+        self.rng, self.pose = rng, pose
+        self.started = False
+        self.home_xy_m: np.ndarray | None = None
 
-    def send(self) -> None:
-        """The next command: ``stand`` first, then random steps that stay near home."""
-        self.sent += 1
-        if self.sent == 1:
-            self.cmd.put(PrimitiveCommand(seq=self.sent, robot=self.robot, primitive="stand"))
-            return
-        position, _ = self.body.base_pose()
-        away = self.home_xy_m - position[:2]
-        bearing = float(np.angle(complex(*away))) - self.body.yaw_rad()
-        bearing = float(np.angle(np.exp(1j * bearing)))
+    def next(self) -> Command:
+        if not self.started:
+            self.started = True
+            return "stand", {}
+        x, y, yaw = self.pose()
+        if self.home_xy_m is None:  # where it stood up
+            self.home_xy_m = np.array([x, y])
+        away = self.home_xy_m - (x, y)
+        bearing = float(np.angle(np.exp(1j * (np.angle(complex(*away)) - yaw))))
         params: tuple[float, ...]
         if np.hypot(*away) > HOME_RADIUS_M and abs(bearing) > 0.3:
             name, params = f"curve_walk_{'left' if bearing > 0 else 'right'}", (0.2, 1.0)
         elif np.hypot(*away) > HOME_RADIUS_M:
             name, params = "forward_walk_left", (1.0, 0.0)
         else:
-            primitive = self.approach[int(self.rng.integers(len(self.approach)))]
-            name = primitive.name
-            params = tuple(float(self.rng.uniform(p.min, p.max)) for p in primitive.params)
-        spec = next(p for p in self.approach if p.name == name)
-        values = {p.name: float(v) for p, v in zip(spec.params, params, strict=True)}
-        self.cmd.put(
-            PrimitiveCommand(seq=self.sent, robot=self.robot, primitive=name, params=values)
-        )
+            names = list(self.approach)
+            name = names[int(self.rng.integers(len(names)))]
+            ranges = self.approach[name].params
+            params = tuple(float(self.rng.uniform(p.min, p.max)) for p in ranges)
+        spec = self.approach[name]
+        return name, {p.name: float(v) for p, v in zip(spec.params, params, strict=True)}
 
 
-def run_pass(actions: int, seed: int) -> dict[str, object]:
-    """Both humanoids walk ``actions`` random primitives each, in lockstep through the bus."""
-    settings = SimSettings(world="bench", layout="pass", seed=seed)
-    core = build_core(settings)
-    robots = [name for name, r in core.robots.items() if r.spec.kind == "humanoid"]
-    render_s: dict[str, list[float]] = {name: [] for name in robots}
-    for name in robots:
-        body = core.robots[name].body
-        body.camera_image = _timed(body.camera_image, render_s[name])  # type: ignore[method-assign]
-    endpoint = f"tcp/127.0.0.1:{_free_port()}"
-    sim_node = Node(ZenohBus(peer_config([endpoint], [])), "sim", "all", settings.world)
-    brains = {
-        r: Node(ZenohBus(peer_config([], [endpoint])), "behavior", r, settings.world)
-        for r in robots
+class _Driver:
+    """One robot's stand-in brain: the commands it sends and what it counted."""
+
+    def __init__(self, description: RobotDescription, seed: int, pose: Pose) -> None:
+        rng = np.random.default_rng(seed)
+        humanoid = description.body_kind == "humanoid"
+        primitives = description.primitives
+        self.brain = _Walker(primitives, rng, pose) if humanoid else _Random(primitives, rng)
+        self.service = "behavior" if humanoid else "qlearner"
+        self.sent = self.falls = self.frames = 0
+
+    def next(self) -> Command:
+        self.sent += 1
+        return self.brain.next()
+
+
+def _true_pose(core: SimCore, robot: str) -> Pose:
+    body = core.robots[robot].body
+
+    def pose() -> tuple[float, float, float]:
+        x, y, _ = body.base_pose()[0]
+        return float(x), float(y), body.yaw_rad()
+
+    return pose
+
+
+def _counted(drivers: dict[str, _Driver]) -> dict[str, dict[str, int]]:
+    return {r: {"sent": d.sent, "falls": d.falls, "frames": d.frames} for r, d in drivers.items()}
+
+
+def _figures(
+    steps: int, counted: dict[str, dict[str, int]], wall_s: float, cpu_s: float, sim_s: float
+) -> dict[str, object]:
+    return {
+        "sim_s_per_wall_s": round(sim_s / wall_s, 2),
+        "sim_s_per_cpu_s": round(sim_s / cpu_s, 2),
+        "physics_steps_per_s": round(steps / wall_s),
+        "falls": sum(c["falls"] for c in counted.values()),
+        "primitives": sum(c["sent"] for c in counted.values()),
+        "frames": {r: c["frames"] for r, c in counted.items()},
+        "sim_s": round(sim_s, 3),
+        "wall_s": round(wall_s, 3),
     }
-    service = SimService(sim_node, core)
-    thread = threading.Thread(target=service.run, daemon=True)
-    finished: set[str] = set()
-    lock = threading.Lock()
-    all_finished = threading.Event()
-    # Each brain answers in its own thread, as separate brain processes would.
-    brain_threads = [threading.Thread(target=b.spin, daemon=True) for b in brains.values()]
+
+
+def bare(scenario: str, actions: int, seed: int) -> dict[str, object]:
+    """The world stepped in this thread as the sim steps it, with no bus, lockstep or messages:
+    each robot's firmware runs its stand-in's primitives back to back, each camera renders on
+    its period and at the end of every primitive."""
+    core = build_core(SimSettings(world="bench", layout=scenario, seed=seed))
+    drivers = {
+        robot: _Driver(core.description(robot), seed + i, _true_pose(core, robot))
+        for i, robot in enumerate(core.robots)
+    }
+    next_frame_s: dict[str, float] = {}
+    fallen: set[str] = set()
+
+    def begin(robot: str) -> None:
+        primitive, params = drivers[robot].next()
+        core.robots[robot].firmware.start(primitive, params)
+        next_frame_s[robot] = core.sim_time_s + core.robots[robot].spec.camera.period_s
+
+    def frame(robot: str) -> None:
+        core.robots[robot].body.camera_image()
+        drivers[robot].frames += 1
+
     try:
-        walkers = {
-            r: _Walker(core, brains[r], settings.world, r, seed + i) for i, r in enumerate(robots)
-        }
-
-        def on_status(status: PrimitiveStatus) -> None:
-            walker = walkers[status.robot]
-            if status.state == "fallen":
-                walker.falls += 1
-            if status.state in ("done", "timeout", "fallen", "refused"):
-                with lock:
-                    if walker.sent > actions:
-                        finished.add(status.robot)
-                    if len(finished) == len(walkers):
-                        all_finished.set()
-                        return
-                # Keep every robot busy until all are done: the lockstep waits for an idle one.
-                walker.send()
-
-        for r, brain in brains.items():
-            brain.subscribe(keys.primitive_status(settings.world, r), PrimitiveStatus, on_status)
-        time.sleep(0.5)  # let the subscriptions meet
-        thread.start()
+        for robot in core.robots:
+            begin(robot)
         wall_start, cpu_start = time.perf_counter(), time.process_time()
-        sim_start, steps_start = core.sim_time_s, core.physics_steps
-        for brain_thread in brain_threads:
-            brain_thread.start()
-        for walker in walkers.values():
-            walker.send()
-        all_finished.wait()
+        while any(d.sent <= actions for d in drivers.values()):
+            ended = {name for name, r in core.robots.items() if r.firmware.tick(CONTROL_DT_S)}
+            core.advance_physics()
+            for name, r in core.robots.items():
+                if name not in ended and name not in fallen and r.firmware.fallen():
+                    fallen.add(name)
+                    drivers[name].falls += 1
+                    r.firmware.stop()
+                    ended.add(name)
+                if name in ended:
+                    frame(name)
+                    begin(name)
+                elif core.sim_time_s >= next_frame_s[name] - 1e-9:
+                    next_frame_s[name] += r.spec.camera.period_s
+                    frame(name)
         wall_s = time.perf_counter() - wall_start
         cpu_s = time.process_time() - cpu_start
-        sim_s = core.sim_time_s - sim_start
-        return {
-            "scenario": "pass",
-            "sim_s_per_wall_s": round(sim_s / wall_s, 2),
-            "sim_s_per_cpu_s": round(sim_s / cpu_s, 2),
-            "render_ms": {r: round(1000.0 * float(np.mean(render_s[r])), 2) for r in robots},
-            "physics_steps_per_s": round((core.physics_steps - steps_start) / wall_s),
-            "falls": sum(w.falls for w in walkers.values()),
-            "primitives": sum(w.sent - 1 for w in walkers.values()),  # stand excluded
-            "frames": {r: len(render_s[r]) for r in robots},
-            "sim_s": round(sim_s, 3),
-            "wall_s": round(wall_s, 3),
-        }
+        return _figures(core.physics_steps, _counted(drivers), wall_s, cpu_s, core.sim_time_s)
     finally:
-        sim_node.stop()
-        thread.join(timeout=5.0)
-        for brain in brains.values():
-            brain.stop()
-        for brain_thread in brain_threads:
-            if brain_thread.is_alive():
-                brain_thread.join(timeout=1.0)
-        for brain in brains.values():
-            brain.close()
-        sim_node.close()
         core.close()
 
 
-def _timed(render: Callable[[], np.ndarray], into: list[float]) -> Callable[[], np.ndarray]:
-    def timed() -> np.ndarray:
-        started = time.perf_counter()
-        image = render()
-        into.append(time.perf_counter() - started)
-        return image
+class _Profile:
+    """Wall time of the parts of the sim's thread, by wrapping what it calls."""
 
-    return timed
+    def __init__(self) -> None:
+        self.spent: defaultdict[str, float] = defaultdict(float)
+        self.thread: int | None = None
+
+    def wrap(self, owner: Any, name: str, label: str) -> Callable[[], None]:
+        """Time ``owner.name`` under ``label`` (in the sim's thread only); returns the undo."""
+        original = getattr(owner, name)
+
+        def timed(*args: Any, **kwargs: Any) -> Any:
+            if threading.get_ident() != self.thread:
+                return original(*args, **kwargs)
+            started = time.perf_counter()
+            try:
+                return original(*args, **kwargs)
+            finally:
+                self.spent[label] += time.perf_counter() - started
+
+        setattr(owner, name, timed)
+        return lambda: setattr(owner, name, original)
+
+    @contextmanager
+    def on(self) -> Iterator[None]:
+        """Wrap the parts for as long as the block runs."""
+        undo = [
+            self.wrap(pb, "stepSimulation", "physics"),
+            self.wrap(body_module.Camera, "render", "render"),
+            self.wrap(SimCore, "step", "core step"),
+            self.wrap(SimService, "publish", "publish"),
+            self.wrap(node_module, "encode", "encode"),
+            self.wrap(ZenohBus, "put", "zenoh put"),
+            self.wrap(node_module.Node, "drain", "commands"),
+            self.wrap(node_module.Node, "spin_once", "waiting"),
+        ]
+        try:
+            yield
+        finally:
+            for restore in undo:
+                restore()
+
+    def per_sim_s(self, sim_s: float, wall_s: float) -> dict[str, float]:
+        """Milliseconds per sim second of each part, the core's remainder named apart."""
+        ms = {k: 1000.0 * v / sim_s for k, v in self.spent.items()}
+        ms["core other (firmware, sensors, messages)"] = ms.get("core step", 0.0) - sum(
+            ms.get(k, 0.0) for k in ("physics", "render")
+        )
+        ms["wall"] = 1000.0 * wall_s / sim_s
+        return {k: round(v, 1) for k, v in sorted(ms.items(), key=lambda kv: -kv[1])}
+
+
+def stand_ins(config: str, world: str, services: dict[str, str], actions: int, seed: int) -> None:
+    """The brains' process: one node per robot (``services``: robot to service name), each in
+    its own thread; prints what they counted as JSON once every robot has run ``actions``."""
+    nodes = {
+        robot: Node(ZenohBus(zenoh.Config.from_json5(config)), name, robot, world)
+        for robot, name in services.items()
+    }
+    poses: dict[str, tuple[float, float, float]] = {}
+
+    def on_state(state: RefereeState) -> None:
+        poses.update({b.name: (b.x_m, b.y_m, b.yaw_rad) for b in state.bodies})
+
+    drivers = {
+        robot: _Driver(node.robot_description(), seed + i, partial(poses.__getitem__, robot))
+        for i, (robot, node) in enumerate(nodes.items())
+    }
+    lock = threading.Lock()
+    finished = threading.Event()
+
+    def send(robot: str) -> None:
+        primitive, params = drivers[robot].next()
+        cmd = PrimitiveCommand(
+            seq=drivers[robot].sent, robot=robot, primitive=primitive, params=params
+        )
+        nodes[robot].bus.put(keys.cmd(world, robot), encode(cmd))
+
+    def on_status(status: PrimitiveStatus) -> None:
+        driver = drivers[status.robot]
+        driver.falls += status.state == "fallen"
+        if status.state not in ENDED:
+            return
+        with lock:
+            if all(d.sent > actions for d in drivers.values()):
+                finished.set()
+            else:  # the lockstep waits for an idle robot: keep each busy until all are done
+                send(status.robot)
+
+    def counter(robot: str) -> Callable[[CameraImage], None]:
+        def count(_image: CameraImage) -> None:
+            drivers[robot].frames += 1
+
+        return count
+
+    first = next(iter(nodes.values()))
+    if any(d.service == "behavior" for d in drivers.values()):
+        first.subscribe(keys.referee_state(world), RefereeState, on_state)
+    for robot, node in nodes.items():
+        node.subscribe(keys.primitive_status(world, robot), PrimitiveStatus, on_status)
+        node.subscribe(keys.camera(world, robot), CameraImage, counter(robot))
+    threads = [threading.Thread(target=n.spin, daemon=True) for n in nodes.values()]
+    for thread in threads:
+        thread.start()
+    time.sleep(0.5)  # let the subscriptions meet
+    for robot in nodes:
+        send(robot)
+    finished.wait()
+    print(json.dumps(_counted(drivers)), flush=True)
+    for node in nodes.values():
+        node.close()
+
+
+def service(
+    scenario: str,
+    actions: int,
+    seed: int,
+    configs: tuple[zenoh.Config, str] | None = None,
+    profile: _Profile | None = None,
+) -> dict[str, object]:
+    """The sim service in this thread, in lockstep with stand-in brains in another process
+    (``configs``: the sim's zenoh config and the brains' as JSON; default peers)."""
+    settings = SimSettings(world="bench", layout=scenario, seed=seed)
+    core = build_core(settings)
+    if configs is None:
+        endpoint = f"tcp/127.0.0.1:{_free_port()}"
+        configs = (peer_config([endpoint], []), json.dumps(peer_json([], [endpoint])))
+    sim_node = Node(ZenohBus(configs[0]), "sim", "all", settings.world)
+    sim = SimService(sim_node, core)
+    services = {
+        r: "behavior" if x.spec.kind == "humanoid" else "qlearner" for r, x in core.robots.items()
+    }
+    brains = subprocess.Popen(
+        [
+            sys.executable,
+            __file__,
+            "--stand-ins",
+            configs[1],
+            "--world",
+            settings.world,
+            "--services",
+            json.dumps(services),
+            "--actions",
+            str(actions),
+            "--seed",
+            str(seed),
+        ],
+        stdout=subprocess.PIPE,
+        cwd=Path(__file__).resolve().parents[1],
+    )
+    started: tuple[float, float, float, int] | None = None
+    ended = started
+    try:
+        if profile is not None:
+            profile.thread = threading.get_ident()
+        with profile.on() if profile else _nothing():
+            sim_node.ready()
+            while brains.poll() is None:
+                if sim.run_once():
+                    now = time.perf_counter(), time.process_time(), core.sim_time_s
+                    ended = (*now, core.physics_steps)
+                    started = started or ended
+        stdout, _ = brains.communicate()
+    finally:
+        brains.kill()
+        sim_node.close()
+        core.close()
+    if brains.returncode != 0 or started is None or ended is None:
+        raise RuntimeError(f"the stand-in brains failed (exit {brains.returncode})")
+    counted = json.loads(stdout.decode().strip().splitlines()[-1])
+    wall_s, cpu_s, sim_s = (e - s for e, s in zip(ended[:3], started[:3], strict=True))
+    found = _figures(ended[3] - started[3], counted, wall_s, cpu_s, sim_s)
+    render_ms = np.array(core.render_s) * 1000.0
+    found["render_ms"] = {
+        "mean": round(float(render_ms.mean()), 2),
+        "p95": round(float(np.percentile(render_ms, 95)), 2),
+        "count": int(render_ms.size),
+    }
+    if profile is not None:
+        found["ms_per_sim_s"] = profile.per_sim_s(sim_s, wall_s)
+    return found
+
+
+@contextmanager
+def _nothing() -> Iterator[None]:
+    yield
 
 
 def _number(value: object) -> float:
@@ -257,17 +398,30 @@ def _number(value: object) -> float:
     return float(value)
 
 
+def side_by_side(scenario: str, actions: int, seed: int) -> dict[str, object]:
+    """Bare, then through the service, and the ratio."""
+    alone = bare(scenario, actions, seed)
+    served = service(scenario, actions, seed)
+    ratio = _number(served["sim_s_per_wall_s"]) / _number(alone["sim_s_per_wall_s"])
+    return {
+        "scenario": scenario,
+        "bare": alone,
+        "service": served,
+        "service_over_bare": round(ratio, 3),
+    }
+
+
 def secure(actions: int, seed: int) -> dict[str, object]:
     """The sketch through a plain router, then through a secure one."""
-    from orchestrator.secure import side_by_side
+    from orchestrator.secure import side_by_side as routers_side_by_side
 
-    with side_by_side(("mobile",), _free_port(), _free_port()) as routers:
+    with routers_side_by_side(("mobile",), _free_port(), _free_port()) as routers:
         found = {
-            leg: run(
+            leg: service(
                 "sketch",
                 actions,
                 seed,
-                (routers.config(leg, "sim"), routers.config(leg, "qlearner-mobile")),
+                (routers.config(leg, "sim"), json.dumps(routers.client(leg, "qlearner-mobile"))),
             )
             for leg in ("plain", "secure")
         }
@@ -282,16 +436,28 @@ def secure(actions: int, seed: int) -> dict[str, object]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--scenario", default="sketch", help="world layout in sim/worlds/")
-    parser.add_argument("--actions", type=int, default=300)
+    parser.add_argument("--actions", type=int, default=300, help="primitives per robot")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--bare", action="store_true", help="bare stepping, then the service")
+    parser.add_argument("--profile", action="store_true", help="time the sim thread's parts")
     parser.add_argument("--secure", action="store_true", help="secure router against plain")
+    parser.add_argument("--stand-ins", metavar="CONFIG", help=argparse.SUPPRESS)
+    parser.add_argument("--world", help=argparse.SUPPRESS)
+    parser.add_argument("--services", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.stand_ins:
+        stand_ins(args.stand_ins, args.world, json.loads(args.services), args.actions, args.seed)
+        return
     if args.secure:
-        print(json.dumps(secure(args.actions, args.seed)))
-    elif args.scenario == "pass":
-        print(json.dumps(run_pass(args.actions, args.seed)))
+        found = secure(args.actions, args.seed)
+    elif args.bare:
+        found = side_by_side(args.scenario, args.actions, args.seed)
     else:
-        print(json.dumps(run(args.scenario, args.actions, args.seed)))
+        profile = _Profile() if args.profile else None
+        found = {"scenario": args.scenario} | service(
+            args.scenario, args.actions, args.seed, profile=profile
+        )
+    print(json.dumps(found))
 
 
 if __name__ == "__main__":

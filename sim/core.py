@@ -109,6 +109,10 @@ class SimCore:
         self.physics_steps = 0
         self.render_s: list[float] = []
         self._seq: Counter[str] = Counter()
+        self.wanted: Callable[[str], bool] = _always
+        """Whether anything reads a key (the bus adapter asks its transport): a frame, a
+        reading or the clock that nobody reads is not rendered or built, its seq still counts,
+        and the world steps the same either way."""
         self._next_referee_sim_s = 0.0
         self.robots: dict[str, _Robot] = {}
         self._build()
@@ -178,8 +182,23 @@ class SimCore:
 
     # --- messages ---------------------------------------------------------------------
     def _msg(self, key: str, model: type[Message], **fields: Any) -> tuple[str, Message]:
+        """A message of the sim's own making, not validated here: every receiver validates
+        what it decodes (contract 3), so validating at the source too would pay twice."""
         self._seq[key] += 1
-        return key, model(seq=self._seq[key], stamp_s=self.sim_time_s, **fields)
+        return key, model.model_construct(seq=self._seq[key], stamp_s=self.sim_time_s, **fields)
+
+    def optional_keys(self) -> list[str]:
+        """The keys whose messages are made only when something reads them."""
+        w = self.world_name
+        per_robot = [k(w, r) for r in self.robots for k in (keys.camera, keys.proprio)]
+        return [*per_robot, keys.clock(w), keys.referee_state(w), keys.overview(w)]
+
+    def _unread(self, key: str) -> bool:
+        """True (and the key's seq counted) when nothing reads ``key``."""
+        if self.wanted(key):
+            return False
+        self._seq[key] += 1
+        return True
 
     def _status(
         self, robot: str, seq: int, primitive: str, state: PrimitiveState, reason: str = ""
@@ -199,14 +218,17 @@ class SimCore:
             last_frame_index=r.frame_index if r and ended and r.frame_index >= 0 else None,
         )
 
-    def _frame(self, r: _Robot, last: bool) -> tuple[str, Message]:
+    def _frame(self, r: _Robot, last: bool) -> Outgoing:
+        r.frame_index += 1
+        placed, r.placed = r.placed, False
+        key = keys.camera(self.world_name, r.name)
+        if self._unread(key):
+            return []
         started = time.perf_counter()
         image = r.body.camera_image()
         self.render_s.append(time.perf_counter() - started)
-        r.frame_index += 1
-        placed, r.placed = r.placed, False
-        return self._msg(
-            keys.camera(self.world_name, r.name),
+        frame = self._msg(
+            key,
             CameraImage,
             robot=r.name,
             frame_index=r.frame_index,
@@ -216,13 +238,17 @@ class SimCore:
             lens_id=r.spec.camera.lens_id,
             image=image,
         )
+        return [frame]
 
-    def _proprio(self, r: _Robot) -> tuple[str, Message]:
+    def _proprio(self, r: _Robot) -> Outgoing:
+        key = keys.proprio(self.world_name, r.name)
+        if self._unread(key):
+            return []
         angles, velocities = r.body.joint_state()
         forces, cops = r.body.foot_sensors()
         roll, pitch = r.body.roll_pitch_rad()
-        return self._msg(
-            keys.proprio(self.world_name, r.name),
+        reading = self._msg(
+            key,
             Proprioception,
             robot=r.name,
             command_seq=self.lockstep.slots[r.name].command_seq,
@@ -233,6 +259,7 @@ class SimCore:
             torso_roll_rad=roll,
             torso_pitch_rad=pitch,
         )
+        return [reading]
 
     def _event(self, kind: str, robot: str = "", detail: str = "", value: float = 0.0):  # type: ignore[no-untyped-def]
         return self._msg(
@@ -253,14 +280,13 @@ class SimCore:
             ball_velocity_m_s=self.referee.ball_velocity_m_s(),
         )
 
-    def _overview_frame(self, camera: OverviewCamera) -> tuple[str, Message]:
+    def _overview_frame(self, camera: OverviewCamera) -> Outgoing:
         self._overview_frames += 1
-        return self._msg(
-            keys.overview(self.world_name),
-            OverviewImage,
-            frame_index=self._overview_frames,
-            image=camera.render(self.client),
-        )
+        key = keys.overview(self.world_name)
+        if self._unread(key):
+            return []
+        image = camera.render(self.client)
+        return [self._msg(key, OverviewImage, frame_index=self._overview_frames, image=image)]
 
     # --- commands ---------------------------------------------------------------------
     def command(self, cmd: PrimitiveCommand, robot: str | None = None) -> Outgoing:
@@ -397,13 +423,21 @@ class SimCore:
         slot = self.lockstep.slots[r.name]
         if slot.phase is Phase.WAITING:
             return []
-        out = [self._frame(r, last=True), self._proprio(r)]
+        out = self._frame(r, last=True) + self._proprio(r)
         state: PrimitiveState = "timeout" if slot.phase is Phase.HOLDING else "done"
         out.append(self._status(r.name, slot.command_seq, slot.primitive, state, why))
         self.lockstep.finish(r.name)
         return out
 
     # --- time -------------------------------------------------------------------------
+    def advance_physics(self) -> None:
+        """The physics of one control period, and the sim clock with it."""
+        for _ in range(PHYSICS_HZ // CONTROL_HZ):
+            pb.stepSimulation(physicsClientId=self.client)
+            self.world.advance(PHYSICS_DT_S)
+            self.physics_steps += 1
+        self.sim_time_s += CONTROL_DT_S
+
     def step(self) -> Outgoing:
         """One control tick if every robot has something running; else handle silent brains.
 
@@ -424,11 +458,7 @@ class SimCore:
             slot = self.lockstep.slots[name]
             if slot.phase is Phase.RUNNING and r.firmware.tick(CONTROL_DT_S):
                 finished[name] = ("done", "")
-        for _ in range(PHYSICS_HZ // CONTROL_HZ):
-            pb.stepSimulation(physicsClientId=self.client)
-            self.world.advance(PHYSICS_DT_S)
-            self.physics_steps += 1
-        self.sim_time_s += CONTROL_DT_S
+        self.advance_physics()
         for name, r in self.robots.items():
             slot = self.lockstep.slots[name]
             if name in finished:
@@ -450,39 +480,44 @@ class SimCore:
         if finished or self.sim_time_s >= self._next_referee_sim_s - _EPS_S:
             if self.sim_time_s >= self._next_referee_sim_s - _EPS_S:
                 self._next_referee_sim_s += self.referee_period_s
-            out.append(self.referee_state())
+            if not self._unread(keys.referee_state(self.world_name)):
+                out.append(self.referee_state())
         if (
             self.overview
             and self._next_overview_sim_s - _EPS_S <= self.sim_time_s <= self.overview_until_s
         ):
             self._next_overview_sim_s += self.overview_period_s
-            out.append(self._overview_frame(self.overview))
+            out += self._overview_frame(self.overview)
         for name, r in self.robots.items():
             slot = self.lockstep.slots[name]
             if name in finished:
                 state, reason = finished[name]
-                out.append(self._frame(r, last=True))
-                out.append(self._proprio(r))
+                out += self._frame(r, last=True) + self._proprio(r)
                 out.append(self._status(name, slot.command_seq, slot.primitive, state, reason))
                 self.lockstep.finish(name)
                 continue
             if self.sim_time_s >= r.next_frame_sim_s - _EPS_S:
                 r.next_frame_sim_s += r.spec.camera.period_s
-                out.append(self._frame(r, last=False))
+                out += self._frame(r, last=False)
             if self.sim_time_s >= r.next_proprio_sim_s - _EPS_S:
                 r.next_proprio_sim_s += r.spec.proprio_period_s
-                out.append(self._proprio(r))
-        out.append(
-            self._msg(
-                keys.clock(self.world_name),
-                SimClock,
-                step=self.physics_steps,
-                running_robots=self.lockstep.robots_in(Phase.RUNNING)
-                + self.lockstep.robots_in(Phase.HOLDING),
-                waiting_robots=self.lockstep.robots_in(Phase.WAITING),
+                out += self._proprio(r)
+        if not self._unread(keys.clock(self.world_name)):
+            out.append(
+                self._msg(
+                    keys.clock(self.world_name),
+                    SimClock,
+                    step=self.physics_steps,
+                    running_robots=self.lockstep.robots_in(Phase.RUNNING)
+                    + self.lockstep.robots_in(Phase.HOLDING),
+                    waiting_robots=self.lockstep.robots_in(Phase.WAITING),
+                )
             )
-        )
         return out
+
+
+def _always(_key: str) -> bool:
+    return True
 
 
 def robot_placements(world: WorldSpec, robots: list[str], in_order: bool = False) -> WorldSpec:

@@ -105,6 +105,9 @@ class SimService:
         self.core = core
         self.realtime = realtime
         self._publishers: dict[str, Publisher[Message]] = {}
+        core.wanted = node.bus.wanted
+        for key in core.optional_keys():
+            node.bus.wanted(key)  # declares its publisher: zenoh knows the readers by the start
         world = core.world_name
         unreadable = Salvage(refusal, self._on_unreadable)
         for robot in core.robots:

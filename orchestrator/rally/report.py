@@ -128,6 +128,7 @@ def write(run_dir: Path, play: Play, learned: list[dict[str, object]], seed: int
     summary = play.rally.summary() | {
         "sim_s": round(play.sim_s, 1),
         "wall_s": round(play.wall_s, 1),
+        "sim_s_per_wall_s": round(play.sim_s / play.wall_s, 2) if play.wall_s > 0 else None,
     }
     passes = [
         {
@@ -166,7 +167,8 @@ def write(run_dir: Path, play: Play, learned: list[dict[str, object]], seed: int
 Round trips in a row: **{summary["round_trips"]}**; passes {summary["passes"]} of
 {summary["kicks"]} kicks ({summary["clean_passes"]} clean: at rest by the receiver's sole);
 both robots went for one ball {summary["both_went"]} times; falls {summary["falls"]}; ended by:
-{summary["ended_by"]}; {summary["sim_s"]} s of sim time in {summary["wall_s"]} s of wall time.
+{summary["ended_by"]}; {summary["sim_s"]} s of sim time in {summary["wall_s"]} s of wall time
+({summary["sim_s_per_wall_s"]} sim s per wall s).
 
 A pass: the other robot kicks the ball next, within 30 s, the kicker not touching it again.
 

@@ -76,6 +76,9 @@ class MemoryBus:
         for sub in self.broker.matching("sub", key):
             sub.target(key, bytes(payload))  # type: ignore[operator]
 
+    def wanted(self, key: str) -> bool:
+        return bool(self.broker.matching("sub", key))
+
     def subscribe(self, key: str, callback: SampleCallback) -> _Entry:
         return self._declare("sub", key, callback)
 

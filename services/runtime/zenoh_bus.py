@@ -61,14 +61,23 @@ class ZenohBus:
         self._declared.append(entity)
         return entity
 
-    def put(self, key: str, payload: bytes) -> None:
+    def _publisher(self, key: str) -> zenoh.Publisher:
         publisher = self._publishers.get(key)
         if publisher is None:
             publisher = self.session.declare_publisher(
                 key, congestion_control=zenoh.CongestionControl.BLOCK
             )
             self._publishers[key] = publisher
-        publisher.put(payload)
+        return publisher
+
+    def put(self, key: str, payload: bytes) -> None:
+        self._publisher(key).put(payload)
+
+    def wanted(self, key: str) -> bool:
+        """Whether zenoh knows a subscriber of ``key``: without one, a put goes nowhere."""
+        status = self._publisher(key).matching_status
+        # zenoh-python 1.x returns a MatchingStatus (its stub says bool)
+        return bool(getattr(status, "matching", status))
 
     def subscribe(self, key: str, callback: SampleCallback) -> zenoh.Subscriber:
         def on_sample(sample: zenoh.Sample) -> None:

@@ -67,15 +67,19 @@ def router_config(listen: str | None = None, connect: list[str] | None = None) -
     return zenoh.Config.from_json5(json.dumps(conf))
 
 
-def peer_config(listen: list[str], connect: list[str]) -> zenoh.Config:
-    """A peer with explicit endpoints and no scouting (tests: two sessions, no router)."""
-    conf = {
+def peer_json(listen: list[str], connect: list[str]) -> dict[str, object]:
+    """The JSON config of a peer with explicit endpoints and no scouting."""
+    return {
         "mode": "peer",
         "listen": {"endpoints": listen},
         "connect": {"endpoints": connect},
         "scouting": _no_scouting(),
     }
-    return zenoh.Config.from_json5(json.dumps(conf))
+
+
+def peer_config(listen: list[str], connect: list[str]) -> zenoh.Config:
+    """A peer with explicit endpoints and no scouting (tests: two sessions, no router)."""
+    return zenoh.Config.from_json5(json.dumps(peer_json(listen, connect)))
 
 
 def _tls(certs: Path, name: str, side: str) -> dict[str, object]:

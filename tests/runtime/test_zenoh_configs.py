@@ -46,9 +46,14 @@ def test_clients_talk_through_the_loopback_router(free_port: int, monkeypatch) -
         b = Node(ZenohBus(zenoh_config.load()), "b", "r", "w")
         got: list[ModuleRequest] = []
         b.subscribe(keys.module_request("w", "r"), ModuleRequest, got.append)
+        nobody = keys.module_request("w", "nobody")
+        for key in (keys.module_request("w", "r"), nobody):
+            a.bus.wanted(key)  # declares the publisher; zenoh learns its subscribers
         a.ready()
         b.ready()
         time.sleep(0.5)
+        assert a.bus.wanted(keys.module_request("w", "r")), "b reads it, through the router"
+        assert not a.bus.wanted(nobody)
         a.publisher(keys.module_request("w", "r"), ModuleRequest).put(
             ModuleRequest(robot="r", module="approach")
         )
