@@ -28,6 +28,7 @@ import json
 import socket
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from collections import defaultdict
@@ -50,7 +51,7 @@ from services.runtime import Node, ZenohBus
 from services.runtime import node as node_module
 from services.runtime.zenoh_config import peer_config, peer_json
 from sim import body as body_module
-from sim.core import CONTROL_DT_S, SimCore
+from sim.core import CONTROL_DT_S, PHYSICS_HZ, SimCore
 from sim.service import SimService, SimSettings, build_core
 
 HOME_RADIUS_M = 0.3
@@ -158,11 +159,16 @@ def _figures(
     }
 
 
-def bare(scenario: str, actions: int, seed: int) -> dict[str, object]:
+def bare(
+    scenario: str, actions: int, seed: int, physics: dict[str, float] | None = None
+) -> dict[str, object]:
     """The world stepped in this thread as the sim steps it, with no bus, lockstep or messages:
     each robot's firmware runs its stand-in's primitives back to back, each camera renders on
-    its period and at the end of every primitive."""
+    its period and at the end of every primitive. ``physics``: pybullet engine parameters set
+    over the sim's own (a variant to compare)."""
     core = build_core(SimSettings(world="bench", layout=scenario, seed=seed))
+    if physics:
+        pb.setPhysicsEngineParameter(physicsClientId=core.client, **physics)
     drivers = {
         robot: _Driver(core.description(robot), seed + i, _true_pose(core, robot))
         for i, robot in enumerate(core.robots)
@@ -179,11 +185,18 @@ def bare(scenario: str, actions: int, seed: int) -> dict[str, object]:
         core.robots[robot].body.camera_image()
         drivers[robot].frames += 1
 
+    folder = tempfile.TemporaryDirectory(prefix="vm-timings-")
+    timings = Path(folder.name) / "timings.json"
     try:
         for robot in core.robots:
             begin(robot)
         wall_start, cpu_start = time.perf_counter(), time.process_time()
+        log = pb.startStateLogging(
+            pb.STATE_LOGGING_PROFILE_TIMINGS, str(timings), physicsClientId=core.client
+        )
         while any(d.sent <= actions for d in drivers.values()):
+            if core.physics_steps == PHYSICS_HZ:  # pybullet's own timings of the first second
+                pb.stopStateLogging(log, physicsClientId=core.client)
             ended = {name for name, r in core.robots.items() if r.firmware.tick(CONTROL_DT_S)}
             core.advance_physics()
             for name, r in core.robots.items():
@@ -200,9 +213,43 @@ def bare(scenario: str, actions: int, seed: int) -> dict[str, object]:
                     frame(name)
         wall_s = time.perf_counter() - wall_start
         cpu_s = time.process_time() - cpu_start
-        return _figures(core.physics_steps, _counted(drivers), wall_s, cpu_s, core.sim_time_s)
+        found = _figures(core.physics_steps, _counted(drivers), wall_s, cpu_s, core.sim_time_s)
+        found["ended_at"] = {name: _rounded(_true_pose(core, name)()) for name in core.robots}
+        found["step_ms"] = _step_parts(Path(f"{timings}_0.json"))
+        return found
     finally:
         core.close()
+        folder.cleanup()
+
+
+def _rounded(values: tuple[float, ...]) -> list[float]:
+    return [round(v, 3) for v in values]
+
+
+#: pybullet's timing scopes of a step, by what they do.
+_STEP_PARTS = {
+    "step": "internalSingleStepSimulation",
+    "solver setup": "solveGroupCacheFriendlySetup",
+    "solver iterations": "solveGroupCacheFriendlyIterations",
+    "collision detection": "performDiscreteCollisionDetection",
+}
+
+
+def _step_parts(path: Path) -> dict[str, float]:
+    """Milliseconds per physics step of the parts in a pybullet profile-timings file."""
+    events = json.loads(path.read_text())["traceEvents"]
+    spent: defaultdict[str, float] = defaultdict(float)
+    opened: dict[str, float] = {}
+    for event in events:
+        name = event["name"].rstrip("0123456789")
+        if event["ph"] == "B":
+            opened[name] = float(event["ts"])
+        elif name in opened:
+            spent[name] += float(event["ts"]) - opened.pop(name)
+    steps = max(
+        1, sum(e["ph"] == "B" and e["name"].startswith(_STEP_PARTS["step"]) for e in events)
+    )
+    return {part: round(spent[scope] / steps / 1000.0, 3) for part, scope in _STEP_PARTS.items()}
 
 
 class _Profile:
@@ -439,6 +486,9 @@ def main() -> None:
     parser.add_argument("--actions", type=int, default=300, help="primitives per robot")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--bare", action="store_true", help="bare stepping, then the service")
+    parser.add_argument(
+        "--physics", metavar="JSON", help="only the bare stepping, with these pybullet parameters"
+    )
     parser.add_argument("--profile", action="store_true", help="time the sim thread's parts")
     parser.add_argument("--secure", action="store_true", help="secure router against plain")
     parser.add_argument("--stand-ins", metavar="CONFIG", help=argparse.SUPPRESS)
@@ -450,6 +500,10 @@ def main() -> None:
         return
     if args.secure:
         found = secure(args.actions, args.seed)
+    elif args.physics is not None:
+        found = {"physics": json.loads(args.physics)} | bare(
+            args.scenario, args.actions, args.seed, json.loads(args.physics)
+        )
     elif args.bare:
         found = side_by_side(args.scenario, args.actions, args.seed)
     else:
