@@ -3,16 +3,29 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+#: Every package at the version the figures were made with, each checked by its sha256 (torch:
+#: the CPU wheel, so nothing pulls a CUDA build); `make lock` re-resolves it from pyproject.toml.
+LOCK := requirements.lock
+LOCK_VENV := .venv-lock
 
-.PHONY: demo test test-all bench lint format schemas clean
+.PHONY: demo test test-all bench lint format schemas lock clean
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml $(LOCK)
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	# torch first and pinned, so pip takes the CPU wheel and nothing pulls a CUDA build
-	$(BIN)/python -m pip install --quiet torch==2.13.0
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet --require-hashes -r $(LOCK) || { \
+		echo "*** $(LOCK) did not install here; falling back to pyproject.toml's ranges:" \
+			"the figures may not reproduce on this environment" >&2; \
+		$(BIN)/python -m pip install --quiet torch==2.13.0 '.[test]'; }
+	$(BIN)/python -m pip install --quiet --no-deps -e .
 	touch $(STAMP)
+
+# pip-tools in a venv of its own, so the project's environment holds only what the lock names.
+lock:
+	test -x $(LOCK_VENV)/bin/python || $(PY) -m venv $(LOCK_VENV)
+	$(LOCK_VENV)/bin/python -m pip install --quiet pip-tools
+	$(LOCK_VENV)/bin/pip-compile --quiet --generate-hashes --extra test --strip-extras \
+		--allow-unsafe --no-emit-index-url --no-emit-find-links -o $(LOCK) pyproject.toml
 
 demo: $(STAMP)
 	$(BIN)/visuomotor demo
