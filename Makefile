@@ -8,7 +8,7 @@ STAMP := $(VENV)/.installed
 LOCK := requirements.lock
 LOCK_VENV := .venv-lock
 
-.PHONY: demo test test-all bench lint format schemas lock clean
+.PHONY: demo test test-all bench lint format schemas lock golden clean
 
 $(STAMP): pyproject.toml $(LOCK)
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -26,6 +26,10 @@ lock:
 	$(LOCK_VENV)/bin/python -m pip install --quiet pip-tools
 	$(LOCK_VENV)/bin/pip-compile --quiet --generate-hashes --extra test --strip-extras \
 		--allow-unsafe --no-emit-index-url --no-emit-find-links -o $(LOCK) pyproject.toml
+
+# The golden runs' bytes, learned here, into orchestrator/golden.json (commit it with the change).
+golden: $(STAMP)
+	$(BIN)/python -m orchestrator.golden --write
 
 demo: $(STAMP)
 	$(BIN)/visuomotor demo

@@ -25,8 +25,7 @@ import threading
 import time
 from pathlib import Path
 
-from determinism import approach, differences, sketch
-
+from orchestrator.golden import approach, differences, sketch
 from services.runtime.model_store import QUARANTINE, ModelStore
 
 BRAINS = {

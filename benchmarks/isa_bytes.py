@@ -36,7 +36,7 @@ VARIANTS: dict[str, dict[str, str]] = {
 
 def one(robot: str, seed: int) -> None:
     """The run itself (in a child process, so the environment is read at import)."""
-    from determinism import approach
+    from orchestrator.golden import approach
 
     with tempfile.TemporaryDirectory() as tmp:
         print(json.dumps(approach(robot)(seed, Path(tmp), True)["models"]))

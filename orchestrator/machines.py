@@ -116,6 +116,22 @@ def _config(layout: Hosts, name: str, secure: Path | None) -> zenoh.Config:
     )
 
 
+def _golden() -> None:
+    """Whether this machine learns the committed golden bytes; exit 1 when it does not."""
+    from orchestrator import golden
+
+    fixture = golden.load()
+    console.print(f"learning the golden runs in process, seed {fixture['seed']} ...")
+    differs = golden.compare(golden.learn(seed=fixture["seed"]), fixture)
+    table = Table("golden run", "same bytes", "files that differ")
+    for scenario, files in differs.items():
+        table.add_row(scenario, "[red]NO[/red]" if files else "yes", ", ".join(files[:4]))
+    console.print(table)
+    if any(differs.values()):
+        made = ", ".join(f"{k} {v}" for k, v in fixture["made_with"].items())
+        raise UserError(f"doctor --golden: this machine learns other bytes (the fixture: {made})")
+
+
 def register(app: typer.Typer) -> None:
     """Add ``doctor`` and ``certs``."""
 
@@ -127,12 +143,23 @@ def register(app: typer.Typer) -> None:
             str | None, typer.Option(help="Only the delivery to and from this host (up's gate).")
         ] = None,
         secure: SecureOpt = None,
+        golden: Annotated[
+            bool,
+            typer.Option(
+                "--golden",
+                help="Instead: learn the golden runs here and compare their bytes with "
+                "orchestrator/golden.json (a few minutes).",
+            ),
+        ] = False,
     ) -> None:
         """Check the split graph: routers reachable, probes delivered between every two hosts,
         the sim's clock advancing, each expected service alive; a table, exit 1 on a failure."""
         from orchestrator import compose, hosts
         from orchestrator import doctor as checks_of
 
+        if golden:
+            _golden()
+            return
         layout = hosts.load(hosts_file)
         secure = secure or layout.secure
         names = list(layout.hosts)
