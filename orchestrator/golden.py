@@ -24,6 +24,7 @@ from rich.console import Console
 from orchestrator.approach.commands import ApproachSettings
 from orchestrator.approach.evaluate import run as approach_run
 from orchestrator.paths import DEFAULT_COMPOSE
+from orchestrator.provenance import cpu_model
 from orchestrator.sketch.phases import Budget
 from orchestrator.sketch.run import execute
 from services.runtime.model_store import QUARANTINE
@@ -142,15 +143,9 @@ def environment() -> dict[str, str]:
     import torch
 
     versions = {name: metadata.version(name) for name in PACKAGES}
-    cpuinfo = Path("/proc/cpuinfo")
-    models = [
-        line.split(":", 1)[1].strip()
-        for line in (cpuinfo.read_text().splitlines() if cpuinfo.exists() else [])
-        if line.startswith("model name")
-    ]
     return versions | {
         "python": platform.python_version(),
-        "cpu": models[0] if models else platform.processor() or platform.machine(),
+        "cpu": cpu_model(),
         "torch_cpu_capability": torch.backends.cpu.get_cpu_capability(),
     }
 

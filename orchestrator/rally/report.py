@@ -14,6 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from orchestrator.provenance import provenance
 from orchestrator.rally import media
 from orchestrator.rally.experiment import Play
 from orchestrator.rally.referee import NEAR_FOOT_M
@@ -146,7 +147,14 @@ def write(run_dir: Path, play: Play, learned: list[dict[str, object]], seed: int
         }
         for p in play.rally.passes
     ]
-    report = {"seed": seed, "rally": summary, "passes": passes, "learned": learned, "files": made}
+    report = {
+        "seed": seed,
+        "rally": summary,
+        "passes": passes,
+        "learned": learned,
+        "files": made,
+        "provenance": provenance(),
+    }
     (run_dir / "report.json").write_text(json.dumps(report, indent=1))
     with (run_dir / "decisions.jsonl").open("w") as handle:
         for d in play.decisions:
