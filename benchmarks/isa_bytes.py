@@ -15,8 +15,9 @@ import json
 import os
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
+
+from orchestrator.golden import changed_files, learn
 
 #: Each variant's environment: the feature sets a CPU without them would leave out.
 VARIANTS: dict[str, dict[str, str]] = {
@@ -35,11 +36,9 @@ VARIANTS: dict[str, dict[str, str]] = {
 
 
 def one(robot: str, seed: int) -> None:
-    """The run itself (in a child process, so the environment is read at import)."""
-    from orchestrator.golden import approach
-
-    with tempfile.TemporaryDirectory() as tmp:
-        print(json.dumps(approach(robot)(seed, Path(tmp), True)["models"]))
+    """The run itself, in a child process (its libraries read the environment when they load)."""
+    scenario = f"approach-{robot}"
+    print(json.dumps(learn([scenario], seed)[scenario]))
 
 
 def main() -> None:
@@ -78,8 +77,7 @@ def main() -> None:
                 "robot": args.robot,
                 "seed": args.seed,
                 "differs": {
-                    name: sorted(k for k in reference | files if reference.get(k) != files.get(k))
-                    for name, files in stored.items()
+                    name: changed_files(reference, files) for name, files in stored.items()
                 },
             }
         )

@@ -33,7 +33,7 @@ import threading
 import time
 from collections import defaultdict
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -122,7 +122,6 @@ class _Driver:
         humanoid = description.body_kind == "humanoid"
         primitives = description.primitives
         self.brain = _Walker(primitives, rng, pose) if humanoid else _Random(primitives, rng)
-        self.service = "behavior" if humanoid else "qlearner"
         self.sent = self.falls = self.frames = 0
 
     def next(self) -> Command:
@@ -165,7 +164,8 @@ def bare(
     """The world stepped in this thread as the sim steps it, with no bus, lockstep or messages:
     each robot's firmware runs its stand-in's primitives back to back, each camera renders on
     its period and at the end of every primitive. ``physics``: pybullet engine parameters set
-    over the sim's own (a variant to compare)."""
+    over the sim's own (a variant to compare); with it, pybullet's own timings of the first sim
+    second are read too (``step_ms``)."""
     core = build_core(SimSettings(world="bench", layout=scenario, seed=seed))
     if physics:
         pb.setPhysicsEngineParameter(physicsClientId=core.client, **physics)
@@ -191,11 +191,13 @@ def bare(
         for robot in core.robots:
             begin(robot)
         wall_start, cpu_start = time.perf_counter(), time.process_time()
-        log = pb.startStateLogging(
-            pb.STATE_LOGGING_PROFILE_TIMINGS, str(timings), physicsClientId=core.client
-        )
+        log = None
+        if physics is not None:
+            log = pb.startStateLogging(
+                pb.STATE_LOGGING_PROFILE_TIMINGS, str(timings), physicsClientId=core.client
+            )
         while any(d.sent <= actions for d in drivers.values()):
-            if core.physics_steps == PHYSICS_HZ:  # pybullet's own timings of the first second
+            if log is not None and core.physics_steps == PHYSICS_HZ:  # the first sim second
                 pb.stopStateLogging(log, physicsClientId=core.client)
             ended = {name for name, r in core.robots.items() if r.firmware.tick(CONTROL_DT_S)}
             core.advance_physics()
@@ -215,7 +217,8 @@ def bare(
         cpu_s = time.process_time() - cpu_start
         found = _figures(core.physics_steps, _counted(drivers), wall_s, cpu_s, core.sim_time_s)
         found["ended_at"] = {name: _rounded(_true_pose(core, name)()) for name in core.robots}
-        found["step_ms"] = _step_parts(Path(f"{timings}_0.json"))
+        if log is not None:
+            found["step_ms"] = _step_parts(Path(f"{timings}_0.json"))
         return found
     finally:
         core.close()
@@ -348,7 +351,7 @@ def stand_ins(config: str, world: str, services: dict[str, str], actions: int, s
         return count
 
     first = next(iter(nodes.values()))
-    if any(d.service == "behavior" for d in drivers.values()):
+    if "behavior" in services.values():
         first.subscribe(keys.referee_state(world), RefereeState, on_state)
     for robot, node in nodes.items():
         node.subscribe(keys.primitive_status(world, robot), PrimitiveStatus, on_status)
@@ -381,6 +384,7 @@ def service(
         configs = (peer_config([endpoint], []), json.dumps(peer_json([], [endpoint])))
     sim_node = Node(ZenohBus(configs[0]), "sim", "all", settings.world)
     sim = SimService(sim_node, core)
+    # the brain services whose liveliness the lockstep waits for, by kind of body
     services = {
         r: "behavior" if x.spec.kind == "humanoid" else "qlearner" for r, x in core.robots.items()
     }
@@ -407,7 +411,7 @@ def service(
     try:
         if profile is not None:
             profile.thread = threading.get_ident()
-        with profile.on() if profile else _nothing():
+        with profile.on() if profile else nullcontext():
             sim_node.ready()
             while brains.poll() is None:
                 if sim.run_once():
@@ -433,11 +437,6 @@ def service(
     if profile is not None:
         found["ms_per_sim_s"] = profile.per_sim_s(sim_s, wall_s)
     return found
-
-
-@contextmanager
-def _nothing() -> Iterator[None]:
-    yield
 
 
 def _number(value: object) -> float:

@@ -101,7 +101,11 @@ def sketch(seed: int, run_dir: Path, in_process: bool) -> dict[str, object]:
     return fingerprint(run_dir, results.summary(), "episodes.jsonl")
 
 
-def approach(robot: str) -> Callable[[int, Path, bool], dict[str, object]]:
+Run = Callable[[int, Path, bool], dict[str, object]]
+"""A scenario's short run: (seed, run folder, in process) to its fingerprint."""
+
+
+def approach(robot: str) -> Run:
     """A humanoid's short approach run; its fingerprint."""
 
     def one(seed: int, run_dir: Path, in_process: bool) -> dict[str, object]:
@@ -111,8 +115,6 @@ def approach(robot: str) -> Callable[[int, Path, bool], dict[str, object]]:
 
     return one
 
-
-Run = Callable[[int, Path, bool], dict[str, object]]
 
 #: Each golden scenario: its robot and its short run.
 RUNS: dict[str, tuple[str, Run]] = {
@@ -150,15 +152,15 @@ def environment() -> dict[str, str]:
     }
 
 
+def changed_files(reference: Mapping[str, str], files: Mapping[str, str]) -> list[str]:
+    """The files whose sha256 differs between two stores, or that only one of them has."""
+    return sorted(f for f in set(reference) | set(files) if reference.get(f) != files.get(f))
+
+
 def compare(found: dict[str, dict[str, str]], fixture: Mapping[str, Any]) -> dict[str, list[str]]:
     """Per scenario, the stored files whose sha256 differs from the fixture's (or is missing)."""
     golden = fixture["scenarios"]
-    return {
-        scenario: sorted(
-            f for f in set(files) | set(golden[scenario]) if files.get(f) != golden[scenario].get(f)
-        )
-        for scenario, files in found.items()
-    }
+    return {scenario: changed_files(golden[scenario], files) for scenario, files in found.items()}
 
 
 def load() -> dict[str, Any]:

@@ -502,10 +502,11 @@ class SimCore:
             if self.sim_time_s >= r.next_proprio_sim_s - _EPS_S:
                 r.next_proprio_sim_s += r.spec.proprio_period_s
                 out += self._proprio(r)
-        if not self._unread(keys.clock(self.world_name)):
+        clock = keys.clock(self.world_name)
+        if not self._unread(clock):
             out.append(
                 self._msg(
-                    keys.clock(self.world_name),
+                    clock,
                     SimClock,
                     step=self.physics_steps,
                     running_robots=self.lockstep.robots_in(Phase.RUNNING)
